@@ -295,7 +295,7 @@ fn sprung_mass_cosimulated_matches_an_independent_modal_solution() {
     let mut train = TrainModel::new(def, settings, Arc::new(ConicalContact::typical(0.43, 0.7465, 0.15)), None, vec![None]).unwrap();
     train.initialize(TrainInputs::zeros(1, 1)).unwrap();
     let params = SimpleSpanParams { length: l, ei_y: ei, mass: m, zeta: 0.0, elements: 40, ..SimpleSpanParams::default() };
-    let mut mono = Monolithic::new(train, SimpleSpanBridge::new(&params, 1).unwrap(), MonolithicOptions::default());
+    let mut mono = Monolithic::new(train, SimpleSpanBridge::new(&params, 1).unwrap(), MonolithicOptions::default()).unwrap();
     let q0 = mv * g / 2.0;
     let (mut dq, mut dw) = (0.0f64, 0.0f64);
     for r in rows.iter().skip(1) {

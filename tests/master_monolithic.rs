@@ -64,7 +64,7 @@ fn cosimulation_reproduces_the_monolithic_solution_on_alverca() {
     let train = TrainUnit::build_model(Some(&resources), params).unwrap();
     let q0 = train.q0(0);
     let bridge = FeBridge::from_file("alverca", Some(&resources), train.wheelset_count(), SolveOptions::default()).unwrap();
-    let mut mono = Monolithic::new(train, bridge, MonolithicOptions::default());
+    let mut mono = Monolithic::new(train, bridge, MonolithicOptions::default()).unwrap();
     let (mut df, mut du, mut peak_u, mut iters) = (0.0f64, 0.0f64, 0.0f64, 0usize);
     for r in rows.iter().skip(1) {
         iters += mono.step(h).unwrap().iterations;
@@ -88,4 +88,57 @@ fn cosimulation_reproduces_the_monolithic_solution_on_alverca() {
     assert!(peak_u > 1e-5, "the car must load the viaduct in this window");
     assert!(df <= 1e-3 * q0, "forces differ by {df} N");
     assert!(du <= 1e-3 * peak_u, "rail displacements differ by {du} m");
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
+fn fe_influence_columns_equal_probed_steps() {
+    // The monolithic condensation of an FE bridge reads its influence columns from the factorised
+    // effective matrix; the definition is the change of one whole step under a unit end-of-step load.
+    use railbridge::coupling::interface::{GroundAcceleration, RailLoad, Side, WheelsetLoad};
+    use railbridge::structure::InfluenceCache;
+    let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("resources");
+    let mut b = FeBridge::from_file("alverca", Some(&resources), 3, SolveOptions::default()).unwrap();
+    let h = 0.001;
+    let xs = [3.31, 20.95, 45.0];
+    let mut loads: Vec<WheelsetLoad> = xs.iter().map(|&x| WheelsetLoad { x, rails: [RailLoad { fx: 0.0, fy: 2e3, fz: -7e4, mx: 100.0 }; 2] }).collect();
+    b.set_current_inputs(&loads, GroundAcceleration::default());
+    // Some motion first, so that the state is not zero.
+    for _ in 0..5 {
+        b.step(h, &loads, GroundAcceleration::default()).unwrap();
+    }
+    let base_state = b.save_state();
+    b.step(h, &loads, GroundAcceleration::default()).unwrap();
+    let base: Vec<_> = (0..3).flat_map(|k| [b.rail_motion(k, Side::Left), b.rail_motion(k, Side::Right)]).collect();
+    b.restore_state(&base_state).unwrap();
+    let comps: Vec<(f64, Side, usize)> = [(0usize, Side::Left, 2usize), (1, Side::Right, 1), (2, Side::Left, 3), (1, Side::Left, 0)].iter().map(|&(k, s, q)| (xs[k], s, q)).collect();
+    let cols = b.end_load_influence(h, &xs, &comps, &mut InfluenceCache::default()).unwrap().expect("full-order FE bridge");
+    let mut worst = 0.0f64;
+    let mut scale = 0.0f64;
+    for (c, &(x, side, q)) in comps.iter().enumerate() {
+        let k = xs.iter().position(|&v| v == x).unwrap();
+        let mut probe = loads.clone();
+        let r = &mut probe[k].rails[side.index()];
+        let dv = 1e3;
+        match q {
+            0 => r.fx += dv,
+            1 => r.fy += dv,
+            2 => r.fz += dv,
+            _ => r.mx += dv,
+        }
+        b.step(h, &probe, GroundAcceleration::default()).unwrap();
+        for (i, m0) in base.iter().enumerate() {
+            let m = b.rail_motion(i / 2, if i % 2 == 0 { Side::Left } else { Side::Right });
+            let d = [m.uy - m0.uy, m.uz - m0.uz, m.rx - m0.rx, m.vy - m0.vy, m.vz - m0.vz, m.wx - m0.wx];
+            for j in 0..6 {
+                let fd = d[j] / dv;
+                worst = worst.max((fd - cols[c][6 * i + j]).abs());
+                scale = scale.max(fd.abs());
+            }
+        }
+        b.restore_state(&base_state).unwrap();
+    }
+    loads.clear();
+    eprintln!("influence columns vs probed steps: largest difference {worst:.3e} (largest entry {scale:.3e})");
+    assert!(scale > 0.0 && worst <= 1e-6 * scale, "influence differs by {worst:e} of {scale:e}");
 }

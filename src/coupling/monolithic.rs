@@ -9,17 +9,26 @@
 //! `x(X) = x₀ + S·X`,
 //!
 //! where `x₀` is the rail motion under zero contact forces at `t + h` and the column `S_j` the rail
-//! motion due to a unit force component `j` (obtained by stepping the structure with that load, its
-//! state restored each time; the condensation is exact because the structure is linear). The train
-//! (with its own Newton on the contact nonlinearity) gives `X = F(x)`. Newton's method solves
-//! `R(X) = F(x₀ + S·X) − X = 0` with the Jacobian `∂F/∂x·S − I`, whose columns are directional
-//! derivatives of the train along `S_j`, by finite differences, once per step (modified Newton).
-//! It uses the same models, the same integrators and the same Δt as the units.
+//! motion due to a unit force component `j`. The FE bridges give `S` from their factorised effective
+//! matrix (`(1+α)·K_eff⁻¹` applied to the shape-function load of each component, read at every
+//! wheelset; the solved columns are kept while the wheels stay on the same rail elements); any other
+//! structure is probed, one step per component with its state restored each time. Both are exact
+//! because the structure is linear. The train (with its own Newton on the contact nonlinearity) gives
+//! `X = F(x)`. Newton's method solves `R(X) = F(x₀ + S·X) − X = 0` with the Jacobian `∂F/∂x·S − I`,
+//! whose columns are directional derivatives of the train along `S_j` by finite differences. The
+//! Jacobian is kept over steps while Newton converges quickly with it (modified Newton; the converged
+//! solution does not depend on it) and rebuilt when it does not. It uses the same models, the same
+//! integrators and the same Δt as the units.
 
 use crate::coupling::interface::{GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad};
-use crate::structure::{FeBridge, SimpleSpanBridge, StructureError};
+use crate::structure::{BridgeModel, FeBridge, InfluenceCache, SimpleSpanBridge, StructureError};
 use crate::vehicle::{TrainError, TrainInputs, TrainModel};
 use nalgebra::{DMatrix, DVector};
+use std::time::Instant;
+
+/// Position of the structure's wheelset slots that the train does not fill, m: off every structure
+/// (the value the train unit reports for a wheelset its file does not have).
+pub const ABSENT_X: f64 = -1.0e6;
 
 /// The structure as the monolithic solver needs it.
 pub trait Structure {
@@ -35,6 +44,21 @@ pub trait Structure {
     fn restore_state(&mut self, s: &[f64]) -> Result<(), StructureError>;
     /// Whether a load at `x` acts on the structure (false off the structural model).
     fn carries(&self, x: f64) -> bool;
+    /// Number of wheelset load slots the structure takes (at least the train's wheelsets).
+    fn wheelset_slots(&self) -> usize;
+    /// Crosswind per span at the end of the next step, m/s (ignored by structures without wind).
+    fn set_wind(&mut self, _u: &[f64]) {}
+    /// Exact influence columns of unit end-of-step loads on the rail motion at `read`, when the
+    /// structure can give them without stepping (see [`FeBridge::end_load_influence`]).
+    fn end_load_influence(
+        &mut self,
+        _h: f64,
+        _read: &[f64],
+        _loads: &[(f64, Side, usize)],
+        _cache: &mut InfluenceCache,
+    ) -> Result<Option<Vec<Vec<f64>>>, StructureError> {
+        Ok(None)
+    }
 }
 
 impl Structure for SimpleSpanBridge {
@@ -55,6 +79,9 @@ impl Structure for SimpleSpanBridge {
     }
     fn carries(&self, x: f64) -> bool {
         (0.0..=self.params().length).contains(&x)
+    }
+    fn wheelset_slots(&self) -> usize {
+        self.n_wheelsets()
     }
 }
 
@@ -78,6 +105,66 @@ impl Structure for FeBridge {
         // The track runs onto the embankments for its approach length beyond each abutment.
         let approach = self.definition().track.as_ref().map_or(0.0, |t| t.approach_length);
         (-approach..=self.definition().deck.spans.iter().sum::<f64>() + approach).contains(&x)
+    }
+    fn wheelset_slots(&self) -> usize {
+        self.n_wheelsets()
+    }
+    fn set_wind(&mut self, u: &[f64]) {
+        FeBridge::set_wind(self, u)
+    }
+    fn end_load_influence(
+        &mut self,
+        h: f64,
+        read: &[f64],
+        loads: &[(f64, Side, usize)],
+        cache: &mut InfluenceCache,
+    ) -> Result<Option<Vec<Vec<f64>>>, StructureError> {
+        FeBridge::end_load_influence(self, h, read, loads, cache)
+    }
+}
+
+impl Structure for BridgeModel {
+    fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
+        BridgeModel::set_current_inputs(self, loads, ground)
+    }
+    fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
+        BridgeModel::step(self, h, loads_end, ground_end)
+    }
+    fn rail_motion(&self, k: usize, side: Side) -> RailMotion {
+        BridgeModel::rail_motion(self, k, side)
+    }
+    fn save_state(&self) -> Vec<f64> {
+        BridgeModel::save_state(self)
+    }
+    fn restore_state(&mut self, s: &[f64]) -> Result<(), StructureError> {
+        BridgeModel::restore_state(self, s)
+    }
+    fn carries(&self, x: f64) -> bool {
+        match self {
+            BridgeModel::SimpleSpan(b) => Structure::carries(b, x),
+            BridgeModel::Fe(b) => Structure::carries(b.as_ref(), x),
+        }
+    }
+    fn wheelset_slots(&self) -> usize {
+        match self {
+            BridgeModel::SimpleSpan(b) => b.n_wheelsets(),
+            BridgeModel::Fe(b) => b.n_wheelsets(),
+        }
+    }
+    fn set_wind(&mut self, u: &[f64]) {
+        BridgeModel::set_wind(self, u)
+    }
+    fn end_load_influence(
+        &mut self,
+        h: f64,
+        read: &[f64],
+        loads: &[(f64, Side, usize)],
+        cache: &mut InfluenceCache,
+    ) -> Result<Option<Vec<Vec<f64>>>, StructureError> {
+        match self {
+            BridgeModel::SimpleSpan(_) => Ok(None),
+            BridgeModel::Fe(b) => b.end_load_influence(h, read, loads, cache),
+        }
     }
 }
 
@@ -119,49 +206,76 @@ pub enum MonolithicError {
 pub struct MonolithicOptions {
     /// Converged when every contact-force residual is below this, N. Default 1 N: 1.5e-5 of a 67 kN
     /// static wheel load, far below the 0.1 % of Q0 the co-simulation is checked against, and above
-    /// the noise of the train's own Newton iterations on the contact (about 0.05 N).
+    /// the noise of the train's own Newton iterations on the contact.
     pub tolerance: f64,
     /// Maximum Newton iterations per step. Default 20.
     pub max_iterations: usize,
     /// Force perturbation of the finite-difference directional derivatives, N. Default 10 N: large
     /// against the train's Newton tolerance, small against the contact nonlinearity.
     pub perturbation: f64,
+    /// Keep the Jacobian of earlier steps while Newton converges within this many iterations with it;
+    /// 0 rebuilds it at every step (full Newton's first iterate). Default 4.
+    pub reuse_iterations: usize,
 }
 
 impl Default for MonolithicOptions {
     fn default() -> Self {
-        Self { tolerance: 1.0, max_iterations: 20, perturbation: 10.0 }
+        Self { tolerance: 1.0, max_iterations: 20, perturbation: 10.0, reuse_iterations: 4 }
     }
 }
 
 /// Statistics of a step.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct MonolithicStep {
-    /// Newton iterations.
+    /// Newton iterations (train evaluations with a new force iterate).
     pub iterations: usize,
     /// Force components on the structure (size of the condensed system).
     pub active: usize,
+    /// Whether the Jacobian was (re)built in this step.
+    pub jacobian: bool,
 }
 
-/// The coupled system.
-pub struct Monolithic<S: Structure> {
-    /// The train.
-    pub train: TrainModel,
-    /// The structure.
-    pub structure: S,
+/// Wall time of the monolithic solve, s, accumulated over all steps.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MonolithicTimes {
+    /// In the train (steps and state restores).
+    pub train: f64,
+    /// In the structure (steps, condensation, state restores).
+    pub structure: f64,
+    /// In the solver itself (Newton algebra).
+    pub solver: f64,
+}
+
+struct Jacobian {
+    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    active: Vec<usize>,
+}
+
+/// The monolithic solver's own state (converged forces, external inputs, kept Jacobian), apart from
+/// the models it advances, so that the models can live inside anything (the units, say) between steps.
+pub struct MonolithicSolver {
     opts: MonolithicOptions,
     /// Converged contact forces at the current time, 4 per rail per wheelset (Fx, Fy, Fz, Mx).
     forces: Vec<f64>,
     time: f64,
     ground: GroundAcceleration,
     wind: Vec<f64>,
+    jac: Option<Jacobian>,
+    cache: InfluenceCache,
+    /// Wall time split.
+    pub times: MonolithicTimes,
+    /// Jacobians built so far.
+    pub jacobians: usize,
 }
 
 const PER_RAIL: usize = 4;
 
-fn loads_from(train: &TrainModel, t: f64, f: &[f64]) -> Vec<WheelsetLoad> {
-    (0..train.wheelset_count())
+fn loads_from(train: &TrainModel, slots: usize, t: f64, f: &[f64]) -> Vec<WheelsetLoad> {
+    (0..slots)
         .map(|k| {
+            if k >= train.wheelset_count() {
+                return WheelsetLoad { x: ABSENT_X, rails: [RailLoad::default(); 2] };
+            }
             let r = |s: usize| {
                 let b = (2 * k + s) * PER_RAIL;
                 RailLoad { fx: f[b], fy: f[b + 1], fz: f[b + 2], mx: f[b + 3] }
@@ -201,22 +315,45 @@ fn motion_from(v: &DVector<f64>) -> Vec<[RailMotion; 2]> {
         .collect()
 }
 
-impl<S: Structure> Monolithic<S> {
-    /// Couple an initialised train (static equilibrium on undeformed rails) and a structure at rest,
-    /// both at t = 0; the structure is put in equilibrium with nothing: the first step applies the
-    /// train's static loads as the interface condition, as the co-simulation does.
-    pub fn new(train: TrainModel, mut structure: S, opts: MonolithicOptions) -> Self {
+fn since(t0: Instant) -> f64 {
+    t0.elapsed().as_secs_f64()
+}
+
+impl MonolithicSolver {
+    /// A solver for an initialised train (static equilibrium on undeformed rails) and a structure at
+    /// rest, both at t = 0: the structure is given the train's static loads as its current inputs, so
+    /// that the first step starts from them, as the co-simulation does.
+    pub fn new<S: Structure>(train: &TrainModel, structure: &mut S, opts: MonolithicOptions) -> Result<Self, MonolithicError> {
         let n = train.wheelset_count();
+        let slots = structure.wheelset_slots();
+        if slots < n {
+            return Err(MonolithicError::Setup(format!("the structure takes {slots} wheelsets but the train has {n}")));
+        }
         let mut forces = vec![0.0; n * 2 * PER_RAIL];
-        forces_of(&train, &mut forces);
-        structure.set_current_inputs(&loads_from(&train, 0.0, &forces), GroundAcceleration::default());
+        forces_of(train, &mut forces);
+        structure.set_current_inputs(&loads_from(train, slots, 0.0, &forces), GroundAcceleration::default());
         let wind = vec![0.0; train.car_count()];
-        Self { train, structure, opts, forces, time: 0.0, ground: GroundAcceleration::default(), wind }
+        Ok(Self {
+            opts,
+            forces,
+            time: 0.0,
+            ground: GroundAcceleration::default(),
+            wind,
+            jac: None,
+            cache: InfluenceCache::default(),
+            times: MonolithicTimes::default(),
+            jacobians: 0,
+        })
     }
 
     /// Current simulated time, s.
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    /// Converged contact forces, `[Fx, Fy, Fz, Mx]` per rail, wheelset by wheelset, left first.
+    pub fn forces(&self) -> &[f64] {
+        &self.forces
     }
 
     /// Set the ground acceleration and the car wind speeds at the end of the coming step.
@@ -225,50 +362,72 @@ impl<S: Structure> Monolithic<S> {
         self.wind.copy_from_slice(wind);
     }
 
-    fn train_inputs(&self, rails: Vec<[RailMotion; 2]>) -> TrainInputs {
-        TrainInputs { rails, ground: self.ground, wind: self.wind.clone() }
-    }
-
-    /// Advance by `h`.
-    pub fn step(&mut self, h: f64) -> Result<MonolithicStep, MonolithicError> {
+    /// Advance the train and the structure by `h`.
+    pub fn step<S: Structure>(&mut self, train: &mut TrainModel, structure: &mut S, h: f64) -> Result<MonolithicStep, MonolithicError> {
+        let t_start = Instant::now();
+        let (mut t_train, mut t_struct) = (0.0, 0.0);
         let t1 = self.time + h;
-        let n = self.train.wheelset_count();
+        let n = train.wheelset_count();
+        let slots = structure.wheelset_slots();
         let nf = self.forces.len();
-        let s0 = self.structure.save_state();
-        let tr0 = self.train.save_state();
+        let t0 = Instant::now();
+        let s0 = structure.save_state();
         // Free response and exact condensation of the structure at t + h.
         let zero = vec![0.0; nf];
-        self.structure.step(h, &loads_from(&self.train, t1, &zero), self.ground)?;
-        let x0 = motion_vec(&motion_of(&self.structure, n));
-        self.structure.restore_state(&s0)?;
-        let active: Vec<usize> = (0..nf).filter(|&j| self.structure.carries(self.train.wheelset_x(j / (2 * PER_RAIL), t1))).collect();
+        structure.step(h, &loads_from(train, slots, t1, &zero), self.ground)?;
+        let x0 = motion_vec(&motion_of(structure, n));
+        structure.restore_state(&s0)?;
+        let active: Vec<usize> = (0..nf).filter(|&j| structure.carries(train.wheelset_x(j / (2 * PER_RAIL), t1))).collect();
+        let read: Vec<f64> = (0..n).map(|k| train.wheelset_x(k, t1)).collect();
+        let comps: Vec<(f64, Side, usize)> =
+            active.iter().map(|&j| (read[j / (2 * PER_RAIL)], if (j / PER_RAIL) % 2 == 0 { Side::Left } else { Side::Right }, j % PER_RAIL)).collect();
         let mut s_cols = DMatrix::<f64>::zeros(x0.len(), active.len());
-        let mut unit = zero.clone();
-        for (c, &j) in active.iter().enumerate() {
-            unit[j] = 1.0;
-            self.structure.step(h, &loads_from(&self.train, t1, &unit), self.ground)?;
-            let x = motion_vec(&motion_of(&self.structure, n));
-            s_cols.set_column(c, &(x - &x0));
-            self.structure.restore_state(&s0)?;
-            unit[j] = 0.0;
+        match structure.end_load_influence(h, &read, &comps, &mut self.cache)? {
+            Some(cols) => {
+                for (c, col) in cols.iter().enumerate() {
+                    s_cols.set_column(c, &DVector::from_column_slice(col));
+                }
+            }
+            None => {
+                let mut unit = zero.clone();
+                for (c, &j) in active.iter().enumerate() {
+                    unit[j] = 1.0;
+                    structure.step(h, &loads_from(train, slots, t1, &unit), self.ground)?;
+                    let x = motion_vec(&motion_of(structure, n));
+                    s_cols.set_column(c, &(x - &x0));
+                    structure.restore_state(&s0)?;
+                    unit[j] = 0.0;
+                }
+            }
         }
+        t_struct += since(t0);
+        let t0 = Instant::now();
+        let tr0 = train.save_state();
+        t_train += since(t0);
         // Newton on the contact forces.
         let mut f = DVector::from_column_slice(&self.forces);
         let mut out = vec![0.0; nf];
-        let mut jac: Option<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>> = None;
         let mut iterations = 0;
-        let eval = |this: &mut Self, f: &DVector<f64>, out: &mut [f64]| -> Result<(), MonolithicError> {
+        let mut built = false;
+        if self.jac.as_ref().is_some_and(|j| j.active != active) {
+            self.jac = None;
+        }
+        let ground = self.ground;
+        let wind = self.wind.clone();
+        let eval = |train: &mut TrainModel, f: &DVector<f64>, out: &mut [f64], tt: &mut f64| -> Result<(), MonolithicError> {
+            let t0 = Instant::now();
             let fa = DVector::from_iterator(active.len(), active.iter().map(|&j| f[j]));
             let x = &x0 + &s_cols * fa;
-            this.train.restore_state(&tr0)?;
-            let inp = this.train_inputs(motion_from(&x));
-            this.train.step(h, inp)?;
-            forces_of(&this.train, out);
+            train.restore_state(&tr0)?;
+            train.step(h, TrainInputs { rails: motion_from(&x), ground, wind: wind.clone() })?;
+            forces_of(train, out);
+            *tt += since(t0);
             Ok(())
         };
+        let mut r_prev = f64::INFINITY;
         loop {
             iterations += 1;
-            eval(self, &f, &mut out)?;
+            eval(train, &f, &mut out, &mut t_train)?;
             let r = DVector::from_iterator(nf, (0..nf).map(|j| out[j] - f[j]));
             let (jw, rmax) = r.iter().enumerate().fold((0, 0.0f64), |m, (j, v)| if v.abs() > m.1 { (j, v.abs()) } else { m });
             if rmax <= self.opts.tolerance {
@@ -284,7 +443,9 @@ impl<S: Structure> Monolithic<S> {
                     side: if (jw / PER_RAIL) % 2 == 0 { "left" } else { "right" },
                 });
             }
-            if jac.is_none() {
+            // A kept Jacobian that converges slowly (or not) is replaced by one at the current iterate.
+            let slow = !built && (rmax > 0.25 * r_prev || iterations > self.opts.reuse_iterations);
+            if self.jac.is_none() || slow {
                 // A = ∂F/∂X − I, by directional derivatives of the train along the structure's columns.
                 let mut a = -DMatrix::<f64>::identity(nf, nf);
                 let base = out.clone();
@@ -292,26 +453,71 @@ impl<S: Structure> Monolithic<S> {
                 for &j in &active {
                     let mut fp = f.clone();
                     fp[j] += self.opts.perturbation;
-                    eval(self, &fp, &mut pert)?;
+                    eval(train, &fp, &mut pert, &mut t_train)?;
                     for i in 0..nf {
                         a[(i, j)] += (pert[i] - base[i]) / self.opts.perturbation;
                     }
                 }
-                jac = Some(a.lu());
+                self.jac = Some(Jacobian { lu: a.lu(), active: active.clone() });
+                self.jacobians += 1;
+                built = true;
             }
-            let delta = jac.as_ref().expect("built above").solve(&(-&r)).ok_or(MonolithicError::Singular(self.time))?;
+            r_prev = rmax;
+            let delta = self.jac.as_ref().expect("built above").lu.solve(&(-&r)).ok_or(MonolithicError::Singular(self.time))?;
             f += delta;
+        }
+        if self.opts.reuse_iterations == 0 {
+            self.jac = None;
         }
         // The train holds the converged step; the structure takes it with the converged forces.
         self.forces.copy_from_slice(&out);
-        self.structure.step(h, &loads_from(&self.train, t1, &self.forces), self.ground)?;
+        let t0 = Instant::now();
+        structure.step(h, &loads_from(train, slots, t1, &self.forces), self.ground)?;
+        t_struct += since(t0);
         self.time = t1;
-        Ok(MonolithicStep { iterations, active: active.len() })
+        self.times.train += t_train;
+        self.times.structure += t_struct;
+        self.times.solver += since(t_start) - t_train - t_struct;
+        Ok(MonolithicStep { iterations, active: active.len(), jacobian: built })
+    }
+}
+
+/// The coupled system, owning its models.
+pub struct Monolithic<S: Structure> {
+    /// The train.
+    pub train: TrainModel,
+    /// The structure.
+    pub structure: S,
+    /// The solver.
+    pub solver: MonolithicSolver,
+}
+
+impl<S: Structure> Monolithic<S> {
+    /// Couple an initialised train (static equilibrium on undeformed rails) and a structure at rest,
+    /// both at t = 0 (see [`MonolithicSolver::new`]).
+    pub fn new(train: TrainModel, mut structure: S, opts: MonolithicOptions) -> Result<Self, MonolithicError> {
+        let solver = MonolithicSolver::new(&train, &mut structure, opts)?;
+        Ok(Self { train, structure, solver })
+    }
+
+    /// Current simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.solver.time()
+    }
+
+    /// Set the ground acceleration and the car wind speeds at the end of the coming step.
+    pub fn set_external(&mut self, ground: GroundAcceleration, wind: &[f64]) {
+        self.solver.set_external(ground, wind)
+    }
+
+    /// Advance by `h`.
+    pub fn step(&mut self, h: f64) -> Result<MonolithicStep, MonolithicError> {
+        self.solver.step(&mut self.train, &mut self.structure, h)
     }
 
     /// Converged contact forces, `[Fx, Fy, Fz, Mx]` per rail, wheelset by wheelset, left first.
     pub fn forces(&self) -> &[f64] {
-        &self.forces
+        self.solver.forces()
     }
 }
 
@@ -338,7 +544,7 @@ mod tests {
         // At crawl speed the midspan deflection under the sprung mass tends to P·L³/(48EI).
         let v = 1.0;
         let params = SimpleSpanParams { zeta: 0.05, elements: 20, ..SimpleSpanParams::default() };
-        let mut m = Monolithic::new(sprung_mass_train(v), SimpleSpanBridge::new(&params, 1).unwrap(), MonolithicOptions::default());
+        let mut m = Monolithic::new(sprung_mass_train(v), SimpleSpanBridge::new(&params, 1).unwrap(), MonolithicOptions::default()).unwrap();
         let h = 0.01;
         let steps = (params.length / 2.0 / v / h).round() as usize;
         let mut max_it = 0;

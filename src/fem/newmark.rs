@@ -105,6 +105,25 @@ impl HhtIntegrator {
         Ok(())
     }
 
+    /// The change of the end-of-step acceleration caused by a change `df` of the end-of-step load,
+    /// in place: `Δa = (1 + α)·K_eff⁻¹·df` (the step is affine in `f_{n+1}`). Returns the factors that
+    /// turn `Δa` into the changes of displacement and velocity, `(β·h², γ·h)`.
+    pub fn end_load_response(&mut self, sys: &LinearDynamics, h: f64, df: &mut [f64]) -> Result<(f64, f64), FemError> {
+        self.ensure_factor(sys, h)?;
+        let HhtParameters { alpha, beta, gamma } = self.params;
+        let (_, f) = self.factor.as_ref().expect("factorised above");
+        f.solve_in_place(df);
+        for x in df.iter_mut() {
+            *x *= 1.0 + alpha;
+        }
+        Ok((beta * h * h, gamma * h))
+    }
+
+    /// The factors `(β·h², γ·h)` of [`HhtIntegrator::end_load_response`].
+    pub fn response_factors(&self, h: f64) -> (f64, f64) {
+        (self.params.beta * h * h, self.params.gamma * h)
+    }
+
     /// Advance `(u, v, a)` from `t` to `t + h` under the loads `f_n` at `t` and `f_n1` at `t + h`.
     pub fn step(
         &mut self,

@@ -34,14 +34,18 @@ pub trait CouplingUnit {
 
 /// Default absolute tolerance of an interface variable, by the quantity its name ends with. The figures
 /// come from what the contact forces feel: the Hertz contact stiffness of a loaded wheel is about
-/// 1e9 N/m, so 1e-8 m of rail displacement is about 10 N, 0.015 % of a 67 kN static wheel load;
-/// rotations act through a lever of about 0.75 m (1e-8 rad ≈ 8 nm); velocities only through the
-/// creepages (1e-4 m/s is a creepage of 1e-6 at 100 m/s) and the contact damping, negligible too.
+/// 1e9 N/m, so 1e-8 m of rail displacement is about 10 N, 0.015 % of a 67 kN static wheel load. A rail
+/// rotation `rx` turns the rail section about its reference point (the top of the head), so it moves
+/// the contact point by its distance from that point, at most about 50 mm (flange contact): 2e-7 rad
+/// moves it by 1e-8 m, and turns the contact normal by 2e-7 rad (0.013 N of lateral force). Velocities
+/// act only through the creepages (1e-4 m/s is a creepage of 1e-6 at 100 m/s) and the contact damping;
+/// the roll rate `wx` through the same 50 mm lever (2e-3 rad/s).
 pub fn default_abs_tol(name: &str) -> f64 {
     match name.rsplit('.').next().unwrap_or("") {
         "uy" | "uz" => 1e-8,
-        "rx" => 1e-8,
-        "vy" | "vz" | "wx" => 1e-4,
+        "rx" => 2e-7,
+        "vy" | "vz" => 1e-4,
+        "wx" => 2e-3,
         _ => 1e-8,
     }
 }
@@ -171,7 +175,14 @@ pub struct StepReport {
     pub converged: bool,
     /// Norm of the final residual.
     pub residual: f64,
+    /// Iterates a unit refused (each retried halfway towards the best iterate).
+    pub retries: usize,
 }
+
+/// Refused iterates retried per step before the unit's error stops the run.
+const MAX_RETRIES: usize = 6;
+/// A weighted residual this many times the step's best so far discards the secant pairs of past steps.
+const BLOW_UP: f64 = 10.0;
 
 /// Wall time spent in each side, s.
 #[derive(Debug, Clone, Copy, Default)]
@@ -195,6 +206,7 @@ pub struct Coupler<A: CouplingUnit, B: CouplingUnit> {
     f: Vec<f64>,
     x: Vec<f64>,
     x_prev: Vec<f64>,
+    x_prev2: Vec<f64>,
     /// Secant pairs (ΔR, ΔX) of past time steps, newest step first.
     history: Vec<Vec<(DVector<f64>, DVector<f64>)>>,
     omega_last: f64,
@@ -243,7 +255,7 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         first.get_outputs(&mut f).map_err(|e| unit_err(first.name(), e))?;
         second.get_outputs(&mut x).map_err(|e| unit_err(second.name(), e))?;
         let omega_last = opts.omega;
-        Ok(Self { first, second, opts, names_x, f, x_prev: x.clone(), x, history: Vec::new(), omega_last, warnings: Vec::new(), time: TimeSplit::default() })
+        Ok(Self { first, second, opts, names_x, f, x_prev: x.clone(), x_prev2: x.clone(), x, history: Vec::new(), omega_last, warnings: Vec::new(), time: TimeSplit::default() })
     }
 
     /// Current structure outputs `x` (rail motion).
@@ -311,14 +323,14 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                     self.second.get_outputs(&mut self.x).map_err(|e| unit_err(&b, e))
                 })?;
                 timed!(self.time.first, self.first.get_outputs(&mut self.f).map_err(|e| unit_err(&a, e)))?;
-                StepReport { iterations: 1, converged: true, residual: 0.0 }
+                StepReport { iterations: 1, converged: true, residual: 0.0, retries: 0 }
             }
             Algorithm::GaussSeidel => {
                 let x0 = self.x.clone();
                 let mut out = vec![0.0; n];
                 self.evaluate(t, h, &x0, &mut out)?;
                 self.x = out;
-                StepReport { iterations: 1, converged: true, residual: 0.0 }
+                StepReport { iterations: 1, converged: true, residual: 0.0, retries: 0 }
             }
             _ => self.implicit_step(t, h)?,
         };
@@ -332,28 +344,58 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
         timed!(self.time.first, self.first.save().map_err(|e| unit_err(&a, e)))?;
         timed!(self.time.second, self.second.save().map_err(|e| unit_err(&b, e)))?;
+        // Residuals are weighed by the absolute tolerances (displacements, rotations and velocities in
+        // one least-squares problem, each in units of what it may be off by).
+        let weight: Vec<f64> = self.opts.abs_tol.iter().map(|&t| if t > 0.0 { 1.0 / t } else { 1.0 }).collect();
         // Predictor: linear extrapolation of the rail motion.
-        let mut x_guess: Vec<f64> = (0..n).map(|j| 2.0 * self.x[j] - self.x_prev[j]).collect();
+        let mut x_guess: Vec<f64> = if std::env::var("RB_Q").is_ok() { (0..n).map(|j| 3.0 * self.x[j] - 3.0 * self.x_prev[j] + self.x_prev2[j]).collect() } else if std::env::var("RB_C").is_ok() { self.x.clone() } else { (0..n).map(|j| 2.0 * self.x[j] - self.x_prev[j]).collect() };
         let mut x_out = vec![0.0; n];
         let mut r = vec![0.0; n];
+        let mut rs = vec![0.0; n];
         let mut r_prev: Option<Vec<f64>> = None;
         let mut xo_prev: Option<Vec<f64>> = None;
         let mut cols_v: Vec<DVector<f64>> = Vec::new();
         let mut cols_w: Vec<DVector<f64>> = Vec::new();
         let mut omega = self.opts.omega;
         let mut iterations = 0;
+        let mut retries = 0;
         let mut norm;
+        // The iterate with the smallest weighted residual so far: (norm, guess).
+        let mut best: Option<(f64, Vec<f64>)> = None;
         loop {
             if iterations > 0 {
                 self.restore_both()?;
             }
             iterations += 1;
-            self.evaluate(t, h, &x_guess, &mut x_out)?;
+            if let Err(e) = self.evaluate(t, h, &x_guess, &mut x_out) {
+                // A unit refused the iterate (a guess of the rail motion no wheel can sit on, say). The
+                // guess is the master's own extrapolation, not the physics: go back halfway towards the
+                // best iterate so far (or the last converged motion), forget the secant model and retry.
+                if retries >= MAX_RETRIES || iterations >= self.opts.max_iterations {
+                    return Err(e);
+                }
+                retries += 1;
+                let anchor = match &best {
+                    Some((_, g)) if *g != x_guess => g.clone(),
+                    _ => self.x.clone(),
+                };
+                x_guess = (0..n).map(|j| anchor[j] + 0.5 * (x_guess[j] - anchor[j])).collect();
+                self.history.clear();
+                cols_v.clear();
+                cols_w.clear();
+                r_prev = None;
+                xo_prev = None;
+                self.warnings.push(format!("t = {t} s: iterate {iterations} refused ({e}); retried halfway towards the best iterate"));
+                continue;
+            }
             for j in 0..n {
                 r[j] = x_out[j] - x_guess[j];
+                rs[j] = r[j] * weight[j];
             }
             norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let ns = rs.iter().map(|v| v * v).sum::<f64>().sqrt();
             let (wj, ratio) = self.worst(&r, &x_out);
+            if std::env::var("RB_TRACE").is_ok() { eprintln!("TRACE t={t:.4} it={iterations} ratio={ratio:.3e} worst={}", self.names_x[wj]); }
             if ratio <= 1.0 {
                 break;
             }
@@ -370,9 +412,18 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                 if self.opts.continue_on_divergence {
                     self.warnings.push(err.to_string());
                     self.finish_step(x_out, cols_v, cols_w);
-                    return Ok(StepReport { iterations, converged: false, residual: norm });
+                    return Ok(StepReport { iterations, converged: false, residual: norm, retries });
                 }
                 return Err(err);
+            }
+            match &best {
+                Some((nb, _)) if ns > BLOW_UP * nb => {
+                    // The secant model of past steps no longer describes the interface (a wheel unloads,
+                    // a contact point jumps): drop it and go on with this step's own secant pairs.
+                    self.history.clear();
+                }
+                Some((nb, _)) if ns >= *nb => {}
+                _ => best = Some((ns, x_guess.clone())),
             }
             let next: Vec<f64> = match self.opts.algorithm {
                 Algorithm::Relaxation => (0..n).map(|j| x_guess[j] + self.opts.omega * r[j]).collect(),
@@ -380,7 +431,7 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                     if let Some(rp) = &r_prev {
                         let (mut num, mut den) = (0.0, 0.0);
                         for j in 0..n {
-                            let d = r[j] - rp[j];
+                            let d = rs[j] - rp[j];
                             num += rp[j] * d;
                             den += d * d;
                         }
@@ -396,22 +447,23 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                 }
                 _ => {
                     if let (Some(rp), Some(xp)) = (&r_prev, &xo_prev) {
-                        cols_v.insert(0, DVector::from_iterator(n, (0..n).map(|j| r[j] - rp[j])));
+                        cols_v.insert(0, DVector::from_iterator(n, (0..n).map(|j| rs[j] - rp[j])));
                         cols_w.insert(0, DVector::from_iterator(n, (0..n).map(|j| x_out[j] - xp[j])));
                     }
-                    self.iqn_update(&r, &x_out, &cols_v, &cols_w).unwrap_or_else(|| (0..n).map(|j| x_guess[j] + self.opts.omega * r[j]).collect())
+                    self.iqn_update(&rs, &x_out, &cols_v, &cols_w).unwrap_or_else(|| (0..n).map(|j| x_guess[j] + self.opts.omega * r[j]).collect())
                 }
             };
-            r_prev = Some(r.clone());
+            r_prev = Some(rs.clone());
             xo_prev = Some(x_out.clone());
             x_guess = next;
         }
         self.omega_last = omega;
         self.finish_step(x_out, cols_v, cols_w);
-        Ok(StepReport { iterations, converged: true, residual: norm })
+        Ok(StepReport { iterations, converged: true, residual: norm, retries })
     }
 
     fn finish_step(&mut self, x_out: Vec<f64>, cols_v: Vec<DVector<f64>>, cols_w: Vec<DVector<f64>>) {
+        self.x_prev2 = std::mem::replace(&mut self.x_prev, self.x.clone());
         self.x_prev = std::mem::replace(&mut self.x, x_out);
         if self.opts.algorithm == Algorithm::IqnIls && self.opts.reuse_steps > 0 && !cols_v.is_empty() {
             self.history.insert(0, cols_v.into_iter().zip(cols_w).collect());

@@ -11,7 +11,8 @@
 //! run along `+x` in the global axes, so their local and global dofs coincide.
 //!
 //! - With a track: each rail is a line of beams on pads at every sleeper, continuous over the deck
-//!   joints and over `approach_length` of track on rigid ground beyond each abutment; each sleeper is
+//!   joints and over `approach_length` of track on rigid ground beyond each abutment, clamped at its
+//!   ends (the rail continues there on the rigid track the train runs on off the model); each sleeper is
 //!   a rigid mass on the ballast (spring–damper), the ballast a point mass on the sub-layer
 //!   (spring–damper) to the deck. Wheel loads act on the rail beams at the rail head
 //!   (`Mx − head_above_axis·Fy` about the rail axis) and the rail motion is read from them
@@ -89,6 +90,13 @@ struct ModalBasis {
     n: usize,
     rows: Vec<f64>,
     mr: [Vec<f64>; 2],
+}
+
+/// Solved columns `K_eff⁻¹·e_i` of [`FeBridge::end_load_influence`], by equation, for one step length.
+#[derive(Debug, Default)]
+pub struct InfluenceCache {
+    h: f64,
+    columns: std::collections::HashMap<usize, Vec<f64>>,
 }
 
 /// The bridge with its state.
@@ -417,6 +425,13 @@ impl FeBridge {
                         orientation: None,
                         offsets: [[0.0; 3]; 2],
                     });
+                }
+                // The rail's ends continue on the rigid track beyond the model (where the train sees
+                // zero rail motion): clamped there, so that a wheel enters the model without a jump.
+                if na > 0 {
+                    for &n in [line.nodes[0], *line.nodes.last().expect("two nodes at least")].iter() {
+                        model.supports.push(Support { node: n, fixed: [true; 6] });
+                    }
                 }
                 rails[side.index()] = Some(line);
             }
@@ -921,6 +936,125 @@ impl FeBridge {
             }
             _ => f[i] += v,
         }
+    }
+
+    /// The beam line a rail's load and motion use at `x`, and the map from the line's `[ux, uy, uz,
+    /// rx]` at `x` to the rail reference point: `(line, e, y, z)` with the rail motion `uy − z·rx`,
+    /// `uz + y·rx`, `rx` and, for a load `[Fx, Fy, Fz, Mx]`, the line load `[Fx, Fy, Fz, Mx + y·Fz − z·Fy]`.
+    fn rail_line_at(&self, side: Side, x: f64) -> Option<(&BeamLine, f64, f64)> {
+        match (&self.rails[side.index()], &self.def.track) {
+            (Some(line), Some(t)) => line.locate(x).map(|_| (line, 0.0, t.rail.head_above_axis)),
+            _ => {
+                let d = &self.def.deck;
+                self.deck_line_at(x).map(|l| (l, side.sign() * d.rail_half_distance, d.rail_height))
+            }
+        }
+    }
+
+    /// Equations and shape-function weights of `[ux, uy, uz, rx]` of a beam line at `x`.
+    fn line_weights(&self, line: &BeamLine, x: f64) -> Vec<(usize, [f64; 4])> {
+        let mut out: Vec<(usize, [f64; 4])> = Vec::with_capacity(12);
+        let Some((e, xi)) = line.locate(x) else {
+            return out;
+        };
+        let w = beam::point_weights(xi, line.xs[e + 1] - line.xs[e]);
+        for b in 0..12 {
+            if let Some(i) = self.asm.eq[6 * line.nodes[e + b / 6] + b % 6] {
+                let c = [w[0][b], w[1][b], w[2][b], w[3][b]];
+                if c.iter().any(|&v| v != 0.0) {
+                    out.push((i, c));
+                }
+            }
+        }
+        out
+    }
+
+    /// The exact response of the rail motion at the end of a step of length `h` to unit end-of-step
+    /// wheel loads, for the monolithic reference's condensation: column `c` is the change of the rail
+    /// motion at the positions `read` (per position left then right rail, `[uy, uz, rx, vy, vz, wx]`
+    /// each) caused by a unit load component `loads[c] = (x, side, q)` (`q` indexes `[Fx, Fy, Fz, Mx]`)
+    /// at the end of the step. `cache` keeps the solved columns `K_eff⁻¹·e_i` between calls (the wheels
+    /// stay on the same rail elements for several steps); entries not used in a call are dropped.
+    /// `None` when the bridge steps in modal coordinates or in sub-steps (the caller then probes whole
+    /// steps).
+    pub fn end_load_influence(
+        &mut self,
+        h: f64,
+        read: &[f64],
+        loads: &[(f64, Side, usize)],
+        cache: &mut InfluenceCache,
+    ) -> Result<Option<Vec<Vec<f64>>>, StructureError> {
+        if self.modal.is_some() || self.options.substeps != 1 {
+            return Ok(None);
+        }
+        if cache.h != h {
+            cache.columns.clear();
+            cache.h = h;
+        }
+        let neq = self.u.len();
+        // Load weights: equation → coefficient, per load component.
+        let mut load_w: Vec<Vec<(usize, f64)>> = Vec::with_capacity(loads.len());
+        for &(x, side, q) in loads {
+            let mut lw = Vec::new();
+            if let Some((line, y, z)) = self.rail_line_at(side, x) {
+                let mut comp = [0.0; 4];
+                comp[q] = 1.0;
+                let comp = [comp[0], comp[1], comp[2], comp[3] + y * comp[2] - z * comp[1]];
+                for (i, c) in self.line_weights(line, x) {
+                    let v: f64 = (0..4).map(|k| c[k] * comp[k]).sum();
+                    if v != 0.0 {
+                        lw.push((i, v));
+                    }
+                }
+            }
+            load_w.push(lw);
+        }
+        let mut used = std::collections::HashSet::new();
+        for lw in &load_w {
+            for &(i, _) in lw {
+                used.insert(i);
+                if !cache.columns.contains_key(&i) {
+                    let mut col = vec![0.0; neq];
+                    col[i] = 1.0;
+                    self.integ.end_load_response(&self.sys, h, &mut col).map_err(|source| StructureError::Singular { dof: String::new(), source })?;
+                    cache.columns.insert(i, col);
+                }
+            }
+        }
+        cache.columns.retain(|i, _| used.contains(i));
+        let (fu, fv) = self.integ.response_factors(h);
+        // Read weights per position and side: equation → [uy, uz, rx] coefficients.
+        let mut read_w: Vec<Vec<(usize, [f64; 3])>> = Vec::with_capacity(2 * read.len());
+        for &x in read {
+            for side in Side::BOTH {
+                let mut rw = Vec::new();
+                if let Some((line, y, z)) = self.rail_line_at(side, x) {
+                    for (i, c) in self.line_weights(line, x) {
+                        rw.push((i, [c[1] - z * c[3], c[2] + y * c[3], c[3]]));
+                    }
+                }
+                read_w.push(rw);
+            }
+        }
+        let mut out = Vec::with_capacity(loads.len());
+        for lw in &load_w {
+            let mut col = vec![0.0; 6 * read_w.len()];
+            for (r, rw) in read_w.iter().enumerate() {
+                let mut da = [0.0; 3];
+                for &(j, c) in rw {
+                    let aj: f64 = lw.iter().map(|&(i, w)| w * cache.columns[&i][j]).sum();
+                    for m in 0..3 {
+                        da[m] += c[m] * aj;
+                    }
+                }
+                for m in 0..3 {
+                    col[6 * r + m] = fu * da[m];
+                    col[6 * r + 3 + m] = fv * da[m];
+                }
+            }
+            out.push(col);
+        }
+        Ok(Some(out))
     }
 
     /// Interpolate `[ux, uy, uz, rx]` of a field on a beam line at `x`.

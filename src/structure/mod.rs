@@ -10,5 +10,5 @@ mod state;
 pub use bridge_file::{BridgeDefinition, BridgeFileError};
 pub use bridge_model::BridgeModel;
 pub use error::StructureError;
-pub use fe_bridge::{FeBridge, SolveOptions};
+pub use fe_bridge::{FeBridge, InfluenceCache, SolveOptions};
 pub use simple_span::{MidspanResponse, SimpleSpanBridge, SimpleSpanParams};

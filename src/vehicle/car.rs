@@ -47,7 +47,7 @@ pub struct NewtonSettings {
 impl Default for NewtonSettings {
     fn default() -> Self {
         Self {
-            tolerance: 1e-9,
+            tolerance: 1e-11,
             max_iterations: 16,
             refresh: 3,
             stall_tolerance: 1e-4,

@@ -40,7 +40,8 @@ pub struct CosimArgs {
     #[arg(long, default_value_t = 1e-6)]
     pub rel_tol: f64,
     /// Absolute interface tolerance for every variable (m, rad, m/s, rad/s); by default per quantity:
-    /// 1e-8 m and rad for displacements and rotations, 1e-4 m/s and rad/s for velocities.
+    /// 1e-8 m for displacements, 2e-7 rad for rail rotations, 1e-4 m/s for velocities, 2e-3 rad/s for
+    /// roll rates (equivalent contact-point movements; see the master's documentation).
     #[arg(long)]
     pub abs_tol: Option<f64>,
     /// Maximum coupling iterations per step.
@@ -52,6 +53,10 @@ pub struct CosimArgs {
     /// IQN-ILS: past time steps reused.
     #[arg(long, default_value_t = 8)]
     pub reuse: usize,
+    /// IQN-ILS: QR filter threshold (a secant column is dropped when its part orthogonal to the newer
+    /// ones is below this fraction of its norm).
+    #[arg(long, default_value_t = 1e-3)]
+    pub filter: f64,
     /// Go on with a warning when a step does not converge, instead of stopping.
     #[arg(long)]
     pub continue_on_divergence: bool,
@@ -75,6 +80,7 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         max_iterations: a.max_iterations,
         omega: a.omega,
         reuse_steps: a.reuse,
+        filter: a.filter,
         continue_on_divergence: a.continue_on_divergence,
         ..Default::default()
     };
