@@ -3,3 +3,4 @@
 
 pub mod interface;
 pub mod monolithic;
+pub mod run;

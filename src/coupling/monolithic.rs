@@ -216,11 +216,15 @@ pub struct MonolithicOptions {
     /// Keep the Jacobian of earlier steps while Newton converges within this many iterations with it;
     /// 0 rebuilds it at every step (full Newton's first iterate). Default 4.
     pub reuse_iterations: usize,
+    /// On non-convergence, take the iterate with the smallest residual, count the step and go on,
+    /// instead of failing (a wheel on a contact-point jump of its profiles has no exact solution).
+    /// Default false.
+    pub continue_on_divergence: bool,
 }
 
 impl Default for MonolithicOptions {
     fn default() -> Self {
-        Self { tolerance: 1.0, max_iterations: 20, perturbation: 10.0, reuse_iterations: 4 }
+        Self { tolerance: 1.0, max_iterations: 20, perturbation: 10.0, reuse_iterations: 4, continue_on_divergence: false }
     }
 }
 
@@ -233,6 +237,10 @@ pub struct MonolithicStep {
     pub active: usize,
     /// Whether the Jacobian was (re)built in this step.
     pub jacobian: bool,
+    /// Whether Newton met the tolerance (false only with `continue_on_divergence`).
+    pub converged: bool,
+    /// Largest force residual of the accepted iterate, N.
+    pub residual: f64,
 }
 
 /// Wall time of the monolithic solve, s, accumulated over all steps.
@@ -266,6 +274,8 @@ pub struct MonolithicSolver {
     pub times: MonolithicTimes,
     /// Jacobians built so far.
     pub jacobians: usize,
+    /// Warnings of steps that did not converge (with `continue_on_divergence`).
+    pub warnings: Vec<String>,
 }
 
 const PER_RAIL: usize = 4;
@@ -343,6 +353,7 @@ impl MonolithicSolver {
             cache: InfluenceCache::default(),
             times: MonolithicTimes::default(),
             jacobians: 0,
+            warnings: Vec::new(),
         })
     }
 
@@ -409,6 +420,10 @@ impl MonolithicSolver {
         let mut out = vec![0.0; nf];
         let mut iterations = 0;
         let mut built = false;
+        let mut rebuilds = 0;
+        let mut best: Option<(f64, DVector<f64>)> = None;
+        let mut accepted: Option<f64> = None;
+        let mut last_r: f64;
         if self.jac.as_ref().is_some_and(|j| j.active != active) {
             self.jac = None;
         }
@@ -430,22 +445,39 @@ impl MonolithicSolver {
             eval(train, &f, &mut out, &mut t_train)?;
             let r = DVector::from_iterator(nf, (0..nf).map(|j| out[j] - f[j]));
             let (jw, rmax) = r.iter().enumerate().fold((0, 0.0f64), |m, (j, v)| if v.abs() > m.1 { (j, v.abs()) } else { m });
+            if std::env::var("RB_TRACE").is_ok() { let st: usize = (0..train.car_count()).filter_map(|c| train.full_car(c)).map(|c| c.stalled_steps).sum(); eprintln!("MONO t={:.4} it={iterations} rmax={rmax:.3e} j={jw} built={built} stalled={st}", self.time); }
+            last_r = rmax;
             if rmax <= self.opts.tolerance {
                 break;
             }
-            if iterations >= self.opts.max_iterations {
-                return Err(MonolithicError::NotConverged {
+            if best.as_ref().is_none_or(|b| rmax < b.0) {
+                best = Some((rmax, f.clone()));
+            }
+            if iterations >= self.opts.max_iterations || !rmax.is_finite() {
+                let err = MonolithicError::NotConverged {
                     time: self.time,
                     iterations,
                     residual: rmax,
                     limit: self.opts.tolerance,
                     wheelset: jw / (2 * PER_RAIL) + 1,
                     side: if (jw / PER_RAIL) % 2 == 0 { "left" } else { "right" },
-                });
+                };
+                if !self.opts.continue_on_divergence {
+                    return Err(err);
+                }
+                // The train back on the best iterate; the forces it gives there are taken.
+                let (rb, fb) = best.take().expect("set above");
+                eval(train, &fb, &mut out, &mut t_train)?;
+                self.warnings.push(format!("{err}; went on with the best iterate (residual {rb:.3e} N)"));
+                accepted = Some(rb);
+                self.jac = None;
+                break;
             }
             // A kept Jacobian that converges slowly (or not) is replaced by one at the current iterate.
-            let slow = !built && (rmax > 0.25 * r_prev || iterations > self.opts.reuse_iterations);
+            // (At most three times a step: near a kink of the contact law a fresh Jacobian may not help.)
+            let slow = rebuilds < 3 && (rmax > 0.5 * r_prev || (!built && iterations > self.opts.reuse_iterations));
             if self.jac.is_none() || slow {
+                rebuilds += 1;
                 // A = ∂F/∂X − I, by directional derivatives of the train along the structure's columns.
                 let mut a = -DMatrix::<f64>::identity(nf, nf);
                 let base = out.clone();
@@ -478,7 +510,7 @@ impl MonolithicSolver {
         self.times.train += t_train;
         self.times.structure += t_struct;
         self.times.solver += since(t_start) - t_train - t_struct;
-        Ok(MonolithicStep { iterations, active: active.len(), jacobian: built })
+        Ok(MonolithicStep { iterations, active: active.len(), jacobian: built, converged: accepted.is_none(), residual: accepted.unwrap_or(last_r) })
     }
 }
 

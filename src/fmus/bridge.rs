@@ -367,6 +367,16 @@ impl BridgeModel {
         }
         Ok(self.span.as_mut().expect("built above"))
     }
+    /// The structure built at initialization, for solvers that advance it in process (the monolithic
+    /// reference); the unit's outputs are recomputed from it afterwards.
+    pub fn structure_mut(&mut self) -> Option<&mut Structure> {
+        if self.stale() {
+            return None;
+        }
+        self.moved();
+        self.span.as_mut()
+    }
+
     fn motion(&mut self, k: usize, side: Side) -> Result<RailMotion, ModelError> {
         let slot = 2 * (k - 1) + side.index();
         if let Some(m) = self.motion_cache[slot] {

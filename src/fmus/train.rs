@@ -354,6 +354,15 @@ impl TrainUnit {
         unit.build()
     }
 
+    /// The train model built at initialization, for solvers that advance it in process (the
+    /// monolithic reference); the unit's outputs are read from it afterwards.
+    pub fn model_mut(&mut self) -> Option<&mut TrainModel> {
+        if self.stale {
+            return None;
+        }
+        self.model.as_mut()
+    }
+
     /// Build the train model from the parameters (reads files, synthesises the track).
     fn build(&self) -> Result<TrainModel, ModelError> {
         let p = &self.params;

@@ -206,7 +206,6 @@ pub struct Coupler<A: CouplingUnit, B: CouplingUnit> {
     f: Vec<f64>,
     x: Vec<f64>,
     x_prev: Vec<f64>,
-    x_prev2: Vec<f64>,
     /// Secant pairs (ΔR, ΔX) of past time steps, newest step first.
     history: Vec<Vec<(DVector<f64>, DVector<f64>)>>,
     omega_last: f64,
@@ -255,7 +254,7 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         first.get_outputs(&mut f).map_err(|e| unit_err(first.name(), e))?;
         second.get_outputs(&mut x).map_err(|e| unit_err(second.name(), e))?;
         let omega_last = opts.omega;
-        Ok(Self { first, second, opts, names_x, f, x_prev: x.clone(), x_prev2: x.clone(), x, history: Vec::new(), omega_last, warnings: Vec::new(), time: TimeSplit::default() })
+        Ok(Self { first, second, opts, names_x, f, x_prev: x.clone(), x, history: Vec::new(), omega_last, warnings: Vec::new(), time: TimeSplit::default() })
     }
 
     /// Current structure outputs `x` (rail motion).
@@ -348,7 +347,7 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         // one least-squares problem, each in units of what it may be off by).
         let weight: Vec<f64> = self.opts.abs_tol.iter().map(|&t| if t > 0.0 { 1.0 / t } else { 1.0 }).collect();
         // Predictor: linear extrapolation of the rail motion.
-        let mut x_guess: Vec<f64> = if std::env::var("RB_Q").is_ok() { (0..n).map(|j| 3.0 * self.x[j] - 3.0 * self.x_prev[j] + self.x_prev2[j]).collect() } else if std::env::var("RB_C").is_ok() { self.x.clone() } else { (0..n).map(|j| 2.0 * self.x[j] - self.x_prev[j]).collect() };
+        let mut x_guess: Vec<f64> = (0..n).map(|j| 2.0 * self.x[j] - self.x_prev[j]).collect();
         let mut x_out = vec![0.0; n];
         let mut r = vec![0.0; n];
         let mut rs = vec![0.0; n];
@@ -463,7 +462,6 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
     }
 
     fn finish_step(&mut self, x_out: Vec<f64>, cols_v: Vec<DVector<f64>>, cols_w: Vec<DVector<f64>>) {
-        self.x_prev2 = std::mem::replace(&mut self.x_prev, self.x.clone());
         self.x_prev = std::mem::replace(&mut self.x, x_out);
         if self.opts.algorithm == Algorithm::IqnIls && self.opts.reuse_steps > 0 && !cols_v.is_empty() {
             self.history.insert(0, cols_v.into_iter().zip(cols_w).collect());

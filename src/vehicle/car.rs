@@ -31,8 +31,11 @@ pub const CAR_BODY: usize = 0;
 /// Convergence and iteration settings of the Newton loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings {
-    /// Converged when every displacement increment is below this, m or rad. Default 1e-9 (a
-    /// thousandth of a micrometre: the Hertz load is then exact to ~1e-5 relative).
+    /// Converged when every displacement increment is below this, m or rad. Default 1e-11: through
+    /// the contact stiffness of about 1.3e9 N/m that is 0.013 N of wheel load, well below what a
+    /// coupled solution asks of the train's forces (the monolithic reference converges them to 1 N, the
+    /// co-simulation's interface tolerance corresponds to about 10 N); a looser train tolerance turns
+    /// into noise that the coupling iterations cannot get below.
     pub tolerance: f64,
     /// Maximum iterations per step. Default 16.
     pub max_iterations: usize,

@@ -3,6 +3,7 @@ use clap::{Parser, Subcommand};
 
 mod contact_geometry;
 mod cosim;
+mod monolithic;
 mod moving_load;
 mod run;
 mod signals;
@@ -21,6 +22,8 @@ enum Command {
     Run(run::RunArgs),
     /// Couple a train unit and a bridge unit (FMI 3.0 Co-Simulation) with strong or explicit coupling.
     Cosim(cosim::CosimArgs),
+    /// The monolithic reference: the units' own train and bridge models solved as one system by Newton.
+    Monolithic(monolithic::MonolithicArgs),
     /// A constant load crosses the span of a bridge unit; compares the midspan deflection with Frýba's series.
     MovingLoad(moving_load::MovingLoadArgs),
     /// Contact-geometry functions (contact points, angles, rolling radii, Hertz ellipses) of a wheelset
@@ -37,6 +40,7 @@ fn main() -> anyhow::Result<()> {
     match cli.command {
         Command::Run(a) => run::run(a),
         Command::Cosim(a) => cosim::run(a),
+        Command::Monolithic(a) => monolithic::run(a),
         Command::MovingLoad(a) => moving_load::run(a),
         Command::ContactGeometry(args) => contact_geometry::run(&args),
         Command::Accelerogram(a) => signals::accelerogram(a),

@@ -1,0 +1,98 @@
+//! `railbridge monolithic`: the monolithic reference on the units' own models, with the options and
+//! outputs of `cosim` where they apply.
+use anyhow::Context;
+use clap::Args;
+use railbridge::coupling::monolithic::MonolithicOptions;
+use railbridge::coupling::run::{run_monolithic, MonolithicConfig, MonolithicSummary};
+use railbridge::master::system::parse_set;
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Options of `railbridge monolithic`.
+#[derive(Args, Debug)]
+pub struct MonolithicArgs {
+    /// Start value NAME=VALUE of a train or bridge parameter (the units' names: train.file, speed,
+    /// x_start, irregularity.peak, bridge.file, ...), set on whichever unit declares NAME.
+    #[arg(long = "set", value_parser = parse_set)]
+    pub set: Vec<(String, String)>,
+    /// Input signal CSV (header time,<input names>): ground.ay, ground.az, car[i].wind.u, span[j].wind.u.
+    #[arg(long = "input")]
+    pub inputs: Vec<PathBuf>,
+    /// The units' resources folder (trains, bridges, contact and aerodynamic tables).
+    #[arg(long, default_value = concat!(env!("CARGO_MANIFEST_DIR"), "/resources"))]
+    pub resources: PathBuf,
+    /// Time step, s (the units' communication step).
+    #[arg(long, default_value_t = 0.001)]
+    pub step: f64,
+    /// Stop time, s.
+    #[arg(long, default_value_t = 1.0)]
+    pub stop: f64,
+    /// Newton tolerance on every contact-force component, N.
+    #[arg(long, default_value_t = 1.0)]
+    pub tolerance: f64,
+    /// Maximum Newton iterations per step.
+    #[arg(long, default_value_t = 20)]
+    pub max_iterations: usize,
+    /// Keep the Jacobian over steps while Newton converges within this many iterations (0: rebuild at every step).
+    #[arg(long, default_value_t = 4)]
+    pub reuse_iterations: usize,
+    /// Variables to record (unit.name or a name); every output of both units when none is given.
+    #[arg(long = "record")]
+    pub record: Vec<String>,
+    /// Recording interval, s (0: every step).
+    #[arg(long, default_value_t = 0.0)]
+    pub output_interval: f64,
+    /// Results CSV.
+    #[arg(long, default_value = "results.csv")]
+    pub out: PathBuf,
+}
+
+/// Run the command.
+pub fn run(a: MonolithicArgs) -> anyhow::Result<()> {
+    let tty = std::io::stderr().is_terminal();
+    let cfg = MonolithicConfig {
+        resources: a.resources.clone(),
+        set: a.set,
+        inputs: a.inputs,
+        options: MonolithicOptions { tolerance: a.tolerance, max_iterations: a.max_iterations, reuse_iterations: a.reuse_iterations, ..Default::default() },
+        step: a.step,
+        stop: a.stop,
+        record: a.record,
+        output_interval: a.output_interval,
+        out: a.out.clone(),
+        progress: tty.then(|| Arc::new(|t: f64, stop: f64| eprint!("\r  t = {t:8.4} s / {stop} s  ({:5.1} %)", 100.0 * t / stop)) as Arc<dyn Fn(f64, f64) + Send + Sync>),
+    };
+    let result = run_monolithic(&cfg);
+    if tty {
+        eprintln!();
+    }
+    let print = |s: &MonolithicSummary| {
+        println!("steps {}  Newton iterations per step: mean {:.2}, max {}  Jacobians built {}", s.steps, s.mean_iterations, s.max_iterations, s.jacobians);
+        println!(
+            "wall time {:.3} s: train {:.3} s, structure {:.3} s, solver {:.3} s ({:.3} s per simulated second)",
+            s.total_wall,
+            s.wall.train,
+            s.wall.structure,
+            s.wall.solver,
+            if s.end_time > 0.0 { s.total_wall / s.end_time } else { 0.0 }
+        );
+        for e in &s.extremes {
+            println!("largest {:32} {:8.4} at t = {:.4} s", e.name, e.value, e.time);
+        }
+    };
+    match result {
+        Ok(s) => {
+            print(&s);
+            println!("results: {}", a.out.display());
+            Ok(())
+        }
+        Err((e, s)) => {
+            if let Some(s) = s {
+                print(&s);
+                println!("results up to t = {:.4} s kept in {}", s.end_time, a.out.display());
+            }
+            Err(e).context("monolithic run")
+        }
+    }
+}
