@@ -88,6 +88,26 @@ fn evaluation_cpu(c: &mut Criterion<CpuTime>) {
     }
 }
 
+/// The parts of one evaluation, per wheel (left wheel of the tread case): the geometric search, the Hertz
+/// look-up and the creep-table interpolation, to see where the time goes.
+fn components_cpu(c: &mut Criterion<CpuTime>) {
+    let (model, vel, rails, poses) = cases();
+    let pose = poses[0].1;
+    let geom = model.geometry();
+    let sp = geometry::SidePose { y: pose.y, z: pose.z, roll: pose.roll, yaw: pose.yaw, rail_dy: rails[0].dy, rail_dz: rails[0].dz, rail_droll: rails[0].droll };
+    c.bench_function("contact part cpu: search (1 wheel)", |b| b.iter(|| geom.locate(black_box(&sp))));
+    let cont = model.evaluate(&pose, &vel, &rails).unwrap();
+    let p = cont.wheels[0].points.iter().flatten().next().copied().unwrap();
+    let table = model.creep_table();
+    let cc = creep_coefficients(p.a / p.b, 0.28);
+    let (xi, eta, phi) = (p.creepage[0], p.creepage[1], p.creepage[2]);
+    c.bench_function("contact part cpu: creep table (1 point)", |b| {
+        b.iter(|| table.forces(black_box(p.a), black_box(p.b), black_box(p.normal_force), 0.3, 82e9, cc, black_box(xi), black_box(eta), black_box(phi)))
+    });
+    let ht = HertzTable::new();
+    c.bench_function("contact part cpu: Hertz look-up (1 point)", |b| b.iter(|| ht.coefficients(black_box(0.55), black_box(3.1), black_box(1.1e11))));
+}
+
 fn table_generation(c: &mut Criterion) {
     let mut g = c.benchmark_group("creep table");
     g.sample_size(10);
@@ -99,6 +119,6 @@ criterion_group!(benches, evaluation, table_generation);
 criterion_group! {
     name = cpu;
     config = Criterion::default().with_measurement(CpuTime);
-    targets = evaluation_cpu
+    targets = evaluation_cpu, components_cpu
 }
 criterion_main!(benches, cpu);

@@ -154,7 +154,6 @@ fn manchester_a22_against_contact() {
     let mut report = String::from("y_mm,side,yr_ref,yr,delta_ref,delta,zw_ref,dr,fn_ref,fn,points,z_ws_ref,z_ws\n");
     let (mut worst_pos, mut worst_ang_tread, mut worst_ang_flange, mut worst_dr_tread, mut worst_dr_flange, mut worst_fn) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut failures = Vec::new();
-    let mut worst_pos_rest = 0.0f64;
     let mut worst_dr_flange_pct = 0.0f64;
     for (i, o) in ours.iter().enumerate() {
         let y = STATE[i][I_Y];
@@ -163,14 +162,9 @@ fn manchester_a22_against_contact() {
             let _ = writeln!(report, "{y},{},{},{:.4},{},{:.5},{},{:.4},{},{:.0},{},{},{:.4}", ["left", "right"][s], refr[I_YR], w.yr, refr[I_DELTA], w.delta, refr[I_ZW], w.dz_w, refr[I_FN], w.fn_total, w.points, refr[1], w.z_ws);
             let dpos = (w.yr - refr[I_YR]).abs();
             worst_pos = worst_pos.max(dpos);
-            // Known deviation: at y = 0.5 mm the right wheel overlaps the rail over 17 mm with depths of
-            // 10–20 µm (a conformal contact whose "point" is ill-defined); ours lies 1.8 mm from CONTACT's
-            // there. Everywhere else the benchmark's 1 mm holds.
-            let allowed = if y == 0.5 && s == 1 { 2.0 } else { 1.0 };
-            if allowed == 1.0 {
-                worst_pos_rest = worst_pos_rest.max(dpos);
-            }
-            if dpos > allowed {
+            // Benchmark tolerance 1 mm everywhere. The conformal case (y = 0.5 mm, right wheel: a 17 mm wide,
+            // 10–20 µm deep overlap) is placed at the overlap's interpenetration centre, as CONTACT does.
+            if dpos > 1.0 {
                 failures.push(format!("y = {y} {}: rail position {:.3} vs {:.3} mm", ["left", "right"][s], w.yr, refr[I_YR]));
             }
             let dang = (w.delta - refr[I_DELTA]).abs();
@@ -213,7 +207,7 @@ fn manchester_a22_against_contact() {
     if !jump_ok {
         failures.push(format!("jump: right contact angle {:.3} at 6.0 mm, {:.3} at 6.5 mm", ours[12][1].delta, ours[13][1].delta));
     }
-    println!("Manchester A-2.2: worst rail position {worst_pos:.3} mm ({worst_pos_rest:.3} mm without y = 0.5 right); angle tread {worst_ang_tread:.4} rad, flange {worst_ang_flange:.4} rad; Δr tread {worst_dr_tread:.3} mm, flange {worst_dr_flange:.3} mm ({worst_dr_flange_pct:.1} %); normal force {:.2} %", worst_fn * 100.0);
+    println!("Manchester A-2.2: worst rail position {worst_pos:.3} mm; angle tread {worst_ang_tread:.4} rad, flange {worst_ang_flange:.4} rad; Δr tread {worst_dr_tread:.3} mm, flange {worst_dr_flange:.3} mm ({worst_dr_flange_pct:.1} %); normal force {:.2} %", worst_fn * 100.0);
     let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/docs");
     let _ = std::fs::create_dir_all(docs);
     std::fs::write(format!("{docs}/contact_manchester_a22.csv"), &report).unwrap();

@@ -355,11 +355,12 @@ impl WheelRailGeometry {
             return None;
         }
         let penetration = -dist;
-        // A wide (conformal) overlap is represented by the centroid of its likely contact area rather
-        // than by its deepest point: following Hertz (the contact area is the overlap region at half the
-        // approach, as in the Kik–Piotrowski semi-Hertzian method), the area is where the vertical overlap
-        // exceeds half the deepest one, and the strips are weighted by that excess. The Hertz approach
-        // stays the deepest overlap. Narrow contacts (under CENTROID_MIN_WIDTH) keep the deepest point.
+        // A wide (conformal) overlap is represented by its interpenetration centre rather than by its
+        // deepest point, as CONTACT places its contact reference point (Manchester benchmark): the centre
+        // of the whole connected overlap region, weighted by the square of the 2-D interpenetration
+        // integrated over the rolling direction, i.e. by (vertical overlap)^2.5 across the profile. The
+        // Hertz approach stays the deepest overlap. Overlaps narrower than CENTROID_MIN_WIDTH at half
+        // depth keep the deepest point (their centre is that point within the sampling step).
         // Curvature of the distance function from the last secant step; the half-depth region of a
         // locally parabolic overlap has half-width √(d/κ). Narrow overlaps skip the centroid sampling.
         let kappa = if s != s_prev { (dd - dd_prev) / (s - s_prev) } else { f64::INFINITY };
@@ -369,25 +370,36 @@ impl WheelRailGeometry {
         let mut half_width = None;
         if g0 < 0.0 {
             let half = 0.5 * g0;
-            let (mut sw, mut sws) = (half - g0, (half - g0) * s);
+            // Weight (−g)^2.5: CONTACT's squared-gap weighting ∫(−gap)² dx over the rolling direction, where
+            // the gap grows as x²/(2R): ∫(−g − x²/2R)² dx ∝ (−g)^2.5.
+            let weight = |g: f64| g * g * (-g).sqrt();
+            let w0 = weight(g0);
+            let (mut sw, mut sws) = (w0, w0 * s);
             let mut widths = [0.0; 2];
             for (side, dir) in [-1.0f64, 1.0].into_iter().enumerate() {
                 let (mut k, mut g_in) = (1.0, g0);
+                let mut in_half = true;
                 loop {
                     let sk = s + dir * k * CENTROID_STEP;
                     if sk < plo || sk > phi {
-                        widths[side] = (k - 1.0) * CENTROID_STEP;
+                        if in_half {
+                            widths[side] = (k - 1.0) * CENTROID_STEP;
+                        }
                         break;
                     }
                     let g = self.vertical_gap(fr, sk);
-                    if !(g < half) {
-                        // Boundary between the last sample inside and this one, linearly.
+                    if in_half && !(g < half) {
+                        // Half-depth boundary between the last sample inside and this one, linearly.
                         let t = if g.is_finite() { ((half - g_in) / (g - g_in)).clamp(0.0, 1.0) } else { 0.0 };
                         widths[side] = (k - 1.0 + t) * CENTROID_STEP;
+                        in_half = false;
+                    }
+                    if !(g < 0.0) {
                         break;
                     }
-                    sw += half - g;
-                    sws += (half - g) * sk;
+                    let wk = weight(g);
+                    sw += wk;
+                    sws += wk * sk;
                     g_in = g;
                     k += 1.0;
                 }
