@@ -206,6 +206,12 @@ impl CreepTable {
     /// ratio a/b.
     #[inline]
     pub fn normalised(&self, xi_s: f64, eta_s: f64, psi_s: f64, a_over_b: f64) -> [f64; 3] {
+        self.normalised_ln(xi_s, eta_s, psi_s, a_over_b.ln())
+    }
+
+    /// As [`CreepTable::normalised`] with the natural logarithm of a/b given (the caller often has it).
+    #[inline]
+    fn normalised_ln(&self, xi_s: f64, eta_s: f64, psi_s: f64, ln_a_over_b: f64) -> [f64; 3] {
         let g = &self.grid;
         let (fx_sign, xi_s) = if xi_s < 0.0 { (-1.0, -xi_s) } else { (1.0, xi_s) };
         let (fy_sign, eta_s, psi_s) = if eta_s < 0.0 { (-1.0, -eta_s, -psi_s) } else { (1.0, eta_s, psi_s) };
@@ -217,7 +223,7 @@ impl CreepTable {
         let v = if rho > 0.0 { eta_s.atan2(xi_s) / std::f64::consts::FRAC_PI_2 * na1 } else { 0.0 };
         let sp = psi_s.signum() * (1.0 + psi_s.abs().min(PSI_MAX) / g.spin_scale).ln() * self.inv_l.1;
         let w = ((sp + 1.0) * 0.5 * ns1).clamp(0.0, ns1);
-        let lr = a_over_b.ln().clamp(g.ln_ratio.0, g.ln_ratio.1);
+        let lr = ln_a_over_b.clamp(g.ln_ratio.0, g.ln_ratio.1);
         let r = (lr - g.ln_ratio.0) / (g.ln_ratio.1 - g.ln_ratio.0) * (g.n_ratio - 1) as f64;
         let (i0, j0, k0) = ((u as usize).min(g.n_creep - 2), (v as usize).min(g.n_angle - 2), (w as usize).min(g.n_spin - 2));
         let ir0 = (r as usize).min(g.n_ratio - 2);
@@ -261,6 +267,13 @@ impl CreepTable {
     #[inline]
     #[allow(clippy::too_many_arguments)]
     pub fn forces(&self, a: f64, b: f64, fn_: f64, mu: f64, g: f64, c: CreepCoefficients, xi: f64, eta: f64, phi: f64) -> TangentialForces {
+        self.forces_ln(a, b, (a / b).ln(), fn_, mu, g, c, xi, eta, phi)
+    }
+
+    /// As [`CreepTable::forces`] with `ln(a/b)` given.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn forces_ln(&self, a: f64, b: f64, ln_a_over_b: f64, fn_: f64, mu: f64, g: f64, c: CreepCoefficients, xi: f64, eta: f64, phi: f64) -> TangentialForces {
         if !(fn_ > 0.0 && mu > 0.0 && a > 0.0 && b > 0.0) {
             return TangentialForces { fx: 0.0, fy: 0.0, mz: 0.0 };
         }
@@ -269,7 +282,7 @@ impl CreepTable {
         let xs = xi * k * c.c11 / 3.0;
         let es = eta * k * c.c22 / 3.0;
         let ps = phi * k * cc * c.c23;
-        let n = self.normalised(xs, es, ps, a / b);
+        let n = self.normalised_ln(xs, es, ps, ln_a_over_b);
         let mf = mu * fn_;
         TangentialForces { fx: n[0] * mf, fy: n[1] * mf, mz: n[2] * mf * cc }
     }

@@ -85,7 +85,7 @@ const CENTROID_STEP: f64 = 1.5e-3;
 /// Narrowest half-depth region represented by its centroid, m.
 const CENTROID_MIN_WIDTH: f64 = 3.0e-3;
 /// Most scan points (stack buffer; longer profiles get a coarser scan).
-const MAX_SCAN: usize = 256;
+const MAX_SCAN: usize = 128;
 /// Largest vertical gap at a scan minimum still refined, m (a candidate further away cannot touch).
 const SCAN_GAP: f64 = 3.0e-3;
 
@@ -207,15 +207,19 @@ impl WheelRailGeometry {
             let dg = -1.0 - dh * dh + (hp - h) * d2h;
             let step = g / dg;
             u -= step;
-            (h, dh, d2h) = self.rail.profile.eval(u);
-            if step.abs() < 1e-9 {
+            if step.abs() < 1e-8 {
+                // Converged (quadratically: the next step would be below 1e-15 m); the rail at the
+                // final foot from its Taylor expansion instead of another spline evaluation.
+                h -= step * (dh - 0.5 * step * d2h);
+                dh -= step * d2h;
                 break;
             }
+            (h, dh, d2h) = self.rail.profile.eval(u);
         }
-        let nn = (1.0 + dh * dh).sqrt();
-        let dist = ((up - u) * -dh + (hp - h)) / nn;
+        let inv_nn = 1.0 / (1.0 + dh * dh).sqrt();
+        let dist = ((up - u) * -dh + (hp - h)) * inv_nn;
         // Normal in the track frame and the derivative of the distance: P'(S)·n.
-        let (nu, nh) = (-dh / nn, 1.0 / nn);
+        let (nu, nh) = (-dh * inv_nn, inv_nn);
         let ny = nu * fr.eu[0] + nh * fr.eh[0];
         let nz = nu * fr.eu[1] + nh * fr.eh[1];
         (dist, u, p, dp[1] * ny + dp[2] * nz)
@@ -335,7 +339,7 @@ impl WheelRailGeometry {
         let mut s_prev = s_start;
         let mut dd_prev = dd0;
         let mut s = (s_start + if first == 0.0 { 1e-6 } else { first }).clamp(lo, hi);
-        let (mut dist, mut u, _, mut dd) = self.distance(fr, s, u0);
+        let (mut dist, mut u, mut p_last, mut dd) = self.distance(fr, s, u0);
         for _ in 0..12 {
             let denom = dd - dd_prev;
             let mut step = if denom * (s - s_prev) > 0.0 { -dd * (s - s_prev) / denom } else { -dd.signum() * 5e-4 };
@@ -346,6 +350,7 @@ impl WheelRailGeometry {
             let r = self.distance(fr, s, u);
             dist = r.0;
             u = r.1;
+            p_last = r.2;
             dd = r.3;
             if step.abs() < 1e-6 {
                 break;
@@ -421,7 +426,13 @@ impl WheelRailGeometry {
             let c2 = 1.0 / (1.0 + dh0 * dh0);
             (-g0) * c2.sqrt() * c2 / (2.0 * w * w)
         });
-        let (_, u, p, _) = self.distance(fr, sc, u);
+        // The point at the centre (the deepest point's foot and wheel point are at hand otherwise).
+        let (u, p) = if sc != s {
+            let (_, u, p, _) = self.distance(fr, sc, u);
+            (u, p)
+        } else {
+            (u, p_last)
+        };
         let s = sc;
         let (f, df, d2f) = self.wheel.profile.eval(s);
         let (h, dh, d2h) = self.rail.profile.eval(u);

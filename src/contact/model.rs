@@ -36,7 +36,11 @@ impl CreepCoefficientsCache {
     }
     #[inline]
     fn get(&self, a_over_b: f64) -> CreepCoefficients {
-        let t = ((a_over_b.ln() - self.lo) / self.step).clamp(0.0, (self.values.len() - 1) as f64);
+        self.get_ln(a_over_b.ln())
+    }
+    #[inline]
+    fn get_ln(&self, ln_a_over_b: f64) -> CreepCoefficients {
+        let t = ((ln_a_over_b - self.lo) / self.step).clamp(0.0, (self.values.len() - 1) as f64);
         let i = (t as usize).min(self.values.len() - 2);
         let w = t - i as f64;
         let (p, q) = (self.values[i], self.values[i + 1]);
@@ -273,7 +277,10 @@ impl ContactModel {
             let gm = self.cfg.shear_modulus;
             match law {
                 CreepLaw::None => TangentialForces { fx: 0.0, fy: 0.0, mz: 0.0 },
-                CreepLaw::Table => self.table.forces(a, b, fn_, mu, gm, self.coefficients.get(a / b), xi, eta, phi),
+                CreepLaw::Table => {
+                    let lr = (a / b).ln();
+                    self.table.forces_ln(a, b, lr, fn_, mu, gm, self.coefficients.get_ln(lr), xi, eta, phi)
+                }
                 CreepLaw::Fastsim(bound) => {
                     let inp = FastsimInput { a, b, fn_, mu, g: gm, c: self.coefficients.get(a / b), xi, eta, phi };
                     fastsim(&inp, bound, 40, 40)
