@@ -39,18 +39,99 @@ fn kalker_coefficients_exact_at_table_points_and_smooth_between() {
     }
 }
 
+/// The simplified theory on a fine strip grid, written out independently of the library: per strip,
+/// the adhesion traction grows from the leading edge by the rigid slip integrated exactly over each
+/// element, and is capped by the traction bound (parabolic: `true`) at the element's downstream end;
+/// the force is the trapezoidal sum. Converges to the same simplified theory as FASTSIM.
+fn simplified_theory_fine(inp: &FastsimInput, parabolic: bool, n: usize) -> f64 {
+    let FastsimInput { a, b, fn_, mu, g, c, xi, eta, phi } = *inp;
+    let l1 = 8.0 * a / (3.0 * c.c11 * g);
+    let l2 = 8.0 * a / (3.0 * c.c22 * g);
+    let l3 = std::f64::consts::PI * a * (a / b).sqrt() / (4.0 * c.c23 * g);
+    let pi = std::f64::consts::PI;
+    let p0 = if parabolic { 2.0 * fn_ / (pi * a * b) } else { 1.5 * fn_ / (pi * a * b) };
+    let mut fy = 0.0;
+    for j in 0..n {
+        let y = -b + (j as f64 + 0.5) * 2.0 * b / n as f64;
+        let ay = a * (1.0 - (y / b).powi(2)).sqrt();
+        let dx = 2.0 * ay / n as f64;
+        let (mut px, mut py) = (0.0f64, 0.0f64);
+        let mut strip = 0.0;
+        for i in 1..=n {
+            let (x0, x1) = (ay - (i - 1) as f64 * dx, ay - i as f64 * dx);
+            // ∫ w dx over [x1, x0] with w_x = ξ/L1 − φy/L3, w_y = η/L2 + φx/L3.
+            px -= (xi / l1 - phi * y / l3) * dx;
+            py -= eta / l2 * dx + phi / l3 * 0.5 * (x0 * x0 - x1 * x1);
+            let r = (1.0 - (x1 / a).powi(2) - (y / b).powi(2)).max(0.0);
+            let bound = mu * p0 * if parabolic { r } else { r.sqrt() };
+            let m = (px * px + py * py).sqrt();
+            if m > bound {
+                px *= bound / m;
+                py *= bound / m;
+            }
+            // Trapezoid over the nodes: zero traction at the leading edge, py at each x1.
+            strip += py * dx;
+        }
+        // Half weight of the last node (the trailing edge).
+        strip -= 0.5 * py * dx;
+        fy += strip * 2.0 * b / n as f64;
+    }
+    fy
+}
+
 #[test]
-fn fastsim_check_case_matches_the_listed_values() {
+fn fastsim_check_case_against_the_listed_values_and_the_converged_theory() {
     let inp = check_case(-0.000625, 0.000625e3);
     let fnmu = 0.3 * 82e3;
     let par = fastsim(&inp, TractionBound::Parabolic, 60, 60).fy / fnmu;
     let ell = fastsim(&inp, TractionBound::Elliptic, 60, 60).fy / fnmu;
-    println!("FASTSIM check case: parabolic {par:.4} (listed -0.6118), elliptic {ell:.4} (listed -0.6016)");
-    // Known deviation: this FASTSIM (three flexibilities L1, L2, L3 of DATA §4, element-centre scheme)
-    // gives −0.650 with the parabolic bound, 6 % above the listed −0.6118; the listed value must come
-    // from a variant whose details the reference does not give. The bound here is what is achieved.
-    assert!((par / -0.6118 - 1.0).abs() < 0.07, "parabolic {par}");
-    assert!((ell / -0.6016 - 1.0).abs() < 0.02, "elliptic {ell}");
+    let par_fine = simplified_theory_fine(&inp, true, 600) / fnmu;
+    let ell_fine = simplified_theory_fine(&inp, false, 600) / fnmu;
+    println!("FASTSIM check case: parabolic {par:.4} (converged {par_fine:.4}; listed -0.6118), elliptic {ell:.4} (converged {ell_fine:.4}; listed -0.6016; exact theory -0.6074)");
+    // The elliptic bound (the creep table's) reproduces the listed FASTSIM value and Kalker's exact
+    // theory within 2 %.
+    assert!((ell / -0.6016 - 1.0).abs() < 0.02, "elliptic {ell} vs listed -0.6016");
+    assert!((ell / -0.6074 - 1.0).abs() < 0.02, "elliptic {ell} vs exact theory -0.6074");
+    // Both bounds are converged on 60 × 60 (the listed parabolic −0.6118 is 6 % from the converged
+    // simplified theory with DATA's flexibilities: see docs/contact.md, "FASTSIM variants").
+    assert!((par / par_fine - 1.0).abs() < 0.005, "parabolic {par} vs converged {par_fine}");
+    assert!((ell / ell_fine - 1.0).abs() < 0.005, "elliptic {ell} vs converged {ell_fine}");
+}
+
+/// Parabolic bound, pure creepage: the simplified theory has a closed form. Per strip of half-length
+/// `a_y`, with `t` the distance from the leading edge, the traction `|υ|·t/L` meets the bound
+/// `μ p0 t (2a_y − t)/a²` at `t_s = 2a_y − a²|υ|/(L μ p0)` and follows it downstream, so the strip force is
+/// `|υ| t_s²/(2L) + μ p0/a² (4a_y³/3 − a_y t_s² + t_s³/3)`; integrated over the strips here by the
+/// midpoint rule on 20 000 strips.
+#[test]
+fn fastsim_parabolic_pure_creepage_matches_the_closed_form() {
+    let (a, b, fn_, mu) = (8e-3, 4e-3, 82e3, 0.3);
+    let c = creep_coefficients(a / b, NU);
+    let p0 = 2.0 * fn_ / (std::f64::consts::PI * a * b);
+    let closed = |v: f64, l: f64| {
+        let n = 20000;
+        let mut f = 0.0;
+        for j in 0..n {
+            let y = -b + (j as f64 + 0.5) * 2.0 * b / n as f64;
+            let ay = a * (1.0 - (y / b).powi(2)).sqrt();
+            let ts = (2.0 * ay - a * a * v.abs() / (l * mu * p0)).clamp(0.0, 2.0 * ay);
+            f += (v.abs() * ts * ts / (2.0 * l) + mu * p0 / (a * a) * (4.0 * ay.powi(3) / 3.0 - ay * ts * ts + ts.powi(3) / 3.0)) * 2.0 * b / n as f64;
+        }
+        f / (mu * fn_)
+    };
+    let l1 = 8.0 * a / (3.0 * c.c11 * G);
+    let l2 = 8.0 * a / (3.0 * c.c22 * G);
+    for &v in &[1e-5, 1e-4, 3e-4, 1e-3, 3e-3] {
+        let mut inp = check_case(-v, 0.0);
+        let fy = fastsim(&inp, TractionBound::Parabolic, 60, 60).fy / (mu * fn_);
+        let want = closed(v, l2);
+        assert!((fy / want - 1.0).abs() < 0.003, "lateral {v}: {fy} vs closed form {want}");
+        inp.eta = 0.0;
+        inp.xi = v;
+        let fx = -fastsim(&inp, TractionBound::Parabolic, 60, 60).fx / (mu * fn_);
+        let want = closed(v, l1);
+        assert!((fx / want - 1.0).abs() < 0.003, "longitudinal {v}: {fx} vs closed form {want}");
+    }
 }
 
 #[test]
