@@ -96,6 +96,9 @@ fn components_cpu(c: &mut Criterion<CpuTime>) {
     let geom = model.geometry();
     let sp = geometry::SidePose { y: pose.y, z: pose.z, roll: pose.roll, yaw: pose.yaw, rail_dy: rails[0].dy, rail_dz: rails[0].dz, rail_droll: rails[0].droll };
     c.bench_function("contact part cpu: search (1 wheel)", |b| b.iter(|| geom.locate(black_box(&sp))));
+    // The same wheel 10 mm higher, in flight: no candidate, so this is the scan of the gap alone.
+    let sp_flight = geometry::SidePose { z: sp.z + 0.01, ..sp };
+    c.bench_function("contact part cpu: scan only (1 wheel in flight)", |b| b.iter(|| geom.locate(black_box(&sp_flight))));
     let cont = model.evaluate(&pose, &vel, &rails).unwrap();
     let p = cont.wheels[0].points.iter().flatten().next().copied().unwrap();
     let table = model.creep_table();

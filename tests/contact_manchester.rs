@@ -86,7 +86,6 @@ const RIGHT: [[f64; 15]; 21] = [
 const I_Y: usize = 0;
 const I_DELTA: usize = 2;
 const I_YR: usize = 3;
-const I_YW: usize = 5;
 const I_ZW: usize = 6;
 const I_FN: usize = 7;
 
@@ -112,7 +111,6 @@ struct Ours {
     z_ws: f64,
     delta: f64,
     yr: f64,
-    yw: f64,
     dz_w: f64,
     fn_total: f64,
     fn_main: f64,
@@ -133,7 +131,6 @@ fn solve(m: &ContactModel, law: CreepLaw) -> Vec<[Ours; 2]> {
                 z_ws: -z * 1e3,
                 delta: sg * p.contact_angle,
                 yr: -p.rail_y * 1e3,
-                yw: -p.wheel_y * 1e3,
                 dz_w: (p.rolling_radius - 0.46) * 1e3,
                 fn_total: w.points.iter().flatten().map(|q| q.normal_force).sum(),
                 fn_main: p.normal_force,

@@ -133,6 +133,9 @@ pub struct HertzCoefficients {
     pub b1: f64,
     /// Hertz stiffness, N/m^1.5.
     pub kh: f64,
+    /// Approach for Fn = 1 N, m (`kh = delta1^−1.5`, so the semi-axes at an approach `d` are
+    /// `a1·√(d/delta1)`, `b1·√(d/delta1)`).
+    pub delta1: f64,
     /// True when the curvature ratio was below the table range and was clamped.
     pub clamped: bool,
 }
@@ -187,7 +190,7 @@ impl HertzTable {
         let kh = 1.0 / (delta1 * delta1.sqrt());
         let (long, short) = (c1 / sg, c1 * sg);
         let (a1, b1) = if a_curv <= b_curv { (long, short) } else { (short, long) };
-        HertzCoefficients { a1, b1, kh, clamped }
+        HertzCoefficients { a1, b1, kh, delta1, clamped }
     }
 }
 

@@ -270,7 +270,8 @@ impl ContactModel {
         let d_rate = -(dv[1] * n[1] + dv[2] * n[2]);
         let fn_el = hc.kh * d * d.sqrt();
         let fn_ = (fn_el * (1.0 + self.cfg.damping * d_rate)).max(0.0);
-        let scale = fn_el.cbrt();
+        // Semi-axes at the elastic force: a1·Fn_el^(1/3) = a1·√(d/δ1) (no cube root needed).
+        let scale = (d / hc.delta1).sqrt();
         let (a, b) = (hc.a1 * scale, hc.b1 * scale);
         let tf = if fn_ > 0.0 {
             let mu = self.cfg.friction;
