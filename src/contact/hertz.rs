@@ -192,6 +192,25 @@ impl HertzTable {
         let (a1, b1) = if a_curv <= b_curv { (long, short) } else { (short, long) };
         HertzCoefficients { a1, b1, kh, delta1, clamped }
     }
+
+    /// As [`HertzTable::coefficients`], for a given approach instead of a force, without cube roots:
+    /// `(kh, a_d, b_d)` with `Fn = kh·d^1.5`, `a = a_d·√d`, `b = b_d·√d` (m^0.5). From DATA §3,
+    /// `δ = 2c²gK/(ρE)`, so `c/√d = √(ρE/(2gK))`, and `c³ = 3FnρE/(4πE*√g)` gives `kh`.
+    #[inline]
+    pub fn at_approach(&self, a_curv: f64, b_curv: f64, e_star: f64) -> (f64, f64, f64) {
+        let q = a_curv.min(b_curv) / a_curv.max(b_curv);
+        let t = q.ln().max(self.t_min);
+        let g = self.g.value(t).clamp(1e-6, 1.0);
+        let kk = self.k.value(t);
+        let ee = self.e.value(t);
+        let rho = 2.0 / (a_curv + b_curv);
+        let sg = g.sqrt();
+        let c_d = (rho * ee / (2.0 * g * kk)).sqrt(); // c/√d
+        let kh = 4.0 * std::f64::consts::PI * e_star * sg / (3.0 * rho * ee) * c_d * c_d * c_d;
+        let (long, short) = (c_d / sg, c_d * sg);
+        let (a_d, b_d) = if a_curv <= b_curv { (long, short) } else { (short, long) };
+        (kh, a_d, b_d)
+    }
 }
 
 #[cfg(test)]
@@ -218,6 +237,11 @@ mod tests {
             assert!((c.a1 / x.a - 1.0).abs() < 1e-7, "{a} {b}: {} vs {}", c.a1, x.a);
             assert!((c.b1 / x.b - 1.0).abs() < 1e-7);
             assert!((c.kh / x.kh - 1.0).abs() < 1e-7);
+            // The same from the approach, at 50 kN.
+            let y = hertz_exact(a, b, 5e4, e_star).unwrap();
+            let (kh, a_d, b_d) = t.at_approach(a, b, e_star);
+            assert!((kh / y.kh - 1.0).abs() < 1e-7, "{a} {b}: kh {kh} vs {}", y.kh);
+            assert!((a_d * y.delta.sqrt() / y.a - 1.0).abs() < 1e-7 && (b_d * y.delta.sqrt() / y.b - 1.0).abs() < 1e-7, "{a} {b}: semi-axes");
         }
     }
 }

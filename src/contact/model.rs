@@ -164,12 +164,15 @@ impl ContactModel {
         }
         let mut out = WheelsetContact::default();
         for side in Side::BOTH {
-            out.wheels[side.index()] = self.wheel(side, pose, vel, &rails[side.index()], law, check)?;
+            // Filled in place (the contact of a wheel is large; no copies).
+            self.wheel(side, pose, vel, &rails[side.index()], law, check, &mut out.wheels[side.index()])?;
         }
         Ok(out)
     }
 
-    fn wheel(&self, side: Side, pose: &WheelsetPose, vel: &WheelsetVelocity, rail: &RailState, law: CreepLaw, check: bool) -> Result<WheelContact, ContactError> {
+    /// One wheel's contact into `wc` (which must be the default, empty contact).
+    #[allow(clippy::too_many_arguments)]
+    fn wheel(&self, side: Side, pose: &WheelsetPose, vel: &WheelsetVelocity, rail: &RailState, law: CreepLaw, check: bool, wc: &mut WheelContact) -> Result<(), ContactError> {
         let sg = side.sign();
         let sp = SidePose {
             y: sg * pose.y,
@@ -181,7 +184,6 @@ impl ContactModel {
             rail_droll: sg * rail.droll,
         };
         let found = self.geom.locate(&sp);
-        let mut wc = WheelContact::default();
         let mut f_tot = [0.0; 3];
         let mut m_tot = [0.0; 3];
         let mut m_rail = [0.0; 3];
@@ -222,7 +224,7 @@ impl ContactModel {
         wc.rail_load = RailLoad { force: [-f_tot[0], -sg * f_tot[1], -f_tot[2]], moment: [sg * m_rail[0], m_rail[1], sg * m_rail[2]] };
         wc.q = f_tot[2];
         wc.y = -sg * f_tot[1];
-        Ok(wc)
+        Ok(())
     }
 
     /// Forces at one located point (left-side frame): the point (in the track frame), the force on the
@@ -243,7 +245,7 @@ impl ContactModel {
         // the effective constant there (never below the local one).
         let b_local = 0.5 * (b_wheel + b_rail);
         let b_curv = g.lateral_hertz.map_or(b_local, |b| b.max(b_local)).max(1e-4 * a_curv);
-        let hc = self.hertz.coefficients(a_curv, b_curv, self.e_star);
+        let (kh, a_d, b_d) = self.hertz.at_approach(a_curv, b_curv, self.e_star);
         // Kinematics (left-side frame). Wheelset angular velocity: yaw rate about z, roll rate about the
         // yawed x axis, spin about the axle.
         let (s_yaw, c_yaw) = sp.yaw.sin_cos();
@@ -268,11 +270,11 @@ impl ContactModel {
         // Normal force: Hertz with optional Hunt–Crossley damping; the approach rate is −Δv·n.
         let d = g.penetration;
         let d_rate = -(dv[1] * n[1] + dv[2] * n[2]);
-        let fn_el = hc.kh * d * d.sqrt();
+        let sd = d.sqrt();
+        let fn_el = kh * d * sd;
         let fn_ = (fn_el * (1.0 + self.cfg.damping * d_rate)).max(0.0);
-        // Semi-axes at the elastic force: a1·Fn_el^(1/3) = a1·√(d/δ1) (no cube root needed).
-        let scale = (d / hc.delta1).sqrt();
-        let (a, b) = (hc.a1 * scale, hc.b1 * scale);
+        // Semi-axes at the elastic force (∝ Fn_el^(1/3) = ∝ √d).
+        let (a, b) = (a_d * sd, b_d * sd);
         let tf = if fn_ > 0.0 {
             let mu = self.cfg.friction;
             let gm = self.cfg.shear_modulus;
@@ -310,7 +312,7 @@ impl ContactModel {
             wheel_y: sg * g.s,
             a,
             b,
-            kh: hc.kh,
+            kh,
             normal_force: fn_,
             creepage: [xi, sg * eta, sg * phi],
             tangential_force: [tf.fx, sg * tf.fy],
