@@ -207,12 +207,48 @@ fn manchester_a22_against_contact() {
     println!("Manchester A-2.2: worst rail position {worst_pos:.3} mm; angle tread {worst_ang_tread:.4} rad, flange {worst_ang_flange:.4} rad; Δr tread {worst_dr_tread:.3} mm, flange {worst_dr_flange:.3} mm ({worst_dr_flange_pct:.1} %); normal force {:.2} %", worst_fn * 100.0);
     let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/docs");
     let _ = std::fs::create_dir_all(docs);
-    std::fs::write(format!("{docs}/contact_manchester_a22.csv"), &report).unwrap();
-    std::fs::write(format!("{docs}/contact_manchester_a22.svg"), plot(&ours)).unwrap();
+    write_if_changed(&format!("{docs}/contact_manchester_a22.csv"), &report, 1e-4);
+    write_if_changed(&format!("{docs}/contact_manchester_a22.svg"), &plot(&ours), 0.15);
     for f in &failures {
         println!("  {f}");
     }
     assert!(failures.is_empty(), "{} deviations beyond the benchmark tolerances", failures.len());
+}
+
+/// Writes `text` to `path` unless the file already holds the same text up to numbers that differ by at
+/// most `tol` (absolute, or relative for magnitudes above 1): round-off in the last printed digit (from
+/// the platform's libm, say) then leaves the committed file, and the working tree, untouched.
+fn write_if_changed(path: &str, text: &str, tol: f64) {
+    let split = |t: &str| -> Vec<String> {
+        let mut out = Vec::new();
+        let mut cur = String::new();
+        let mut num = false;
+        for ch in t.chars() {
+            let is_num = ch.is_ascii_digit() || ch == '.' || ch == '-' || ch == 'e' || ch == 'E' || ch == '+';
+            if is_num != num && !cur.is_empty() {
+                out.push(std::mem::take(&mut cur));
+            }
+            num = is_num;
+            cur.push(ch);
+        }
+        out.push(cur);
+        out
+    };
+    if let Ok(old) = std::fs::read_to_string(path) {
+        let (a, b) = (split(&old), split(text));
+        let same = a.len() == b.len()
+            && a.iter().zip(&b).all(|(x, y)| {
+                x == y
+                    || match (x.parse::<f64>(), y.parse::<f64>()) {
+                        (Ok(p), Ok(q)) => (p - q).abs() <= tol * p.abs().max(1.0),
+                        _ => false,
+                    }
+            });
+        if same {
+            return;
+        }
+    }
+    std::fs::write(path, text).unwrap();
 }
 
 /// Four panels: rail contact position, contact angle, rolling-radius difference and normal force against
