@@ -12,10 +12,14 @@ use super::kalker::CreepCoefficients;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum TractionBound {
     /// Kalker's original parabolic bound `μ·2Fn/(πab)·(1 − x²/a² − y²/b²)` (consistent with the
-    /// simplified theory's linear elasticity).
-    #[default]
+    /// simplified theory's linear elasticity). On DATA §4's spin-dominated check case it gives −0.650
+    /// (converged −0.648) against the listed −0.6118 and Kalker's exact −0.6074 (docs/contact.md,
+    /// "FASTSIM variants").
     Parabolic,
-    /// Hertz's elliptic pressure `μ·3Fn/(2πab)·√(1 − x²/a² − y²/b²)`.
+    /// Hertz's elliptic pressure `μ·3Fn/(2πab)·√(1 − x²/a² − y²/b²)`. The default: on DATA §4's check
+    /// case it is within 0.6 % of the listed FASTSIM value and 1.5 % of Kalker's exact theory, and it is
+    /// the bound of the creep table.
+    #[default]
     Elliptic,
 }
 
