@@ -86,7 +86,6 @@ const RIGHT: [[f64; 15]; 21] = [
 const I_Y: usize = 0;
 const I_DELTA: usize = 2;
 const I_YR: usize = 3;
-const I_YW: usize = 5;
 const I_ZW: usize = 6;
 const I_FN: usize = 7;
 
@@ -112,7 +111,6 @@ struct Ours {
     z_ws: f64,
     delta: f64,
     yr: f64,
-    yw: f64,
     dz_w: f64,
     fn_total: f64,
     fn_main: f64,
@@ -133,7 +131,6 @@ fn solve(m: &ContactModel, law: CreepLaw) -> Vec<[Ours; 2]> {
                 z_ws: -z * 1e3,
                 delta: sg * p.contact_angle,
                 yr: -p.rail_y * 1e3,
-                yw: -p.wheel_y * 1e3,
                 dz_w: (p.rolling_radius - 0.46) * 1e3,
                 fn_total: w.points.iter().flatten().map(|q| q.normal_force).sum(),
                 fn_main: p.normal_force,
@@ -154,7 +151,6 @@ fn manchester_a22_against_contact() {
     let mut report = String::from("y_mm,side,yr_ref,yr,delta_ref,delta,zw_ref,dr,fn_ref,fn,points,z_ws_ref,z_ws\n");
     let (mut worst_pos, mut worst_ang_tread, mut worst_ang_flange, mut worst_dr_tread, mut worst_dr_flange, mut worst_fn) = (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
     let mut failures = Vec::new();
-    let mut worst_pos_rest = 0.0f64;
     let mut worst_dr_flange_pct = 0.0f64;
     for (i, o) in ours.iter().enumerate() {
         let y = STATE[i][I_Y];
@@ -163,14 +159,9 @@ fn manchester_a22_against_contact() {
             let _ = writeln!(report, "{y},{},{},{:.4},{},{:.5},{},{:.4},{},{:.0},{},{},{:.4}", ["left", "right"][s], refr[I_YR], w.yr, refr[I_DELTA], w.delta, refr[I_ZW], w.dz_w, refr[I_FN], w.fn_total, w.points, refr[1], w.z_ws);
             let dpos = (w.yr - refr[I_YR]).abs();
             worst_pos = worst_pos.max(dpos);
-            // Known deviation: at y = 0.5 mm the right wheel overlaps the rail over 17 mm with depths of
-            // 10–20 µm (a conformal contact whose "point" is ill-defined); ours lies 1.8 mm from CONTACT's
-            // there. Everywhere else the benchmark's 1 mm holds.
-            let allowed = if y == 0.5 && s == 1 { 2.0 } else { 1.0 };
-            if allowed == 1.0 {
-                worst_pos_rest = worst_pos_rest.max(dpos);
-            }
-            if dpos > allowed {
+            // Benchmark tolerance 1 mm everywhere. The conformal case (y = 0.5 mm, right wheel: a 17 mm wide,
+            // 10–20 µm deep overlap) is placed at the overlap's interpenetration centre, as CONTACT does.
+            if dpos > 1.0 {
                 failures.push(format!("y = {y} {}: rail position {:.3} vs {:.3} mm", ["left", "right"][s], w.yr, refr[I_YR]));
             }
             let dang = (w.delta - refr[I_DELTA]).abs();
@@ -213,15 +204,51 @@ fn manchester_a22_against_contact() {
     if !jump_ok {
         failures.push(format!("jump: right contact angle {:.3} at 6.0 mm, {:.3} at 6.5 mm", ours[12][1].delta, ours[13][1].delta));
     }
-    println!("Manchester A-2.2: worst rail position {worst_pos:.3} mm ({worst_pos_rest:.3} mm without y = 0.5 right); angle tread {worst_ang_tread:.4} rad, flange {worst_ang_flange:.4} rad; Δr tread {worst_dr_tread:.3} mm, flange {worst_dr_flange:.3} mm ({worst_dr_flange_pct:.1} %); normal force {:.2} %", worst_fn * 100.0);
+    println!("Manchester A-2.2: worst rail position {worst_pos:.3} mm; angle tread {worst_ang_tread:.4} rad, flange {worst_ang_flange:.4} rad; Δr tread {worst_dr_tread:.3} mm, flange {worst_dr_flange:.3} mm ({worst_dr_flange_pct:.1} %); normal force {:.2} %", worst_fn * 100.0);
     let docs = concat!(env!("CARGO_MANIFEST_DIR"), "/docs");
     let _ = std::fs::create_dir_all(docs);
-    std::fs::write(format!("{docs}/contact_manchester_a22.csv"), &report).unwrap();
-    std::fs::write(format!("{docs}/contact_manchester_a22.svg"), plot(&ours)).unwrap();
+    write_if_changed(&format!("{docs}/contact_manchester_a22.csv"), &report, 1e-4);
+    write_if_changed(&format!("{docs}/contact_manchester_a22.svg"), &plot(&ours), 0.15);
     for f in &failures {
         println!("  {f}");
     }
     assert!(failures.is_empty(), "{} deviations beyond the benchmark tolerances", failures.len());
+}
+
+/// Writes `text` to `path` unless the file already holds the same text up to numbers that differ by at
+/// most `tol` (absolute, or relative for magnitudes above 1): round-off in the last printed digit (from
+/// the platform's libm, say) then leaves the committed file, and the working tree, untouched.
+fn write_if_changed(path: &str, text: &str, tol: f64) {
+    let split = |t: &str| -> Vec<String> {
+        let mut out = Vec::new();
+        let mut cur = String::new();
+        let mut num = false;
+        for ch in t.chars() {
+            let is_num = ch.is_ascii_digit() || ch == '.' || ch == '-' || ch == 'e' || ch == 'E' || ch == '+';
+            if is_num != num && !cur.is_empty() {
+                out.push(std::mem::take(&mut cur));
+            }
+            num = is_num;
+            cur.push(ch);
+        }
+        out.push(cur);
+        out
+    };
+    if let Ok(old) = std::fs::read_to_string(path) {
+        let (a, b) = (split(&old), split(text));
+        let same = a.len() == b.len()
+            && a.iter().zip(&b).all(|(x, y)| {
+                x == y
+                    || match (x.parse::<f64>(), y.parse::<f64>()) {
+                        (Ok(p), Ok(q)) => (p - q).abs() <= tol * p.abs().max(1.0),
+                        _ => false,
+                    }
+            });
+        if same {
+            return;
+        }
+    }
+    std::fs::write(path, text).unwrap();
 }
 
 /// Four panels: rail contact position, contact angle, rolling-radius difference and normal force against

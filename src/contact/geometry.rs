@@ -85,7 +85,7 @@ const CENTROID_STEP: f64 = 1.5e-3;
 /// Narrowest half-depth region represented by its centroid, m.
 const CENTROID_MIN_WIDTH: f64 = 3.0e-3;
 /// Most scan points (stack buffer; longer profiles get a coarser scan).
-const MAX_SCAN: usize = 256;
+const MAX_SCAN: usize = 128;
 /// Largest vertical gap at a scan minimum still refined, m (a candidate further away cannot touch).
 const SCAN_GAP: f64 = 3.0e-3;
 
@@ -207,15 +207,19 @@ impl WheelRailGeometry {
             let dg = -1.0 - dh * dh + (hp - h) * d2h;
             let step = g / dg;
             u -= step;
-            (h, dh, d2h) = self.rail.profile.eval(u);
-            if step.abs() < 1e-9 {
+            if step.abs() < 1e-8 {
+                // Converged (quadratically: the next step would be below 1e-15 m); the rail at the
+                // final foot from its Taylor expansion instead of another spline evaluation.
+                h -= step * (dh - 0.5 * step * d2h);
+                dh -= step * d2h;
                 break;
             }
+            (h, dh, d2h) = self.rail.profile.eval(u);
         }
-        let nn = (1.0 + dh * dh).sqrt();
-        let dist = ((up - u) * -dh + (hp - h)) / nn;
+        let inv_nn = 1.0 / (1.0 + dh * dh).sqrt();
+        let dist = ((up - u) * -dh + (hp - h)) * inv_nn;
         // Normal in the track frame and the derivative of the distance: P'(S)·n.
-        let (nu, nh) = (-dh / nn, 1.0 / nn);
+        let (nu, nh) = (-dh * inv_nn, inv_nn);
         let ny = nu * fr.eu[0] + nh * fr.eh[0];
         let nz = nu * fr.eu[1] + nh * fr.eh[1];
         (dist, u, p, dp[1] * ny + dp[2] * nz)
@@ -335,7 +339,7 @@ impl WheelRailGeometry {
         let mut s_prev = s_start;
         let mut dd_prev = dd0;
         let mut s = (s_start + if first == 0.0 { 1e-6 } else { first }).clamp(lo, hi);
-        let (mut dist, mut u, _, mut dd) = self.distance(fr, s, u0);
+        let (mut dist, mut u, mut p_last, mut dd) = self.distance(fr, s, u0);
         for _ in 0..12 {
             let denom = dd - dd_prev;
             let mut step = if denom * (s - s_prev) > 0.0 { -dd * (s - s_prev) / denom } else { -dd.signum() * 5e-4 };
@@ -346,6 +350,7 @@ impl WheelRailGeometry {
             let r = self.distance(fr, s, u);
             dist = r.0;
             u = r.1;
+            p_last = r.2;
             dd = r.3;
             if step.abs() < 1e-6 {
                 break;
@@ -355,11 +360,12 @@ impl WheelRailGeometry {
             return None;
         }
         let penetration = -dist;
-        // A wide (conformal) overlap is represented by the centroid of its likely contact area rather
-        // than by its deepest point: following Hertz (the contact area is the overlap region at half the
-        // approach, as in the Kik–Piotrowski semi-Hertzian method), the area is where the vertical overlap
-        // exceeds half the deepest one, and the strips are weighted by that excess. The Hertz approach
-        // stays the deepest overlap. Narrow contacts (under CENTROID_MIN_WIDTH) keep the deepest point.
+        // A wide (conformal) overlap is represented by its interpenetration centre rather than by its
+        // deepest point, as CONTACT places its contact reference point (Manchester benchmark): the centre
+        // of the whole connected overlap region, weighted by the square of the 2-D interpenetration
+        // integrated over the rolling direction, i.e. by (vertical overlap)^2.5 across the profile. The
+        // Hertz approach stays the deepest overlap. Overlaps narrower than CENTROID_MIN_WIDTH at half
+        // depth keep the deepest point (their centre is that point within the sampling step).
         // Curvature of the distance function from the last secant step; the half-depth region of a
         // locally parabolic overlap has half-width √(d/κ). Narrow overlaps skip the centroid sampling.
         let kappa = if s != s_prev { (dd - dd_prev) / (s - s_prev) } else { f64::INFINITY };
@@ -369,25 +375,36 @@ impl WheelRailGeometry {
         let mut half_width = None;
         if g0 < 0.0 {
             let half = 0.5 * g0;
-            let (mut sw, mut sws) = (half - g0, (half - g0) * s);
+            // Weight (−g)^2.5: CONTACT's squared-gap weighting ∫(−gap)² dx over the rolling direction, where
+            // the gap grows as x²/(2R): ∫(−g − x²/2R)² dx ∝ (−g)^2.5.
+            let weight = |g: f64| g * g * (-g).sqrt();
+            let w0 = weight(g0);
+            let (mut sw, mut sws) = (w0, w0 * s);
             let mut widths = [0.0; 2];
             for (side, dir) in [-1.0f64, 1.0].into_iter().enumerate() {
                 let (mut k, mut g_in) = (1.0, g0);
+                let mut in_half = true;
                 loop {
                     let sk = s + dir * k * CENTROID_STEP;
                     if sk < plo || sk > phi {
-                        widths[side] = (k - 1.0) * CENTROID_STEP;
+                        if in_half {
+                            widths[side] = (k - 1.0) * CENTROID_STEP;
+                        }
                         break;
                     }
                     let g = self.vertical_gap(fr, sk);
-                    if !(g < half) {
-                        // Boundary between the last sample inside and this one, linearly.
+                    if in_half && !(g < half) {
+                        // Half-depth boundary between the last sample inside and this one, linearly.
                         let t = if g.is_finite() { ((half - g_in) / (g - g_in)).clamp(0.0, 1.0) } else { 0.0 };
                         widths[side] = (k - 1.0 + t) * CENTROID_STEP;
+                        in_half = false;
+                    }
+                    if !(g < 0.0) {
                         break;
                     }
-                    sw += half - g;
-                    sws += (half - g) * sk;
+                    let wk = weight(g);
+                    sw += wk;
+                    sws += wk * sk;
                     g_in = g;
                     k += 1.0;
                 }
@@ -409,7 +426,13 @@ impl WheelRailGeometry {
             let c2 = 1.0 / (1.0 + dh0 * dh0);
             (-g0) * c2.sqrt() * c2 / (2.0 * w * w)
         });
-        let (_, u, p, _) = self.distance(fr, sc, u);
+        // The point at the centre (the deepest point's foot and wheel point are at hand otherwise).
+        let (u, p) = if sc != s {
+            let (_, u, p, _) = self.distance(fr, sc, u);
+            (u, p)
+        } else {
+            (u, p_last)
+        };
         let s = sc;
         let (f, df, d2f) = self.wheel.profile.eval(s);
         let (h, dh, d2h) = self.rail.profile.eval(u);
