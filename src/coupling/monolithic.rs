@@ -214,7 +214,8 @@ pub struct MonolithicOptions {
     /// against the train's Newton tolerance, small against the contact nonlinearity.
     pub perturbation: f64,
     /// Keep the Jacobian of earlier steps while Newton converges within this many iterations with it;
-    /// 0 rebuilds it at every step (full Newton's first iterate). Default 4.
+    /// 0 rebuilds it at every step (full Newton's first iterate). Default 8: a rebuild costs as many
+    /// train steps as there are force components (64 for 8 wheelsets), an iteration one.
     pub reuse_iterations: usize,
     /// On non-convergence, take the iterate with the smallest residual, count the step and go on,
     /// instead of failing (a wheel on a contact-point jump of its profiles has no exact solution).
@@ -224,7 +225,7 @@ pub struct MonolithicOptions {
 
 impl Default for MonolithicOptions {
     fn default() -> Self {
-        Self { tolerance: 1.0, max_iterations: 20, perturbation: 10.0, reuse_iterations: 4, continue_on_divergence: false }
+        Self { tolerance: 1.0, max_iterations: 20, perturbation: 10.0, reuse_iterations: 8, continue_on_divergence: false }
     }
 }
 
@@ -254,8 +255,11 @@ pub struct MonolithicTimes {
     pub solver: f64,
 }
 
+/// The inverse of the Newton matrix `∂F/∂X − I`, from finite differences and then corrected by
+/// Broyden's (good) rank-one updates at every iteration, so that a kept or slightly wrong matrix still
+/// converges superlinearly.
 struct Jacobian {
-    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    inv: DMatrix<f64>,
     active: Vec<usize>,
 }
 
@@ -440,12 +444,12 @@ impl MonolithicSolver {
             Ok(())
         };
         let mut r_prev = f64::INFINITY;
+        let mut last_step: Option<(DVector<f64>, DVector<f64>)> = None;
         loop {
             iterations += 1;
             eval(train, &f, &mut out, &mut t_train)?;
             let r = DVector::from_iterator(nf, (0..nf).map(|j| out[j] - f[j]));
             let (jw, rmax) = r.iter().enumerate().fold((0, 0.0f64), |m, (j, v)| if v.abs() > m.1 { (j, v.abs()) } else { m });
-            if std::env::var("RB_TRACE").is_ok() { let st: usize = (0..train.car_count()).filter_map(|c| train.full_car(c)).map(|c| c.stalled_steps).sum(); eprintln!("MONO t={:.4} it={iterations} rmax={rmax:.3e} j={jw} built={built} stalled={st}", self.time); }
             last_r = rmax;
             if rmax <= self.opts.tolerance {
                 break;
@@ -475,7 +479,9 @@ impl MonolithicSolver {
             }
             // A kept Jacobian that converges slowly (or not) is replaced by one at the current iterate.
             // (At most three times a step: near a kink of the contact law a fresh Jacobian may not help.)
-            let slow = rebuilds < 3 && (rmax > 0.5 * r_prev || (!built && iterations > self.opts.reuse_iterations));
+            // A rebuild costs one train step per force component, an iteration one: a kept Jacobian is
+            // replaced only when Newton stalls with it (contraction above 0.8) or takes long.
+            let slow = rebuilds < 3 && (rmax > 0.8 * r_prev || (!built && iterations > self.opts.reuse_iterations));
             if self.jac.is_none() || slow {
                 rebuilds += 1;
                 // A = ∂F/∂X − I, by directional derivatives of the train along the structure's columns.
@@ -490,13 +496,28 @@ impl MonolithicSolver {
                         a[(i, j)] += (pert[i] - base[i]) / self.opts.perturbation;
                     }
                 }
-                self.jac = Some(Jacobian { lu: a.lu(), active: active.clone() });
+                let inv = a.try_inverse().ok_or(MonolithicError::Singular(self.time))?;
+                self.jac = Some(Jacobian { inv, active: active.clone() });
                 self.jacobians += 1;
                 built = true;
+                last_step = None;
+            }
+            let jac = self.jac.as_mut().expect("built above");
+            if let Some((df, rp)) = &last_step {
+                // Good Broyden on the inverse: H += (Δf − H·Δr)·Δfᵀ·H / (Δfᵀ·H·Δr).
+                let dr = &r - rp;
+                let h_dr = &jac.inv * &dr;
+                let den = df.dot(&h_dr);
+                if den.abs() > 1e-12 * df.norm() * h_dr.norm() {
+                    let u = (df - &h_dr) / den;
+                    let v = jac.inv.tr_mul(df);
+                    jac.inv += &u * v.transpose();
+                }
             }
             r_prev = rmax;
-            let delta = self.jac.as_ref().expect("built above").lu.solve(&(-&r)).ok_or(MonolithicError::Singular(self.time))?;
-            f += delta;
+            let delta = -(&jac.inv * &r);
+            f += &delta;
+            last_step = Some((delta, r));
         }
         if self.opts.reuse_iterations == 0 {
             self.jac = None;

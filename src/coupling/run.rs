@@ -48,6 +48,10 @@ pub struct MonolithicSummary {
     pub max_iterations: usize,
     /// Jacobians built.
     pub jacobians: usize,
+    /// Steps that did not converge (continued with the best iterate).
+    pub unconverged: usize,
+    /// Times of the steps that did not converge, s.
+    pub unconverged_times: Vec<f64>,
     /// Largest safety factors with where and when (as in a co-simulation).
     pub extremes: Vec<Extreme>,
     /// Wall time split.
@@ -269,10 +273,13 @@ pub fn run_monolithic(cfg: &MonolithicConfig) -> Result<MonolithicSummary, (Mono
     record_row(&mut train, &mut bridge, 0.0, &mut w, &mut extremes).map_err(e0)?;
     let n_steps = (cfg.stop / cfg.step - 1e-9).ceil() as usize;
     let (mut sum_it, mut max_it, mut steps) = (0usize, 0usize, 0usize);
+    let mut unconverged_times: Vec<f64> = Vec::new();
     let mut next_out = cfg.output_interval;
     let mut t = 0.0;
-    let summary = |steps: usize, sum_it: usize, max_it: usize, extremes: &[Extreme], solver: &MonolithicSolver, t: f64| MonolithicSummary {
+    let summary = |steps: usize, sum_it: usize, max_it: usize, extremes: &[Extreme], solver: &MonolithicSolver, t: f64, un: &[f64]| MonolithicSummary {
         steps,
+        unconverged: un.len(),
+        unconverged_times: un.to_vec(),
         mean_iterations: if steps > 0 { sum_it as f64 / steps as f64 } else { 0.0 },
         max_iterations: max_it,
         jacobians: solver.jacobians,
@@ -295,11 +302,14 @@ pub fn run_monolithic(cfg: &MonolithicConfig) -> Result<MonolithicSummary, (Mono
             Ok(r) => r,
             Err(e) => {
                 let _ = w.flush();
-                return Err((e.into(), Some(summary(steps, sum_it, max_it, &extremes, &solver, t))));
+                return Err((e.into(), Some(summary(steps, sum_it, max_it, &extremes, &solver, t, &unconverged_times))));
             }
         };
         t = if i + 1 == n_steps { cfg.stop } else { (i + 1) as f64 * cfg.step };
         steps += 1;
+        if !rep.converged {
+            unconverged_times.push(t - h);
+        }
         sum_it += rep.iterations;
         max_it = max_it.max(rep.iterations);
         if let Some(p) = &cfg.progress {
@@ -307,12 +317,12 @@ pub fn run_monolithic(cfg: &MonolithicConfig) -> Result<MonolithicSummary, (Mono
         }
         if cfg.output_interval <= 0.0 || t >= next_out - 1e-9 * cfg.step || i + 1 == n_steps {
             if let Err(e) = record_row(&mut train, &mut bridge, t, &mut w, &mut extremes) {
-                return Err((e, Some(summary(steps, sum_it, max_it, &extremes, &solver, t))));
+                return Err((e, Some(summary(steps, sum_it, max_it, &extremes, &solver, t, &unconverged_times))));
             }
             while next_out <= t + 1e-9 * cfg.step && cfg.output_interval > 0.0 {
                 next_out += cfg.output_interval;
             }
         }
     }
-    Ok(summary(steps, sum_it, max_it, &extremes, &solver, t))
+    Ok(summary(steps, sum_it, max_it, &extremes, &solver, t, &unconverged_times))
 }

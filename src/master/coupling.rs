@@ -180,7 +180,7 @@ pub struct StepReport {
 }
 
 /// Refused iterates retried per step before the unit's error stops the run.
-const MAX_RETRIES: usize = 6;
+const MAX_RETRIES: usize = 12;
 /// A weighted residual this many times the step's best so far discards the secant pairs of past steps.
 const BLOW_UP: f64 = 10.0;
 
@@ -394,7 +394,6 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
             norm = r.iter().map(|v| v * v).sum::<f64>().sqrt();
             let ns = rs.iter().map(|v| v * v).sum::<f64>().sqrt();
             let (wj, ratio) = self.worst(&r, &x_out);
-            if std::env::var("RB_TRACE").is_ok() { eprintln!("TRACE t={t:.4} it={iterations} ratio={ratio:.3e} worst={}", self.names_x[wj]); }
             if ratio <= 1.0 {
                 break;
             }
@@ -410,7 +409,10 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                 };
                 if self.opts.continue_on_divergence {
                     self.warnings.push(err.to_string());
-                    self.finish_step(x_out, cols_v, cols_w);
+                    // The secant pairs of a step without a solution (a contact-point jump) describe no
+                    // interface the next steps will see.
+                    self.history.clear();
+                    self.finish_step(x_out, Vec::new(), Vec::new());
                     return Ok(StepReport { iterations, converged: false, residual: norm, retries });
                 }
                 return Err(err);

@@ -229,6 +229,8 @@ pub struct RunSummary {
     pub max_iterations: usize,
     /// Steps that did not converge (continued with a warning).
     pub unconverged: usize,
+    /// Start times of those steps, s.
+    pub unconverged_times: Vec<f64>,
     /// Largest Nadal, Prud'homme and unloading factor over the recorded wheels, wheelsets and bogies,
     /// with the variable and the time (kinds without a recorded output are left out).
     pub extremes: Vec<Extreme>,
@@ -480,10 +482,12 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
     record_row(&mut coupler, 0.0, &mut w, &mut extremes).map_err(e0)?;
     let n_steps = (cfg.stop / cfg.step - 1e-9).ceil() as usize;
     let (mut sum_it, mut max_it, mut unconverged, mut steps) = (0usize, 0usize, 0usize, 0usize);
+    let mut unconverged_times: Vec<f64> = Vec::new();
     let mut next_out = cfg.output_interval;
     let mut t = 0.0;
-    let summary = |steps: usize, sum_it: usize, max_it: usize, unconverged: usize, extremes: &[Extreme], c: &Coupler<FmuUnit, FmuUnit>, t: f64| RunSummary {
+    let summary = |steps: usize, sum_it: usize, max_it: usize, unconverged: usize, extremes: &[Extreme], c: &Coupler<FmuUnit, FmuUnit>, t: f64, un: &[f64]| RunSummary {
         steps,
+        unconverged_times: un.to_vec(),
         mean_iterations: if steps > 0 { sum_it as f64 / steps as f64 } else { 0.0 },
         max_iterations: max_it,
         unconverged,
@@ -511,7 +515,7 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
             Ok(r) => r,
             Err(e) => {
                 let _ = w.flush();
-                return Err((e, Some(summary(steps, sum_it, max_it, unconverged, &extremes, &coupler, t))));
+                return Err((e, Some(summary(steps, sum_it, max_it, unconverged, &extremes, &coupler, t, &unconverged_times))));
             }
         };
         t = if i + 1 == n_steps { cfg.stop } else { (i + 1) as f64 * cfg.step };
@@ -519,12 +523,15 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
         sum_it += rep.iterations;
         max_it = max_it.max(rep.iterations);
         unconverged += usize::from(!rep.converged);
+        if !rep.converged {
+            unconverged_times.push(t - h);
+        }
         if let Some(p) = &cfg.progress {
             p(t, cfg.stop, &rep);
         }
         if cfg.output_interval <= 0.0 || t >= next_out - 1e-9 * cfg.step || i + 1 == n_steps {
             if let Err(e) = record_row(&mut coupler, t, &mut w, &mut extremes) {
-                return Err((e, Some(summary(steps, sum_it, max_it, unconverged, &extremes, &coupler, t))));
+                return Err((e, Some(summary(steps, sum_it, max_it, unconverged, &extremes, &coupler, t, &unconverged_times))));
             }
             while next_out <= t + 1e-9 * cfg.step && cfg.output_interval > 0.0 {
                 next_out += cfg.output_interval;
@@ -533,7 +540,7 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
     }
     let _ = coupler.first.instance.terminate();
     let _ = coupler.second.instance.terminate();
-    Ok(summary(steps, sum_it, max_it, unconverged, &extremes, &coupler, t))
+    Ok(summary(steps, sum_it, max_it, unconverged, &extremes, &coupler, t, &unconverged_times))
 }
 
 /// Parse `NAME=VALUE`.

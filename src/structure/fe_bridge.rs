@@ -96,8 +96,17 @@ struct ModalBasis {
 #[derive(Debug, Default)]
 pub struct InfluenceCache {
     h: f64,
-    columns: std::collections::HashMap<usize, Vec<f64>>,
+    /// Calls so far.
+    calls: u64,
+    /// Column by equation, with the call that last used it.
+    columns: std::collections::HashMap<usize, (u64, Vec<f64>)>,
 }
+
+/// Calls after which an unused column of the influence cache is dropped: long enough for every
+/// wheelset of a train to pass a rail node (a 400 m train at 1 ms steps and 100 m/s takes 4 000 calls
+/// to pass, at one column per equation of the nodes under it: a few hundred MB for the Alverca
+/// viaduct; a shorter train keeps fewer).
+const INFLUENCE_KEEP: u64 = 5_000;
 
 /// The bridge with its state.
 #[derive(Debug, Clone)]
@@ -1009,19 +1018,24 @@ impl FeBridge {
             }
             load_w.push(lw);
         }
-        let mut used = std::collections::HashSet::new();
+        cache.calls += 1;
+        let now = cache.calls;
         for lw in &load_w {
             for &(i, _) in lw {
-                used.insert(i);
-                if !cache.columns.contains_key(&i) {
-                    let mut col = vec![0.0; neq];
-                    col[i] = 1.0;
-                    self.integ.end_load_response(&self.sys, h, &mut col).map_err(|source| StructureError::Singular { dof: String::new(), source })?;
-                    cache.columns.insert(i, col);
+                match cache.columns.get_mut(&i) {
+                    Some(entry) => entry.0 = now,
+                    None => {
+                        let mut col = vec![0.0; neq];
+                        col[i] = 1.0;
+                        self.integ.end_load_response(&self.sys, h, &mut col).map_err(|source| StructureError::Singular { dof: String::new(), source })?;
+                        cache.columns.insert(i, (now, col));
+                    }
                 }
             }
         }
-        cache.columns.retain(|i, _| used.contains(i));
+        if now % 100 == 0 {
+            cache.columns.retain(|_, (used, _)| now - *used <= INFLUENCE_KEEP);
+        }
         let (fu, fv) = self.integ.response_factors(h);
         // Read weights per position and side: equation → [uy, uz, rx] coefficients.
         let mut read_w: Vec<Vec<(usize, [f64; 3])>> = Vec::with_capacity(2 * read.len());
@@ -1042,7 +1056,7 @@ impl FeBridge {
             for (r, rw) in read_w.iter().enumerate() {
                 let mut da = [0.0; 3];
                 for &(j, c) in rw {
-                    let aj: f64 = lw.iter().map(|&(i, w)| w * cache.columns[&i][j]).sum();
+                    let aj: f64 = lw.iter().map(|&(i, w)| w * cache.columns[&i].1[j]).sum();
                     for m in 0..3 {
                         da[m] += c[m] * aj;
                     }

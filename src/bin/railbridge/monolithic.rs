@@ -35,8 +35,11 @@ pub struct MonolithicArgs {
     #[arg(long, default_value_t = 20)]
     pub max_iterations: usize,
     /// Keep the Jacobian over steps while Newton converges within this many iterations (0: rebuild at every step).
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = 8)]
     pub reuse_iterations: usize,
+    /// Go on with the best iterate and a warning when a step does not converge, instead of stopping.
+    #[arg(long)]
+    pub continue_on_divergence: bool,
     /// Variables to record (unit.name or a name); every output of both units when none is given.
     #[arg(long = "record")]
     pub record: Vec<String>,
@@ -55,7 +58,7 @@ pub fn run(a: MonolithicArgs) -> anyhow::Result<()> {
         resources: a.resources.clone(),
         set: a.set,
         inputs: a.inputs,
-        options: MonolithicOptions { tolerance: a.tolerance, max_iterations: a.max_iterations, reuse_iterations: a.reuse_iterations, ..Default::default() },
+        options: MonolithicOptions { tolerance: a.tolerance, max_iterations: a.max_iterations, reuse_iterations: a.reuse_iterations, continue_on_divergence: a.continue_on_divergence, ..Default::default() },
         step: a.step,
         stop: a.stop,
         record: a.record,
@@ -68,7 +71,7 @@ pub fn run(a: MonolithicArgs) -> anyhow::Result<()> {
         eprintln!();
     }
     let print = |s: &MonolithicSummary| {
-        println!("steps {}  Newton iterations per step: mean {:.2}, max {}  Jacobians built {}", s.steps, s.mean_iterations, s.max_iterations, s.jacobians);
+        println!("steps {}  Newton iterations per step: mean {:.2}, max {}  Jacobians built {}  unconverged steps {}", s.steps, s.mean_iterations, s.max_iterations, s.jacobians, s.unconverged);
         println!(
             "wall time {:.3} s: train {:.3} s, structure {:.3} s, solver {:.3} s ({:.3} s per simulated second)",
             s.total_wall,

@@ -1,0 +1,73 @@
+//! Diagnostic: looks for jumps of the contact forces of a wheel under tiny pose changes.
+//!
+//! `cargo run --release --example contact_continuity [CASES]`: for CASES random wheelsets (lateral shift
+//! within ±7 mm, yaw within ±2 mrad, settled under 67 kN per wheel, then moved vertically by up to ±20 µm
+//! with the rails displaced by up to ±0.3 mm and rolled by up to ±0.5 mrad), one pose coordinate (lateral
+//! shift, height or roll) is stepped 40 times by 2e-8 m (or rad); a change of the left wheel's vertical or
+//! lateral force above 300 N in one step is a jump (a smooth contact changes by about 30 N over it). Each
+//! jump is printed with the contact points on both sides of it. A contact law that is continuous in the
+//! pose gives none; strongly coupled runs (co-simulation and the monolithic reference alike) cannot
+//! converge a step on such a jump.
+use railbridge::contact::*;
+use railbridge::coupling::interface::Side;
+
+fn main() {
+    let cases: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(4000);
+    let m = ContactModel::new(&ContactConfig::default()).expect("the default S1002/UIC60 model");
+    let vel = WheelsetVelocity { speed: 83.3, ..Default::default() };
+    let mut seed: u64 = 12345;
+    let mut rnd = move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64) / ((1u64 << 53) as f64)
+    };
+    let (d, steps) = (2e-8, 40);
+    let mut jumps = 0;
+    for case in 0..cases {
+        let y = (rnd() - 0.5) * 0.014;
+        let yaw = (rnd() - 0.5) * 0.004;
+        let Ok(eq) = m.settle(y, yaw, &vel, 67e3, CreepLaw::Table) else { continue };
+        let dz = (rnd() - 0.5) * 4e-5;
+        let rail = |r: &mut dyn FnMut() -> f64| RailState { dy: (r() - 0.5) * 6e-4, droll: (r() - 0.5) * 1e-3, ..Default::default() };
+        let rails = [rail(&mut rnd), rail(&mut rnd)];
+        let which = (rnd() * 3.0) as usize;
+        let pose = |k: usize| {
+            let mut p = WheelsetPose { y, z: eq.pose.z + dz, roll: eq.pose.roll, yaw };
+            let v = k as f64 * d;
+            match which {
+                0 => p.y += v,
+                1 => p.z += v,
+                _ => p.roll += v,
+            }
+            p
+        };
+        let forces = |k: usize| m.evaluate(&pose(k), &vel, &rails).ok().map(|c| c.wheels[Side::Left.index()]);
+        let mut prev = forces(0);
+        for k in 1..steps {
+            let cur = forces(k);
+            if let (Some(a), Some(b)) = (&prev, &cur) {
+                let (fa, fb) = (a.force_on_wheelset, b.force_on_wheelset);
+                if (fb[2] - fa[2]).abs() > 300.0 || (fb[1] - fa[1]).abs() > 300.0 {
+                    jumps += 1;
+                    println!("case {case}: y = {:.3} mm, yaw = {yaw:.4}, {} stepped: Fz {:.0} -> {:.0} N, Fy {:.0} -> {:.0} N", y * 1e3, ["y", "z", "roll"][which], fa[2], fb[2], fa[1], fb[1]);
+                    for (label, w) in [("before", a), ("after", b)] {
+                        for q in w.points.iter().flatten() {
+                            println!(
+                                "    {label:6} {:?}: rail_y {:.3} mm, contact angle {:.4} rad, penetration {:.2} µm, a {:.2} mm, b {:.2} mm, Fn {:.0} N",
+                                q.kind,
+                                q.rail_y * 1e3,
+                                q.contact_angle,
+                                q.penetration * 1e6,
+                                q.a * 1e3,
+                                q.b * 1e3,
+                                q.normal_force
+                            );
+                        }
+                    }
+                    break;
+                }
+            }
+            prev = cur;
+        }
+    }
+    println!("{jumps} jumps in {cases} cases");
+}
