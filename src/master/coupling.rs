@@ -102,10 +102,15 @@ pub struct CouplingOptions {
     pub max_iterations: usize,
     /// Relaxation factor for `Relaxation`, and the first factor of `Aitken` and `IqnIls`. Default 0.5.
     pub omega: f64,
-    /// IQN-ILS: number of past time steps whose secant pairs are reused. Default 8.
+    /// IQN-ILS: number of past time steps whose secant pairs are reused. Default 16 (on the 2-car
+    /// Alverca crossing at 4.5 mm: 4.89 iterations per step against 5.74 with 8 and 5.28 with none,
+    /// with the filter below).
     pub reuse_steps: usize,
     /// IQN-ILS: QR filter threshold (a column is dropped when its part orthogonal to the kept ones is
-    /// below this fraction of its norm). Default 1e-3.
+    /// below this fraction of its norm). Default 0.1: secant pairs of earlier steps describe an interface
+    /// that has moved on (the wheels pass a sleeper every 7 steps at 300 km/h), and a strict filter keeps
+    /// the nearly dependent ones that mislead the update (5.07 against 5.74 iterations per step with 1e-3
+    /// on that crossing, both with 8 steps reused).
     pub filter: f64,
     /// On non-convergence, continue with a warning instead of failing. Default false.
     pub continue_on_divergence: bool,
@@ -119,8 +124,8 @@ impl Default for CouplingOptions {
             abs_tol: Vec::new(),
             max_iterations: 50,
             omega: 0.5,
-            reuse_steps: 8,
-            filter: 1e-3,
+            reuse_steps: 16,
+            filter: 0.1,
             continue_on_divergence: false,
         }
     }

@@ -51,11 +51,11 @@ pub struct CosimArgs {
     #[arg(long, default_value_t = 0.5)]
     pub omega: f64,
     /// IQN-ILS: past time steps reused.
-    #[arg(long, default_value_t = 8)]
+    #[arg(long, default_value_t = 16)]
     pub reuse: usize,
     /// IQN-ILS: QR filter threshold (a secant column is dropped when its part orthogonal to the newer
     /// ones is below this fraction of its norm).
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = 0.1)]
     pub filter: f64,
     /// Go on with a warning when a step does not converge, instead of stopping.
     #[arg(long)]
