@@ -61,22 +61,29 @@ pub trait Structure {
     }
 }
 
+/// The methods every structure type has under the same names.
+macro_rules! delegate_structure {
+    ($t:ty) => {
+        fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
+            <$t>::set_current_inputs(self, loads, ground)
+        }
+        fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
+            <$t>::step(self, h, loads_end, ground_end)
+        }
+        fn rail_motion(&self, k: usize, side: Side) -> RailMotion {
+            <$t>::rail_motion(self, k, side)
+        }
+        fn save_state(&self) -> Vec<f64> {
+            <$t>::save_state(self)
+        }
+        fn restore_state(&mut self, s: &[f64]) -> Result<(), StructureError> {
+            <$t>::restore_state(self, s)
+        }
+    };
+}
+
 impl Structure for SimpleSpanBridge {
-    fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
-        SimpleSpanBridge::set_current_inputs(self, loads, ground)
-    }
-    fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
-        SimpleSpanBridge::step(self, h, loads_end, ground_end)
-    }
-    fn rail_motion(&self, k: usize, side: Side) -> RailMotion {
-        SimpleSpanBridge::rail_motion(self, k, side)
-    }
-    fn save_state(&self) -> Vec<f64> {
-        SimpleSpanBridge::save_state(self)
-    }
-    fn restore_state(&mut self, s: &[f64]) -> Result<(), StructureError> {
-        SimpleSpanBridge::restore_state(self, s)
-    }
+    delegate_structure!(SimpleSpanBridge);
     fn carries(&self, x: f64) -> bool {
         (0.0..=self.params().length).contains(&x)
     }
@@ -86,21 +93,7 @@ impl Structure for SimpleSpanBridge {
 }
 
 impl Structure for FeBridge {
-    fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
-        FeBridge::set_current_inputs(self, loads, ground)
-    }
-    fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
-        FeBridge::step(self, h, loads_end, ground_end)
-    }
-    fn rail_motion(&self, k: usize, side: Side) -> RailMotion {
-        FeBridge::rail_motion(self, k, side)
-    }
-    fn save_state(&self) -> Vec<f64> {
-        FeBridge::save_state(self)
-    }
-    fn restore_state(&mut self, s: &[f64]) -> Result<(), StructureError> {
-        FeBridge::restore_state(self, s)
-    }
+    delegate_structure!(FeBridge);
     fn carries(&self, x: f64) -> bool {
         // The track runs onto the embankments for its approach length beyond each abutment.
         let approach = self.definition().track.as_ref().map_or(0.0, |t| t.approach_length);
@@ -124,21 +117,7 @@ impl Structure for FeBridge {
 }
 
 impl Structure for BridgeModel {
-    fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
-        BridgeModel::set_current_inputs(self, loads, ground)
-    }
-    fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
-        BridgeModel::step(self, h, loads_end, ground_end)
-    }
-    fn rail_motion(&self, k: usize, side: Side) -> RailMotion {
-        BridgeModel::rail_motion(self, k, side)
-    }
-    fn save_state(&self) -> Vec<f64> {
-        BridgeModel::save_state(self)
-    }
-    fn restore_state(&mut self, s: &[f64]) -> Result<(), StructureError> {
-        BridgeModel::restore_state(self, s)
-    }
+    delegate_structure!(BridgeModel);
     fn carries(&self, x: f64) -> bool {
         match self {
             BridgeModel::SimpleSpan(b) => Structure::carries(b, x),

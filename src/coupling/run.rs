@@ -7,8 +7,8 @@ use super::monolithic::{MonolithicError, MonolithicOptions, MonolithicSolver, Mo
 use crate::fmi::{Causality, FmuModel, ModelDescription, Value, VarType};
 use crate::fmus::bridge::BridgeModel as BridgeUnit;
 use crate::fmus::train::TrainUnit;
-use crate::master::system::{Extreme, Signal};
-use std::io::Write;
+use crate::master::record::{self, Extreme, Recorder};
+use crate::master::system::Signal;
 use std::path::PathBuf;
 
 /// Settings of a monolithic run.
@@ -129,10 +129,6 @@ fn target_of(name: &str, cars: usize, spans: usize) -> Option<Target> {
     }
 }
 
-fn split_unit<'a>(s: &'a str, labels: &[&str]) -> Option<(usize, &'a str)> {
-    labels.iter().position(|l| s.starts_with(l) && s[l.len()..].starts_with('.')).map(|i| (i, &s[labels[i].len() + 1..]))
-}
-
 /// Run the monolithic reference to `cfg.stop`, streaming results to `cfg.out`. On failure the results
 /// up to the failure are on disk and the error comes with the summary so far.
 pub fn run_monolithic(cfg: &MonolithicConfig) -> Result<MonolithicSummary, (MonolithicRunError, Option<MonolithicSummary>)> {
@@ -195,52 +191,17 @@ pub fn run_monolithic(cfg: &MonolithicConfig) -> Result<MonolithicSummary, (Mono
         ));
     }
     // Recording.
-    let mut rec: Vec<(usize, u32, String)> = Vec::new();
-    let outputs = |i: usize| -> Vec<(usize, u32, String)> {
-        mds[i].variables.iter().filter(|v| v.causality == Causality::Output && var_type(v) == VarType::Float64).map(|v| (i, v.vr, format!("{}.{}", labels[i], v.name))).collect()
-    };
-    if cfg.record.is_empty() {
-        rec.extend(outputs(0));
-        rec.extend(outputs(1));
-    } else {
-        for r in &cfg.record {
-            let mut tries: Vec<(Vec<usize>, &str)> = Vec::new();
-            if let Some((i, n)) = split_unit(r, &labels) {
-                tries.push((vec![i], n));
-            }
-            tries.push((vec![0, 1], r.as_str()));
-            let mut found = false;
-            for (ui, name) in tries {
-                for i in ui {
-                    if let Some(v) = mds[i].variables.iter().find(|v| v.name == name && var_type(v) == VarType::Float64) {
-                        rec.push((i, v.vr, format!("{}.{}", labels[i], name)));
-                        found = true;
-                    }
-                }
-                if found {
-                    break;
-                }
-            }
-            if !found {
-                return Err(setup(format!("--record {r}: no Float64 variable of that name in either unit")));
-            }
-        }
-    }
-    let out_label = cfg.out.display().to_string();
-    let io = |source| MonolithicRunError::Io { path: out_label.clone(), source };
-    let file = std::fs::File::create(&cfg.out).map_err(|e| e0(io(e)))?;
-    let mut w = std::io::BufWriter::new(file);
-    write!(w, "time").and_then(|_| rec.iter().try_for_each(|(_, _, n)| write!(w, ",{n}"))).and_then(|_| writeln!(w)).map_err(|e| e0(io(e)))?;
-    let kinds = ["nadal", "prudhomme", "unloading"];
-    let factor_idx: Vec<(usize, usize)> = rec
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| !r.2.contains(".max."))
-        .filter_map(|(i, r)| kinds.iter().position(|k| r.2.ends_with(&format!(".{k}"))).map(|k| (i, k)))
-        .collect();
-    let mut extremes: Vec<Extreme> = kinds.iter().map(|k| Extreme { name: format!("(no {k} output recorded)"), value: f64::NEG_INFINITY, time: 0.0 }).collect();
+    let rec = record::resolve(
+        &cfg.record,
+        labels,
+        |i, name| mds[i].variables.iter().find(|v| v.name == name && var_type(v) == VarType::Float64).map(|v| v.vr),
+        |i| mds[i].variables.iter().filter(|v| v.causality == Causality::Output && var_type(v) == VarType::Float64).map(|v| (v.vr, v.name.clone())).collect(),
+    )
+    .map_err(setup)?;
+    let io = |path: &str, source| MonolithicRunError::Io { path: path.to_string(), source };
+    let mut recorder = Recorder::create(&cfg.out, &rec).map_err(|e| e0(io(&cfg.out.display().to_string(), e)))?;
     let mut row = vec![0.0; rec.len()];
-    let mut record_row = |train: &mut TrainUnit, bridge: &mut BridgeUnit, t: f64, w: &mut std::io::BufWriter<std::fs::File>, extremes: &mut Vec<Extreme>| -> Result<(), MonolithicRunError> {
+    let mut record_row = |train: &mut TrainUnit, bridge: &mut BridgeUnit, t: f64, recorder: &mut Recorder| -> Result<(), MonolithicRunError> {
         for (j, (u, vr, name)) in rec.iter().enumerate() {
             let unit: &mut dyn FmuModel = if *u == 0 { train } else { bridge };
             row[j] = match unit.get(*vr) {
@@ -249,20 +210,7 @@ pub fn run_monolithic(cfg: &MonolithicConfig) -> Result<MonolithicSummary, (Mono
                 Err(e) => return Err(MonolithicRunError::Setup(format!("{name}: {e}"))),
             };
         }
-        for &(i, k) in &factor_idx {
-            let e = &mut extremes[k];
-            if row[i] > e.value {
-                e.value = row[i];
-                e.time = t;
-                e.name.clone_from(&rec[i].2);
-            }
-        }
-        write!(w, "{t}").map_err(io)?;
-        for v in &row {
-            write!(w, ",{v}").map_err(io)?;
-        }
-        writeln!(w).map_err(io)?;
-        w.flush().map_err(io)
+        recorder.write_row(t, &row).map_err(|e| io(recorder.path(), e))
     };
     let t_wall = std::time::Instant::now();
     let mut solver = {
@@ -270,20 +218,20 @@ pub fn run_monolithic(cfg: &MonolithicConfig) -> Result<MonolithicSummary, (Mono
         let s = bridge.structure_mut().expect("built above");
         MonolithicSolver::new(t, s, cfg.options).map_err(|e| e0(e.into()))?
     };
-    record_row(&mut train, &mut bridge, 0.0, &mut w, &mut extremes).map_err(e0)?;
+    record_row(&mut train, &mut bridge, 0.0, &mut recorder).map_err(e0)?;
     let n_steps = (cfg.stop / cfg.step - 1e-9).ceil() as usize;
     let (mut sum_it, mut max_it, mut steps) = (0usize, 0usize, 0usize);
     let mut unconverged_times: Vec<f64> = Vec::new();
     let mut next_out = cfg.output_interval;
     let mut t = 0.0;
-    let summary = |steps: usize, sum_it: usize, max_it: usize, extremes: &[Extreme], solver: &MonolithicSolver, t: f64, un: &[f64]| MonolithicSummary {
+    let summary = |steps: usize, sum_it: usize, max_it: usize, extremes: Vec<Extreme>, solver: &MonolithicSolver, t: f64, un: &[f64]| MonolithicSummary {
         steps,
         unconverged: un.len(),
         unconverged_times: un.to_vec(),
         mean_iterations: if steps > 0 { sum_it as f64 / steps as f64 } else { 0.0 },
         max_iterations: max_it,
         jacobians: solver.jacobians,
-        extremes: extremes.iter().filter(|e| e.value.is_finite()).cloned().collect(),
+        extremes,
         wall: solver.times,
         total_wall: t_wall.elapsed().as_secs_f64(),
         end_time: t,
@@ -301,8 +249,8 @@ pub fn run_monolithic(cfg: &MonolithicConfig) -> Result<MonolithicSummary, (Mono
         let rep = match rep {
             Ok(r) => r,
             Err(e) => {
-                let _ = w.flush();
-                return Err((e.into(), Some(summary(steps, sum_it, max_it, &extremes, &solver, t, &unconverged_times))));
+                recorder.flush();
+                return Err((e.into(), Some(summary(steps, sum_it, max_it, recorder.extremes(), &solver, t, &unconverged_times))));
             }
         };
         t = if i + 1 == n_steps { cfg.stop } else { (i + 1) as f64 * cfg.step };
@@ -316,13 +264,13 @@ pub fn run_monolithic(cfg: &MonolithicConfig) -> Result<MonolithicSummary, (Mono
             p(t, cfg.stop);
         }
         if cfg.output_interval <= 0.0 || t >= next_out - 1e-9 * cfg.step || i + 1 == n_steps {
-            if let Err(e) = record_row(&mut train, &mut bridge, t, &mut w, &mut extremes) {
-                return Err((e, Some(summary(steps, sum_it, max_it, &extremes, &solver, t, &unconverged_times))));
+            if let Err(e) = record_row(&mut train, &mut bridge, t, &mut recorder) {
+                return Err((e, Some(summary(steps, sum_it, max_it, recorder.extremes(), &solver, t, &unconverged_times))));
             }
             while next_out <= t + 1e-9 * cfg.step && cfg.output_interval > 0.0 {
                 next_out += cfg.output_interval;
             }
         }
     }
-    Ok(summary(steps, sum_it, max_it, &extremes, &solver, t, &unconverged_times))
+    Ok(summary(steps, sum_it, max_it, recorder.extremes(), &solver, t, &unconverged_times))
 }

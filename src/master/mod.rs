@@ -4,4 +4,5 @@ pub mod archive;
 pub mod coupling;
 pub mod description;
 pub mod loader;
+pub mod record;
 pub mod system;

@@ -4,7 +4,6 @@
 use super::coupling::{CouplingError, CouplingOptions, CouplingUnit, Coupler, StepReport, UnitError};
 use super::description::{Causality, VarType};
 use super::loader::{Fmu, Instance, LoadError, LogSink, SavedState};
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Errors of setting up or running a coupled simulation.
@@ -207,16 +206,7 @@ pub struct RunConfig {
     pub progress: Option<std::sync::Arc<dyn Fn(f64, f64, &StepReport) + Send + Sync>>,
 }
 
-/// Where and when a recorded quantity reached its largest value.
-#[derive(Debug, Clone)]
-pub struct Extreme {
-    /// Variable (`unit.name`).
-    pub name: String,
-    /// Largest value.
-    pub value: f64,
-    /// When, s.
-    pub time: f64,
-}
+pub use super::record::Extreme;
 
 /// What a run reports at its end.
 #[derive(Debug, Clone)]
@@ -242,9 +232,7 @@ pub struct RunSummary {
     pub end_time: f64,
 }
 
-fn split_unit<'a>(s: &'a str, labels: &[&str]) -> Option<(usize, &'a str)> {
-    labels.iter().position(|l| s.starts_with(l) && s[l.len()..].starts_with('.')).map(|i| (i, &s[labels[i].len() + 1..]))
-}
+use super::record::{split_unit, Recorder};
 
 fn load_unit(label: &str, path: &Path, log: &LogSink) -> Result<FmuUnit, RunError> {
     let fmu = Fmu::load(path)?;
@@ -394,57 +382,20 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
     let [train, bridge] = units;
 
     // Recording.
-    let mut rec: Vec<(usize, u32, String)> = Vec::new();
-    let all_outputs = |u: &FmuUnit, i: usize| -> Vec<(usize, u32, String)> {
-        u.fmu.description.variables.iter().filter(|v| v.causality == Causality::Output && v.ty == VarType::Float64).map(|v| (i, v.vr, format!("{}.{}", labels[i], v.name))).collect()
-    };
-    if cfg.record.is_empty() {
-        rec.extend(all_outputs(&train, 0));
-        rec.extend(all_outputs(&bridge, 1));
-    } else {
-        for r in &cfg.record {
-            // `unit.name` first; then the whole text as a name in either unit (a variable may itself
-            // start with a unit's label, as the train's `train.Q0`).
-            let mut tries: Vec<(Vec<usize>, &str)> = Vec::new();
-            if let Some((i, n)) = split_unit(r, &labels) {
-                tries.push((vec![i], n));
-            }
-            tries.push((vec![0, 1], r.as_str()));
-            let mut found = false;
-            for (ui, name) in tries {
-                for i in ui {
-                    let u = if i == 0 { &train } else { &bridge };
-                    if let Some(v) = u.fmu.description.variable(name).filter(|v| v.ty == VarType::Float64) {
-                        rec.push((i, v.vr, format!("{}.{}", labels[i], name)));
-                        found = true;
-                    }
-                }
-                if found {
-                    break;
-                }
-            }
-            if !found {
-                return Err(e0(RunError::Setup(format!("--record {r}: no Float64 variable of that name in either unit"))));
-            }
-        }
-    }
+    let rec = super::record::resolve(
+        &cfg.record,
+        labels,
+        |i, name| [&train, &bridge][i].fmu.description.variable(name).filter(|v| v.ty == VarType::Float64).map(|v| v.vr),
+        |i| {
+            [&train, &bridge][i].fmu.description.variables.iter().filter(|v| v.causality == Causality::Output && v.ty == VarType::Float64).map(|v| (v.vr, v.name.clone())).collect()
+        },
+    )
+    .map_err(|m| e0(RunError::Setup(m)))?;
     let out_label = cfg.out.display().to_string();
     let io = |source| RunError::Io { path: out_label.clone(), source };
-    let file = std::fs::File::create(&cfg.out).map_err(|e| e0(io(e)))?;
-    let mut w = std::io::BufWriter::new(file);
-    write!(w, "time").and_then(|_| rec.iter().try_for_each(|(_, _, n)| write!(w, ",{n}"))).and_then(|_| writeln!(w)).map_err(|e| e0(io(e)))?;
+    let mut recorder = Recorder::create(&cfg.out, &rec).map_err(|e| e0(io(e)))?;
 
     let mut coupler = Coupler::new(train, bridge, f_conns.len(), names_x, cfg.coupling.clone()).map_err(|e| e0(e.into()))?;
-    // Safety factors: the largest value of each kind over every wheel, wheelset and bogie, with where
-    // and when (the units' own running maxima `max.*` are recorded like any output).
-    let kinds = ["nadal", "prudhomme", "unloading"];
-    let factor_idx: Vec<(usize, usize)> = rec
-        .iter()
-        .enumerate()
-        .filter(|(_, r)| !r.2.contains(".max."))
-        .filter_map(|(i, r)| kinds.iter().position(|k| r.2.ends_with(&format!(".{k}"))).map(|k| (i, k)))
-        .collect();
-    let mut extremes: Vec<Extreme> = kinds.iter().map(|k| Extreme { name: format!("(no {k} output recorded)"), value: f64::NEG_INFINITY, time: 0.0 }).collect();
     let mut row = vec![0.0; rec.len()];
     // One Get call per unit and row: the recorded variables grouped by unit, with their columns.
     let groups: [(Vec<u32>, Vec<usize>); 2] = [0, 1].map(|u| {
@@ -452,7 +403,7 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
         (cols.iter().map(|&j| rec[j].1).collect(), cols)
     });
     let mut buf = vec![0.0; rec.len()];
-    let mut record_row = |c: &mut Coupler<FmuUnit, FmuUnit>, t: f64, w: &mut std::io::BufWriter<std::fs::File>, extremes: &mut Vec<Extreme>| -> Result<(), RunError> {
+    let mut record_row = |c: &mut Coupler<FmuUnit, FmuUnit>, t: f64, recorder: &mut Recorder| -> Result<(), RunError> {
         for (u, (vrs, cols)) in groups.iter().enumerate() {
             if vrs.is_empty() {
                 continue;
@@ -463,35 +414,22 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
                 row[j] = buf[i];
             }
         }
-        for &(i, k) in &factor_idx {
-            let e = &mut extremes[k];
-            if row[i] > e.value {
-                e.value = row[i];
-                e.time = t;
-                e.name.clone_from(&rec[i].2);
-            }
-        }
-        write!(w, "{t}").map_err(io)?;
-        for v in &row {
-            write!(w, ",{v}").map_err(io)?;
-        }
-        writeln!(w).map_err(io)?;
-        w.flush().map_err(io)
+        recorder.write_row(t, &row).map_err(io)
     };
     let t_wall = std::time::Instant::now();
-    record_row(&mut coupler, 0.0, &mut w, &mut extremes).map_err(e0)?;
+    record_row(&mut coupler, 0.0, &mut recorder).map_err(e0)?;
     let n_steps = (cfg.stop / cfg.step - 1e-9).ceil() as usize;
     let (mut sum_it, mut max_it, mut unconverged, mut steps) = (0usize, 0usize, 0usize, 0usize);
     let mut unconverged_times: Vec<f64> = Vec::new();
     let mut next_out = cfg.output_interval;
     let mut t = 0.0;
-    let summary = |steps: usize, sum_it: usize, max_it: usize, unconverged: usize, extremes: &[Extreme], c: &Coupler<FmuUnit, FmuUnit>, t: f64, un: &[f64]| RunSummary {
+    let summary = |steps: usize, sum_it: usize, max_it: usize, unconverged: usize, extremes: Vec<Extreme>, c: &Coupler<FmuUnit, FmuUnit>, t: f64, un: &[f64]| RunSummary {
         steps,
         unconverged_times: un.to_vec(),
         mean_iterations: if steps > 0 { sum_it as f64 / steps as f64 } else { 0.0 },
         max_iterations: max_it,
         unconverged,
-        extremes: extremes.iter().filter(|e| e.value.is_finite()).cloned().collect(),
+        extremes,
         wall: (c.time.first, c.time.second, t_wall.elapsed().as_secs_f64() - c.time.first - c.time.second),
         unconnected: unconnected.clone(),
         end_time: t,
@@ -514,8 +452,8 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
         let rep = match res {
             Ok(r) => r,
             Err(e) => {
-                let _ = w.flush();
-                return Err((e, Some(summary(steps, sum_it, max_it, unconverged, &extremes, &coupler, t, &unconverged_times))));
+                recorder.flush();
+                return Err((e, Some(summary(steps, sum_it, max_it, unconverged, recorder.extremes(), &coupler, t, &unconverged_times))));
             }
         };
         t = if i + 1 == n_steps { cfg.stop } else { (i + 1) as f64 * cfg.step };
@@ -530,8 +468,8 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
             p(t, cfg.stop, &rep);
         }
         if cfg.output_interval <= 0.0 || t >= next_out - 1e-9 * cfg.step || i + 1 == n_steps {
-            if let Err(e) = record_row(&mut coupler, t, &mut w, &mut extremes) {
-                return Err((e, Some(summary(steps, sum_it, max_it, unconverged, &extremes, &coupler, t, &unconverged_times))));
+            if let Err(e) = record_row(&mut coupler, t, &mut recorder) {
+                return Err((e, Some(summary(steps, sum_it, max_it, unconverged, recorder.extremes(), &coupler, t, &unconverged_times))));
             }
             while next_out <= t + 1e-9 * cfg.step && cfg.output_interval > 0.0 {
                 next_out += cfg.output_interval;
@@ -540,7 +478,7 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
     }
     let _ = coupler.first.instance.terminate();
     let _ = coupler.second.instance.terminate();
-    Ok(summary(steps, sum_it, max_it, unconverged, &extremes, &coupler, t, &unconverged_times))
+    Ok(summary(steps, sum_it, max_it, unconverged, recorder.extremes(), &coupler, t, &unconverged_times))
 }
 
 /// Parse `NAME=VALUE`.
