@@ -102,11 +102,11 @@ pub struct InfluenceCache {
     columns: std::collections::HashMap<usize, (u64, Vec<f64>)>,
 }
 
-/// Calls after which an unused column of the influence cache is dropped: long enough for every
-/// wheelset of a train to pass a rail node (a 400 m train at 1 ms steps and 100 m/s takes 4 000 calls
-/// to pass, at one column per equation of the nodes under it: a few hundred MB for the Alverca
-/// viaduct; a shorter train keeps fewer).
-const INFLUENCE_KEEP: u64 = 5_000;
+/// Calls after which an unused column of the influence cache is dropped: 1 000 steps of 1 ms, in which a
+/// train at 300 km/h moves 83 m, so that every wheelset of a 2-car train reuses the columns of a rail
+/// node its leading wheelset solved; a longer train solves some again. The cache then holds the columns of
+/// the rail nodes within about 83 m plus the train's length (about 90 MB on the Alverca viaduct).
+const INFLUENCE_KEEP: u64 = 1_000;
 
 /// The bridge with its state.
 #[derive(Debug, Clone)]
