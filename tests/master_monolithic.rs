@@ -142,3 +142,51 @@ fn fe_influence_columns_equal_probed_steps() {
     eprintln!("influence columns vs probed steps: largest difference {worst:.3e} (largest entry {scale:.3e})");
     assert!(scale > 0.0 && worst <= 1e-6 * scale, "influence differs by {worst:e} of {scale:e}");
 }
+
+#[test]
+fn monolithic_run_refuses_bad_settings_clearly() {
+    use railbridge::coupling::monolithic::MonolithicOptions;
+    use railbridge::coupling::run::{run_monolithic, MonolithicConfig};
+    let dir = std::env::temp_dir().join(format!("railbridge-mono-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let base = MonolithicConfig {
+        resources: Path::new(env!("CARGO_MANIFEST_DIR")).join("resources"),
+        set: vec![("train.file".into(), "sprung_mass".into()), ("contact.model".into(), "conical".into())],
+        inputs: vec![],
+        options: MonolithicOptions::default(),
+        step: 0.001,
+        stop: 0.002,
+        record: vec![],
+        output_interval: 0.0,
+        out: dir.join("r.csv"),
+        progress: None,
+    };
+    let err = |cfg: &MonolithicConfig| run_monolithic(cfg).err().map(|(e, _)| e.to_string()).unwrap_or_default();
+    // The base case runs.
+    assert!(run_monolithic(&base).is_ok(), "{}", err(&base));
+    let mut c = base.clone();
+    c.set.push(("nonsense".into(), "1".into()));
+    assert_eq!(err(&c), "--set nonsense=1: neither unit has a parameter named nonsense");
+    let mut c = base.clone();
+    c.set.push(("speed".into(), "fast".into()));
+    assert!(err(&c).contains("--set speed=fast: expected a number") && err(&c).contains("train variable speed"), "{}", err(&c));
+    let mut c = base.clone();
+    c.set.push(("speed".into(), "500".into()));
+    assert!(err(&c).contains("expected a number in [0, 200]"), "{}", err(&c));
+    let mut c = base.clone();
+    c.set.push(("ground.ay".into(), "1".into()));
+    assert_eq!(err(&c), "--set ground.ay=1: expected a parameter, but train variable ground.ay is an input (inputs come from --input signals)");
+    let mut c = base.clone();
+    c.record = vec!["train.nothing".into()];
+    assert_eq!(err(&c), "--record train.nothing: no Float64 variable of that name in either unit");
+    let csv = dir.join("sig.csv");
+    std::fs::write(&csv, "time,span[1].wind.x\n0,0\n1,1\n").unwrap();
+    let mut c = base.clone();
+    c.inputs = vec![csv.clone()];
+    assert!(err(&c).contains("column span[1].wind.x: expected ground.ay, ground.az, car[1..1].wind.u or span[1..1].wind.u"), "{}", err(&c));
+    std::fs::write(&csv, "time,ground.ay\n0,0.5\n1,1\n").unwrap();
+    assert!(err(&c).contains("must start from zero at t = 0"), "{}", err(&c));
+    let mut c = base.clone();
+    c.out = dir.join("no/such/dir/r.csv");
+    assert!(err(&c).contains("cannot write results"), "{}", err(&c));
+}

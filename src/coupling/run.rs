@@ -88,7 +88,12 @@ fn var_type(v: &crate::fmi::Variable) -> VarType {
 fn set_start(label: &str, md: &ModelDescription, unit: &mut dyn FmuModel, name: &str, value: &str) -> Result<bool, MonolithicRunError> {
     let Some(v) = md.variables.iter().find(|v| v.name == name) else { return Ok(false) };
     if v.causality != Causality::Parameter {
-        return Err(MonolithicRunError::Setup(format!("--set {name}={value}: {label} variable {name} is a {:?}, not a parameter; inputs come from --input signals", v.causality)));
+        let kind = match v.causality {
+            Causality::Input => "an input (inputs come from --input signals)",
+            Causality::Output => "an output",
+            _ => "not settable",
+        };
+        return Err(MonolithicRunError::Setup(format!("--set {name}={value}: expected a parameter, but {label} variable {name} is {kind}")));
     }
     let bad = |what: &str| MonolithicRunError::Setup(format!("--set {name}={value}: expected {what} for {label} variable {name} but got \"{value}\""));
     let val = match var_type(v) {
