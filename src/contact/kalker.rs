@@ -7,6 +7,8 @@ type Row = [[f64; 3]; 3];
 /// Rows for a/b = 0.1 … 0.9 (a: semi-axis in the rolling direction), then a = b, then b/a = 0.9 … 0.1.
 /// Order within a row: [C11; C22; C23], each for ν = 0, 0.25, 0.5. C23 at a/b = 0.8, ν = 0.25 is 1.25
 /// (not the 1.15 misprint of a widely copied table).
+// Kalker's published coefficients: the 3.14 entries are table values, not π.
+#[allow(clippy::approx_constant)]
 const TABLE: [Row; 19] = [
     [[2.51, 3.31, 4.85], [2.51, 2.52, 2.53], [0.334, 0.473, 0.731]],
     [[2.59, 3.37, 4.81], [2.59, 2.63, 2.66], [0.483, 0.603, 0.809]],
