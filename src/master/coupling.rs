@@ -489,20 +489,25 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         if vs.is_empty() {
             return None;
         }
+        // The least squares on the rows that are not zero in every column and in the residual (the
+        // interface variables of absent wheelsets, say): the same solution, at a fraction of the cost.
+        let rows: Vec<usize> = (0..n).filter(|&j| r[j] != 0.0 || vs.iter().any(|v| v[j] != 0.0)).collect();
+        let nr = rows.len();
+        let rc = DVector::from_iterator(nr, rows.iter().map(|&j| r[j]));
         // Modified Gram–Schmidt with the filter: Q (orthonormal), R (upper), kept column indices.
         let mut q: Vec<DVector<f64>> = Vec::new();
         let mut rr: Vec<Vec<f64>> = Vec::new();
         let mut kept: Vec<usize> = Vec::new();
         for (c, v) in vs.iter().enumerate() {
-            let norm0 = v.norm();
+            let mut u = DVector::from_iterator(nr, rows.iter().map(|&j| v[j]));
+            let norm0 = u.norm();
             if norm0 == 0.0 || !norm0.is_finite() {
                 continue;
             }
-            let mut u = (*v).clone();
-            let mut coeffs = Vec::with_capacity(q.len());
+            let mut coeffs = Vec::with_capacity(q.len() + 1);
             for qi in &q {
                 let d = qi.dot(&u);
-                u -= qi * d;
+                u.axpy(-d, qi, 1.0);
                 coeffs.push(d);
             }
             let nu = u.norm();
@@ -510,7 +515,8 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                 continue;
             }
             coeffs.push(nu);
-            q.push(u / nu);
+            u /= nu;
+            q.push(u);
             rr.push(coeffs);
             kept.push(c);
         }
@@ -519,7 +525,7 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
             return None;
         }
         // Solve R α = Qᵀ(−r) by back substitution; R's column i holds rr[i][0..=i].
-        let rhs: Vec<f64> = q.iter().map(|qi| -(0..n).map(|j| qi[j] * r[j]).sum::<f64>()).collect();
+        let rhs: Vec<f64> = q.iter().map(|qi| -qi.dot(&rc)).collect();
         let mut alpha = vec![0.0; m];
         for i in (0..m).rev() {
             let mut s = rhs[i];
