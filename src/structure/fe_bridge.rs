@@ -105,7 +105,8 @@ pub struct InfluenceCache {
 /// Calls after which an unused column of the influence cache is dropped: 1 000 steps of 1 ms, in which a
 /// train at 300 km/h moves 83 m, so that every wheelset of a 2-car train reuses the columns of a rail
 /// node its leading wheelset solved; a longer train solves some again. The cache then holds the columns of
-/// the rail nodes within about 83 m plus the train's length (about 90 MB on the Alverca viaduct).
+/// the rail nodes within about 83 m plus the train's length (the monolithic run of the 2-car Alverca
+/// crossing peaks at 214 MB resident, all included).
 const INFLUENCE_KEEP: u64 = 1_000;
 
 /// The bridge with its state.
