@@ -4,6 +4,10 @@
 //! Wheelsets are numbered `k = 1..K` from the front of the train; side `Left` is the rail at `y > 0`.
 //! All quantities are SI (m, s, N, N·m, rad).
 
+/// Position of a wheelset a train does not have, m: far off any structure (the train unit reports it
+/// for its unused wheelset slots, the monolithic reference fills the structure's unused slots with it).
+pub const ABSENT_X: f64 = -1.0e6;
+
 /// A rail of the track.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Side {

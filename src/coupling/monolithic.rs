@@ -20,15 +20,11 @@
 //! solution does not depend on it) and rebuilt when it does not. It uses the same models, the same
 //! integrators and the same Δt as the units.
 
-use crate::coupling::interface::{GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad};
+use crate::coupling::interface::{GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad, ABSENT_X};
 use crate::structure::{BridgeModel, FeBridge, InfluenceCache, SimpleSpanBridge, StructureError};
 use crate::vehicle::{TrainError, TrainInputs, TrainModel};
 use nalgebra::{DMatrix, DVector};
 use std::time::Instant;
-
-/// Position of the structure's wheelset slots that the train does not fill, m: off every structure
-/// (the value the train unit reports for a wheelset its file does not have).
-pub const ABSENT_X: f64 = -1.0e6;
 
 /// The structure as the monolithic solver needs it.
 pub trait Structure {

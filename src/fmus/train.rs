@@ -40,8 +40,7 @@ pub const WHEELSETS: usize = 16;
 pub const CARS: usize = 4;
 /// Number of bogies with an unloading output.
 pub const BOGIES: usize = 2 * CARS;
-/// Position reported for wheelsets the train file does not have, m: far off any structure.
-pub const ABSENT_X: f64 = -1.0e6;
+pub use crate::coupling::interface::ABSENT_X;
 /// Train file used when `train.file` is not set: four Shinkansen-type cars.
 pub const DEFAULT_TRAIN: &str = "shinkansen_4car";
 

@@ -102,15 +102,15 @@ pub struct CouplingOptions {
     pub max_iterations: usize,
     /// Relaxation factor for `Relaxation`, and the first factor of `Aitken` and `IqnIls`. Default 0.5.
     pub omega: f64,
-    /// IQN-ILS: number of past time steps whose secant pairs are reused. Default 16 (on the 2-car
-    /// Alverca crossing at 4.5 mm: 4.89 iterations per step against 5.74 with 8 and 5.28 with none,
+    /// IQN-ILS: number of past time steps whose secant pairs are reused. Default 16 (over the first
+    /// second of the 2-car Alverca crossing at 4.5 mm: 4.89 iterations per step against 5.74 with 8 and 5.28 with none,
     /// with the filter below).
     pub reuse_steps: usize,
     /// IQN-ILS: QR filter threshold (a column is dropped when its part orthogonal to the kept ones is
     /// below this fraction of its norm). Default 0.1: secant pairs of earlier steps describe an interface
     /// that has moved on (the wheels pass a sleeper every 7 steps at 300 km/h), and a strict filter keeps
     /// the nearly dependent ones that mislead the update (5.07 against 5.74 iterations per step with 1e-3
-    /// on that crossing, both with 8 steps reused).
+    /// over that second, both with 8 steps reused).
     pub filter: f64,
     /// On non-convergence, continue with a warning instead of failing. Default false.
     pub continue_on_divergence: bool,
@@ -272,7 +272,8 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         &self.f
     }
 
-    /// Warnings of steps that did not converge (with `continue_on_divergence`).
+    /// Warnings: steps that did not converge (with `continue_on_divergence`) and iterates a unit
+    /// refused (retried).
     pub fn warnings(&self) -> &[String] {
         &self.warnings
     }

@@ -71,6 +71,13 @@ pub struct CosimArgs {
     pub out: PathBuf,
 }
 
+/// Print the largest safety factors of a run, with where and when.
+pub fn print_extremes(extremes: &[railbridge::master::record::Extreme]) {
+    for e in extremes {
+        println!("largest {:32} {:8.4} at t = {:.4} s", e.name, e.value, e.time);
+    }
+}
+
 /// Run the command.
 pub fn run(a: CosimArgs) -> anyhow::Result<()> {
     let coupling = CouplingOptions {
@@ -114,9 +121,7 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         }
         println!("steps {}  iterations per step: mean {:.2}, max {}  unconverged steps {}", s.steps, s.mean_iterations, s.max_iterations, s.unconverged);
         println!("wall time: train {:.3} s, bridge {:.3} s, master {:.3} s", s.wall.0, s.wall.1, s.wall.2);
-        for e in &s.extremes {
-            println!("largest {:32} {:8.4} at t = {:.4} s", e.name, e.value, e.time);
-        }
+        print_extremes(&s.extremes);
     };
     match result {
         Ok(s) => {

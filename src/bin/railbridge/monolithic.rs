@@ -80,9 +80,7 @@ pub fn run(a: MonolithicArgs) -> anyhow::Result<()> {
             s.wall.solver,
             if s.end_time > 0.0 { s.total_wall / s.end_time } else { 0.0 }
         );
-        for e in &s.extremes {
-            println!("largest {:32} {:8.4} at t = {:.4} s", e.name, e.value, e.time);
-        }
+        crate::cosim::print_extremes(&s.extremes);
     };
     match result {
         Ok(s) => {
