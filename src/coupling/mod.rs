@@ -3,4 +3,5 @@
 
 pub mod interface;
 pub mod monolithic;
+pub mod predict;
 pub mod run;

@@ -23,6 +23,7 @@
 use crate::coupling::interface::{GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad, ABSENT_X};
 use crate::structure::{BridgeModel, FeBridge, InfluenceCache, SimpleSpanBridge, StructureError};
 use crate::vehicle::{TrainError, TrainInputs, TrainModel};
+use crate::coupling::predict::Extrapolator;
 use nalgebra::{DMatrix, DVector};
 use std::time::Instant;
 
@@ -196,11 +197,17 @@ pub struct MonolithicOptions {
     /// instead of failing (a wheel on a contact-point jump of its profiles has no exact solution).
     /// Default false.
     pub continue_on_divergence: bool,
+    /// Predictor of the forces at the end of a step: lags of the model fitted to the last steps (see
+    /// [`crate::coupling::predict`]), the same predictor as the co-simulation master's; 0 is linear
+    /// extrapolation. Default 16.
+    pub predictor_lags: usize,
+    /// Predictor: past steps the model is fitted over. Default 40.
+    pub predictor_window: usize,
 }
 
 impl Default for MonolithicOptions {
     fn default() -> Self {
-        Self { tolerance: 1.0, max_iterations: 20, perturbation: 10.0, reuse_iterations: 8, continue_on_divergence: false }
+        Self { tolerance: 1.0, max_iterations: 20, perturbation: 10.0, reuse_iterations: 8, continue_on_divergence: false, predictor_lags: 16, predictor_window: 40 }
     }
 }
 
@@ -249,6 +256,7 @@ pub struct MonolithicSolver {
     wind: Vec<f64>,
     jac: Option<Jacobian>,
     cache: InfluenceCache,
+    predictor: Extrapolator,
     /// Wall time split.
     pub times: MonolithicTimes,
     /// Jacobians built so far.
@@ -322,6 +330,12 @@ impl MonolithicSolver {
         forces_of(train, &mut forces);
         structure.set_current_inputs(&loads_from(train, slots, 0.0, &forces), GroundAcceleration::default());
         let wind = vec![0.0; train.car_count()];
+        // Fx, Fy, Fz, Mx each a group, weighed by the tolerance (Mx by the moment of the tolerance
+        // about a 50 mm lever, the largest contact-point distance from the rail reference point).
+        let groups: Vec<Vec<usize>> = (0..PER_RAIL).map(|c| (c..forces.len()).step_by(PER_RAIL).collect()).collect();
+        let scale: Vec<f64> = (0..forces.len()).map(|j| if j % PER_RAIL == 3 { 1.0 / (0.05 * opts.tolerance) } else { 1.0 / opts.tolerance }).collect();
+        let mut predictor = Extrapolator::new(groups, scale, opts.predictor_lags, opts.predictor_window);
+        predictor.push(&forces);
         Ok(Self {
             opts,
             forces,
@@ -330,6 +344,7 @@ impl MonolithicSolver {
             wind,
             jac: None,
             cache: InfluenceCache::default(),
+            predictor,
             times: MonolithicTimes::default(),
             jacobians: 0,
             warnings: Vec::new(),
@@ -396,6 +411,7 @@ impl MonolithicSolver {
         t_train += since(t0);
         // Newton on the contact forces.
         let mut f = DVector::from_column_slice(&self.forces);
+        self.predictor.predict(f.as_mut_slice());
         let mut out = vec![0.0; nf];
         let mut iterations = 0;
         let mut built = false;
@@ -499,6 +515,7 @@ impl MonolithicSolver {
         }
         // The train holds the converged step; the structure takes it with the converged forces.
         self.forces.copy_from_slice(&out);
+        self.predictor.push(&self.forces);
         let t0 = Instant::now();
         structure.step(h, &loads_from(train, slots, t1, &self.forces), self.ground)?;
         t_struct += since(t0);

@@ -8,7 +8,8 @@
 //! (inputs are the values at `t + h`, interpolated linearly over the step) the converged iterate is the
 //! implicit, monolithic solution of the coupled equations at `t + h`.
 
-use nalgebra::DVector;
+use crate::coupling::predict::Extrapolator;
+use nalgebra::{DMatrix, DVector};
 
 /// Errors of the unit side (loading or calling a unit), carried through the algorithms.
 pub type UnitError = Box<dyn std::error::Error + Send + Sync>;
@@ -63,6 +64,9 @@ pub enum Algorithm {
     Aitken,
     /// Implicit, interface quasi-Newton with inverse Jacobian from a least-squares model (IQN-ILS).
     IqnIls,
+    /// Implicit, interface quasi-Newton with a multi-vector inverse Jacobian carried over the time
+    /// steps (IQN-IMVJ): this step's secant pairs correct the previous steps' Jacobian.
+    IqnImvj,
 }
 
 impl std::str::FromStr for Algorithm {
@@ -74,7 +78,8 @@ impl std::str::FromStr for Algorithm {
             "relaxation" => Self::Relaxation,
             "aitken" => Self::Aitken,
             "iqn-ils" => Self::IqnIls,
-            _ => return Err(format!("expected one of iqn-ils, aitken, relaxation, gauss-seidel, jacobi but got \"{s}\"")),
+            "iqn-imvj" => Self::IqnImvj,
+            _ => return Err(format!("expected one of iqn-ils, iqn-imvj, aitken, relaxation, gauss-seidel, jacobi but got \"{s}\"")),
         })
     }
 }
@@ -82,7 +87,7 @@ impl std::str::FromStr for Algorithm {
 impl Algorithm {
     /// Whether the algorithm repeats steps (and so needs state rollback).
     pub fn is_implicit(self) -> bool {
-        matches!(self, Self::Relaxation | Self::Aitken | Self::IqnIls)
+        matches!(self, Self::Relaxation | Self::Aitken | Self::IqnIls | Self::IqnImvj)
     }
 }
 
@@ -114,6 +119,19 @@ pub struct CouplingOptions {
     pub filter: f64,
     /// On non-convergence, continue with a warning instead of failing. Default false.
     pub continue_on_divergence: bool,
+    /// Predictor lags: the first iterate of a step is linear extrapolation corrected by a model of the
+    /// interface's last steps with this many lags (see [`crate::coupling::predict`]); 0 is linear
+    /// extrapolation alone. Default 16: more than two sleeper-passing periods at 300 km/h (7.2 steps
+    /// of 1 ms), and over the first second of the 2-car Alverca crossing the first residual halves
+    /// against linear extrapolation (0.49×; 8 lags: 0.64×, 12: 0.56×).
+    pub predictor_lags: usize,
+    /// Predictor window: the model is fitted over this many past steps. Default 40.
+    pub predictor_window: usize,
+    /// IQN-ILS, IQN-IMVJ: solve the secant least squares per wheelset (the variables named
+    /// `wheelset[k].…`, INTERFACE.md) rather than for the whole interface. Default true: the rail
+    /// motion under a wheelset answers to that wheelset's forces hundreds of times more than to any
+    /// other's, so a block keeps its own secant model and every iteration updates all of them.
+    pub block_by_wheelset: bool,
 }
 
 impl Default for CouplingOptions {
@@ -127,6 +145,9 @@ impl Default for CouplingOptions {
             reuse_steps: 16,
             filter: 0.1,
             continue_on_divergence: false,
+            predictor_lags: 16,
+            predictor_window: 40,
+            block_by_wheelset: true,
         }
     }
 }
@@ -210,9 +231,14 @@ pub struct Coupler<A: CouplingUnit, B: CouplingUnit> {
     names_x: Vec<String>,
     f: Vec<f64>,
     x: Vec<f64>,
-    x_prev: Vec<f64>,
+    predictor: Extrapolator,
     /// Secant pairs (ΔR, ΔX) of past time steps, newest step first.
     history: Vec<Vec<(DVector<f64>, DVector<f64>)>>,
+    /// IQN-IMVJ: the interface variables in blocks (one per wheelset), whose Jacobians are kept apart.
+    blocks: Vec<Vec<usize>>,
+    /// IQN-IMVJ: inverse Jacobian of each block from the previous steps (maps weighted residual changes
+    /// to output changes), `None` until a step has given secant pairs.
+    jacobians: Vec<Option<DMatrix<f64>>>,
     omega_last: f64,
     warnings: Vec<String>,
     /// Time split accumulated over all steps.
@@ -259,7 +285,11 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         first.get_outputs(&mut f).map_err(|e| unit_err(first.name(), e))?;
         second.get_outputs(&mut x).map_err(|e| unit_err(second.name(), e))?;
         let omega_last = opts.omega;
-        Ok(Self { first, second, opts, names_x, f, x_prev: x.clone(), x, history: Vec::new(), omega_last, warnings: Vec::new(), time: TimeSplit::default() })
+        let blocks = if opts.block_by_wheelset { interface_blocks(&names_x) } else { vec![(0..n_x).collect()] };
+        let scale: Vec<f64> = opts.abs_tol.iter().map(|&t| if t > 0.0 { 1.0 / t } else { 1.0 }).collect();
+        let mut predictor = Extrapolator::new(Extrapolator::groups_by_quantity(&names_x), scale, opts.predictor_lags, opts.predictor_window);
+        predictor.push(&x);
+        Ok(Self { first, second, opts, names_x, f, predictor, x, history: Vec::new(), jacobians: vec![None; blocks.len()], blocks, omega_last, warnings: Vec::new(), time: TimeSplit::default() })
     }
 
     /// Current structure outputs `x` (rail motion).
@@ -352,8 +382,8 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         // Residuals are weighed by the absolute tolerances (displacements, rotations and velocities in
         // one least-squares problem, each in units of what it may be off by).
         let weight: Vec<f64> = self.opts.abs_tol.iter().map(|&t| if t > 0.0 { 1.0 / t } else { 1.0 }).collect();
-        // Predictor: linear extrapolation of the rail motion.
-        let mut x_guess: Vec<f64> = (0..n).map(|j| 2.0 * self.x[j] - self.x_prev[j]).collect();
+        let mut x_guess = vec![0.0; n];
+        self.predictor.predict(&mut x_guess);
         let mut x_out = vec![0.0; n];
         let mut r = vec![0.0; n];
         let mut rs = vec![0.0; n];
@@ -385,7 +415,7 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                     _ => self.x.clone(),
                 };
                 x_guess = (0..n).map(|j| anchor[j] + 0.5 * (x_guess[j] - anchor[j])).collect();
-                self.history.clear();
+                self.forget();
                 cols_v.clear();
                 cols_w.clear();
                 r_prev = None;
@@ -417,7 +447,7 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                     self.warnings.push(err.to_string());
                     // The secant pairs of a step without a solution (a contact-point jump) describe no
                     // interface the next steps will see.
-                    self.history.clear();
+                    self.forget();
                     self.finish_step(x_out, Vec::new(), Vec::new());
                     return Ok(StepReport { iterations, converged: false, residual: norm, retries });
                 }
@@ -427,7 +457,7 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                 Some((nb, _)) if ns > BLOW_UP * nb => {
                     // The secant model of past steps no longer describes the interface (a wheel unloads,
                     // a contact point jumps): drop it and go on with this step's own secant pairs.
-                    self.history.clear();
+                    self.forget();
                 }
                 Some((nb, _)) if ns >= *nb => {}
                 _ => best = Some((ns, x_guess.clone())),
@@ -457,7 +487,8 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                         cols_v.insert(0, DVector::from_iterator(n, (0..n).map(|j| rs[j] - rp[j])));
                         cols_w.insert(0, DVector::from_iterator(n, (0..n).map(|j| x_out[j] - xp[j])));
                     }
-                    self.iqn_update(&rs, &x_out, &cols_v, &cols_w).unwrap_or_else(|| (0..n).map(|j| x_guess[j] + self.opts.omega * r[j]).collect())
+                    let update = if self.opts.algorithm == Algorithm::IqnImvj { self.imvj_update(&rs, &x_out, &cols_v, &cols_w) } else { self.iqn_update(&rs, &x_out, &cols_v, &cols_w) };
+                    update.unwrap_or_else(|| (0..n).map(|j| x_guess[j] + self.opts.omega * r[j]).collect())
                 }
             };
             r_prev = Some(rs.clone());
@@ -469,12 +500,92 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         Ok(StepReport { iterations, converged: true, residual: norm, retries })
     }
 
+    /// Drops what the quasi-Newton methods carry over from past steps.
+    fn forget(&mut self) {
+        self.history.clear();
+        self.jacobians.iter_mut().for_each(|j| *j = None);
+    }
+
     fn finish_step(&mut self, x_out: Vec<f64>, cols_v: Vec<DVector<f64>>, cols_w: Vec<DVector<f64>>) {
-        self.x_prev = std::mem::replace(&mut self.x, x_out);
+        self.predictor.push(&x_out);
+        self.x = x_out;
+        if self.opts.algorithm == Algorithm::IqnImvj && !cols_v.is_empty() {
+            for b in 0..self.blocks.len() {
+                let rows = &self.blocks[b];
+                let nb = rows.len();
+                let vb: Vec<DVector<f64>> = cols_v.iter().map(|v| DVector::from_iterator(nb, rows.iter().map(|&j| v[j]))).collect();
+                let wb: Vec<DVector<f64>> = cols_w.iter().map(|w| DVector::from_iterator(nb, rows.iter().map(|&j| w[j]))).collect();
+                // J ← J + (W − J·V)·V⁺ with V⁺ = R⁻¹Qᵀ from the filtered QR of V.
+                let (q, rr, kept) = filtered_qr(&vb.iter().collect::<Vec<_>>(), self.opts.filter);
+                if kept.is_empty() {
+                    continue;
+                }
+                let mut jac = self.jacobians[b].take().unwrap_or_else(|| DMatrix::zeros(nb, nb));
+                let mut y: Vec<DVector<f64>> = Vec::with_capacity(kept.len());
+                for (i, &c) in kept.iter().enumerate() {
+                    let mut z = &wb[c] - &jac * &vb[c];
+                    for (k, yk) in y.iter().enumerate() {
+                        z.axpy(-rr[i][k], yk, 1.0);
+                    }
+                    z /= rr[i][i];
+                    y.push(z);
+                }
+                for (yi, qi) in y.iter().zip(&q) {
+                    jac.ger(1.0, yi, qi, 1.0);
+                }
+                if jac.iter().all(|v| v.is_finite()) {
+                    self.jacobians[b] = Some(jac);
+                }
+            }
+        }
         if self.opts.algorithm == Algorithm::IqnIls && self.opts.reuse_steps > 0 && !cols_v.is_empty() {
             self.history.insert(0, cols_v.into_iter().zip(cols_w).collect());
             self.history.truncate(self.opts.reuse_steps);
         }
+    }
+
+    /// IQN-IMVJ update, block by block: x̃ + W·α − J·(r + V·α), α = argmin ‖V·α + r‖ over this step's
+    /// pairs, J the previous steps' inverse Jacobian (the part of the residual this step's pairs do not
+    /// explain).
+    fn imvj_update(&self, r: &[f64], x_out: &[f64], cols_v: &[DVector<f64>], cols_w: &[DVector<f64>]) -> Option<Vec<f64>> {
+        let mut out = x_out.to_vec();
+        let mut any = false;
+        for (rows, jac) in self.blocks.iter().zip(&self.jacobians) {
+            let nb = rows.len();
+            let vb: Vec<DVector<f64>> = cols_v.iter().map(|v| DVector::from_iterator(nb, rows.iter().map(|&j| v[j]))).collect();
+            let mut rest = DVector::from_iterator(nb, rows.iter().map(|&j| r[j]));
+            let (q, rr, kept) = filtered_qr(&vb.iter().collect::<Vec<_>>(), self.opts.filter);
+            let m = q.len();
+            if m == 0 && jac.is_none() {
+                continue;
+            }
+            any = true;
+            let rhs: Vec<f64> = q.iter().map(|qi| -qi.dot(&rest)).collect();
+            for (qi, &c) in q.iter().zip(&rhs) {
+                rest.axpy(c, qi, 1.0);
+            }
+            let mut alpha = vec![0.0; m];
+            for i in (0..m).rev() {
+                let mut s = rhs[i];
+                for k in i + 1..m {
+                    s -= rr[k][i] * alpha[k];
+                }
+                alpha[i] = s / rr[i][i];
+            }
+            for (i, &c) in kept.iter().enumerate() {
+                for (k, &j) in rows.iter().enumerate() {
+                    let _ = k;
+                    out[j] += alpha[i] * cols_w[c][j];
+                }
+            }
+            if let Some(jm) = jac {
+                let corr = jm * &rest;
+                for (k, &j) in rows.iter().enumerate() {
+                    out[j] -= corr[k];
+                }
+            }
+        }
+        (any && out.iter().all(|v| v.is_finite())).then_some(out)
     }
 
     /// IQN-ILS update: x̃ = x + W·α with α = argmin ‖V·α + r‖, V and W from this step's secant pairs
@@ -490,60 +601,91 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         if vs.is_empty() {
             return None;
         }
-        // The least squares on the rows that are not zero in every column and in the residual (the
-        // interface variables of absent wheelsets, say): the same solution, at a fraction of the cost.
-        let rows: Vec<usize> = (0..n).filter(|&j| r[j] != 0.0 || vs.iter().any(|v| v[j] != 0.0)).collect();
-        let nr = rows.len();
-        let rc = DVector::from_iterator(nr, rows.iter().map(|&j| r[j]));
-        // Modified Gram–Schmidt with the filter: Q (orthonormal), R (upper), kept column indices.
-        let mut q: Vec<DVector<f64>> = Vec::new();
-        let mut rr: Vec<Vec<f64>> = Vec::new();
-        let mut kept: Vec<usize> = Vec::new();
-        for (c, v) in vs.iter().enumerate() {
-            let mut u = DVector::from_iterator(nr, rows.iter().map(|&j| v[j]));
-            let norm0 = u.norm();
-            if norm0 == 0.0 || !norm0.is_finite() {
-                continue;
-            }
-            let mut coeffs = Vec::with_capacity(q.len() + 1);
-            for qi in &q {
-                let d = qi.dot(&u);
-                u.axpy(-d, qi, 1.0);
-                coeffs.push(d);
-            }
-            let nu = u.norm();
-            if nu < self.opts.filter * norm0 {
-                continue;
-            }
-            coeffs.push(nu);
-            u /= nu;
-            q.push(u);
-            rr.push(coeffs);
-            kept.push(c);
-        }
-        let m = q.len();
-        if m == 0 {
-            return None;
-        }
-        // Solve R α = Qᵀ(−r) by back substitution; R's column i holds rr[i][0..=i].
-        let rhs: Vec<f64> = q.iter().map(|qi| -qi.dot(&rc)).collect();
-        let mut alpha = vec![0.0; m];
-        for i in (0..m).rev() {
-            let mut s = rhs[i];
-            for k in i + 1..m {
-                s -= rr[k][i] * alpha[k];
-            }
-            alpha[i] = s / rr[i][i];
-        }
         let mut out = x_out.to_vec();
-        for (i, &c) in kept.iter().enumerate() {
-            let w = ws[c];
-            for j in 0..n {
-                out[j] += w[j] * alpha[i];
+        let all: Vec<Vec<usize>> = vec![(0..n).collect()];
+        let blocks = if self.blocks.len() > 1 { &self.blocks } else { &all };
+        for block in blocks {
+            // The least squares on the rows that are not zero in every column and in the residual (the
+            // interface variables of absent wheelsets, say): the same solution, at a fraction of the cost.
+            let rows: Vec<usize> = block.iter().copied().filter(|&j| r[j] != 0.0 || vs.iter().any(|v| v[j] != 0.0)).collect();
+            if rows.is_empty() {
+                continue;
+            }
+            let vr: Vec<DVector<f64>> = vs.iter().map(|v| DVector::from_iterator(rows.len(), rows.iter().map(|&j| v[j]))).collect();
+            let rc = DVector::from_iterator(rows.len(), rows.iter().map(|&j| r[j]));
+            let (q, rr, kept) = filtered_qr(&vr.iter().collect::<Vec<_>>(), self.opts.filter);
+            let m = q.len();
+            // Solve R α = Qᵀ(−r) by back substitution; R's column i holds rr[i][0..=i].
+            let rhs: Vec<f64> = q.iter().map(|qi| -qi.dot(&rc)).collect();
+            let mut alpha = vec![0.0; m];
+            for i in (0..m).rev() {
+                let mut s = rhs[i];
+                for k in i + 1..m {
+                    s -= rr[k][i] * alpha[k];
+                }
+                alpha[i] = s / rr[i][i];
+            }
+            let targets: &[usize] = if blocks.len() == 1 { &all[0] } else { block };
+            for (i, &c) in kept.iter().enumerate() {
+                let w = ws[c];
+                for &j in targets {
+                    out[j] += w[j] * alpha[i];
+                }
             }
         }
         out.iter().all(|v| v.is_finite()).then_some(out)
     }
+}
+
+/// The interface variables grouped by what precedes the first '.' of their names (INTERFACE.md's
+/// `wheelset[k]`): the rail motion under one wheelset answers mostly to that wheelset's forces.
+fn interface_blocks(names: &[String]) -> Vec<Vec<usize>> {
+    let mut keys: Vec<&str> = Vec::new();
+    let mut blocks: Vec<Vec<usize>> = Vec::new();
+    for (j, name) in names.iter().enumerate() {
+        // Variables of one wheelset together; anything else in one block of its own.
+        let key = if name.starts_with("wheelset[") { name.split('.').next().unwrap_or("") } else { "" };
+        match keys.iter().position(|k| *k == key) {
+            Some(b) => blocks[b].push(j),
+            None => {
+                keys.push(key);
+                blocks.push(vec![j]);
+            }
+        }
+    }
+    blocks
+}
+
+/// Modified Gram–Schmidt of `vs` with the filter (a column is dropped when its part orthogonal to the
+/// kept ones is below `filter` times its norm): Q (orthonormal), R (column i in `rr[i][0..=i]`), and
+/// the indices of the kept columns.
+fn filtered_qr(vs: &[&DVector<f64>], filter: f64) -> (Vec<DVector<f64>>, Vec<Vec<f64>>, Vec<usize>) {
+    let mut q: Vec<DVector<f64>> = Vec::new();
+    let mut rr: Vec<Vec<f64>> = Vec::new();
+    let mut kept = Vec::new();
+    for (c, v) in vs.iter().enumerate() {
+        let mut u = (*v).clone();
+        let norm0 = u.norm();
+        if norm0 == 0.0 || !norm0.is_finite() {
+            continue;
+        }
+        let mut coeffs = Vec::with_capacity(q.len() + 1);
+        for qi in &q {
+            let d = qi.dot(&u);
+            u.axpy(-d, qi, 1.0);
+            coeffs.push(d);
+        }
+        let nu = u.norm();
+        if nu < filter * norm0 {
+            continue;
+        }
+        coeffs.push(nu);
+        u /= nu;
+        q.push(u);
+        rr.push(coeffs);
+        kept.push(c);
+    }
+    (q, rr, kept)
 }
 
 #[cfg(test)]
@@ -656,7 +798,7 @@ mod tests {
         let (h, steps) = (2e-4, 500);
         let reference = monolithic(h, steps);
         let peak = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for alg in [Algorithm::IqnIls, Algorithm::Aitken, Algorithm::Relaxation] {
+        for alg in [Algorithm::IqnIls, Algorithm::IqnImvj, Algorithm::Aitken, Algorithm::Relaxation] {
             let (xs, it) = run(alg, h, steps);
             let err = xs.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             assert!(err < 1e-7 * peak, "{alg:?}: max error {err:e} vs peak {peak:e} (iterations/step {it})");
@@ -683,6 +825,12 @@ mod tests {
         assert_eq!(it, 1.0);
         let err = xs.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
         assert!(err > 1e-4 * peak, "explicit error {err:e} suspiciously small");
+    }
+
+    #[test]
+    fn interface_blocks_follow_the_wheelsets() {
+        let names: Vec<String> = ["wheelset[1].left.uy", "wheelset[2].left.uy", "wheelset[1].right.uz", "deck.uz", "wheelset[10].left.rx", "other"].iter().map(|s| s.to_string()).collect();
+        assert_eq!(interface_blocks(&names), vec![vec![0, 2], vec![1], vec![3, 5], vec![4]]);
     }
 
     #[test]

@@ -27,7 +27,7 @@ pub struct CosimArgs {
     /// by default outputs feed inputs of the same name.
     #[arg(long)]
     pub connections: Option<PathBuf>,
-    /// Coupling algorithm: iqn-ils, aitken, relaxation, gauss-seidel or jacobi.
+    /// Coupling algorithm: iqn-ils, iqn-imvj, aitken, relaxation, gauss-seidel or jacobi.
     #[arg(long, default_value = "iqn-ils")]
     pub algorithm: Algorithm,
     /// Communication step, s.
@@ -57,6 +57,16 @@ pub struct CosimArgs {
     /// ones is below this fraction of its norm).
     #[arg(long, default_value_t = 0.1)]
     pub filter: f64,
+    /// Predictor: lags of the model fitted to the interface's last steps (0: linear extrapolation).
+    #[arg(long, default_value_t = 16)]
+    pub predictor_lags: usize,
+    /// Predictor: past steps the model is fitted over.
+    #[arg(long, default_value_t = 40)]
+    pub predictor_window: usize,
+    /// IQN-ILS, IQN-IMVJ: one secant least-squares problem for the whole interface instead of one per
+    /// wheelset.
+    #[arg(long)]
+    pub no_blocks: bool,
     /// Go on with a warning when a step does not converge, instead of stopping.
     #[arg(long)]
     pub continue_on_divergence: bool,
@@ -89,7 +99,9 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         reuse_steps: a.reuse,
         filter: a.filter,
         continue_on_divergence: a.continue_on_divergence,
-        ..Default::default()
+        predictor_lags: a.predictor_lags,
+        predictor_window: a.predictor_window,
+        block_by_wheelset: !a.no_blocks,
     };
     let tty = std::io::stderr().is_terminal();
     let cfg = RunConfig {

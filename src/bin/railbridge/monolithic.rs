@@ -40,6 +40,12 @@ pub struct MonolithicArgs {
     /// Go on with the best iterate and a warning when a step does not converge, instead of stopping.
     #[arg(long)]
     pub continue_on_divergence: bool,
+    /// Predictor: lags of the model fitted to the forces of the last steps (0: linear extrapolation).
+    #[arg(long, default_value_t = 16)]
+    pub predictor_lags: usize,
+    /// Predictor: past steps the model is fitted over.
+    #[arg(long, default_value_t = 40)]
+    pub predictor_window: usize,
     /// Variables to record (unit.name or a name); every output of both units when none is given.
     #[arg(long = "record")]
     pub record: Vec<String>,
@@ -58,7 +64,7 @@ pub fn run(a: MonolithicArgs) -> anyhow::Result<()> {
         resources: a.resources.clone(),
         set: a.set,
         inputs: a.inputs,
-        options: MonolithicOptions { tolerance: a.tolerance, max_iterations: a.max_iterations, reuse_iterations: a.reuse_iterations, continue_on_divergence: a.continue_on_divergence, ..Default::default() },
+        options: MonolithicOptions { tolerance: a.tolerance, max_iterations: a.max_iterations, reuse_iterations: a.reuse_iterations, continue_on_divergence: a.continue_on_divergence, predictor_lags: a.predictor_lags, predictor_window: a.predictor_window, ..Default::default() },
         step: a.step,
         stop: a.stop,
         record: a.record,
