@@ -15,6 +15,23 @@
 use nalgebra::{DMatrix, DVector};
 use std::collections::VecDeque;
 
+/// Indices of `names` grouped by `key` (in order of first appearance).
+pub fn group_by_key<'a>(names: &'a [String], key: impl Fn(&'a str) -> &'a str) -> Vec<Vec<usize>> {
+    let mut keys: Vec<&str> = Vec::new();
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (j, n) in names.iter().enumerate() {
+        let k = key(n);
+        match keys.iter().position(|q| *q == k) {
+            Some(g) => groups[g].push(j),
+            None => {
+                keys.push(k);
+                groups.push(vec![j]);
+            }
+        }
+    }
+    groups
+}
+
 /// The normal equations of one group contributed by one step.
 #[derive(Debug, Clone)]
 struct Contribution {
@@ -44,19 +61,7 @@ impl Extrapolator {
 
     /// Groups of components by the last `.`-separated part of their names (`uy`, `Fz`, …).
     pub fn groups_by_quantity(names: &[String]) -> Vec<Vec<usize>> {
-        let mut keys: Vec<&str> = Vec::new();
-        let mut groups: Vec<Vec<usize>> = Vec::new();
-        for (j, n) in names.iter().enumerate() {
-            let key = n.rsplit('.').next().unwrap_or("");
-            match keys.iter().position(|k| *k == key) {
-                Some(g) => groups[g].push(j),
-                None => {
-                    keys.push(key);
-                    groups.push(vec![j]);
-                }
-            }
-        }
-        groups
+        group_by_key(names, |n| n.rsplit('.').next().unwrap_or(""))
     }
 
     /// Forget the history (after a jump of the series: a step that did not converge, say).

@@ -8,7 +8,7 @@
 //! (inputs are the values at `t + h`, interpolated linearly over the step) the converged iterate is the
 //! implicit, monolithic solution of the coupled equations at `t + h`.
 
-use crate::coupling::predict::Extrapolator;
+use crate::coupling::predict::{group_by_key, Extrapolator};
 use nalgebra::{DMatrix, DVector};
 
 /// Errors of the unit side (loading or calling a unit), carried through the algorithms.
@@ -516,7 +516,7 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                 let vb: Vec<DVector<f64>> = cols_v.iter().map(|v| DVector::from_iterator(nb, rows.iter().map(|&j| v[j]))).collect();
                 let wb: Vec<DVector<f64>> = cols_w.iter().map(|w| DVector::from_iterator(nb, rows.iter().map(|&j| w[j]))).collect();
                 // J ← J + (W − J·V)·V⁺ with V⁺ = R⁻¹Qᵀ from the filtered QR of V.
-                let (q, rr, kept) = filtered_qr(&vb.iter().collect::<Vec<_>>(), self.opts.filter);
+                let FilteredQr { q, rr, kept } = FilteredQr::new(&vb.iter().collect::<Vec<_>>(), self.opts.filter);
                 if kept.is_empty() {
                     continue;
                 }
@@ -554,27 +554,19 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
             let nb = rows.len();
             let vb: Vec<DVector<f64>> = cols_v.iter().map(|v| DVector::from_iterator(nb, rows.iter().map(|&j| v[j]))).collect();
             let mut rest = DVector::from_iterator(nb, rows.iter().map(|&j| r[j]));
-            let (q, rr, kept) = filtered_qr(&vb.iter().collect::<Vec<_>>(), self.opts.filter);
-            let m = q.len();
-            if m == 0 && jac.is_none() {
+            let qr = FilteredQr::new(&vb.iter().collect::<Vec<_>>(), self.opts.filter);
+            if qr.q.is_empty() && jac.is_none() {
                 continue;
             }
             any = true;
-            let rhs: Vec<f64> = q.iter().map(|qi| -qi.dot(&rest)).collect();
-            for (qi, &c) in q.iter().zip(&rhs) {
-                rest.axpy(c, qi, 1.0);
+            let alpha = qr.solve(&rest);
+            // What this step's pairs do not explain: r + V·α = r − Q·Qᵀ·r.
+            for qi in &qr.q {
+                let d = qi.dot(&rest);
+                rest.axpy(-d, qi, 1.0);
             }
-            let mut alpha = vec![0.0; m];
-            for i in (0..m).rev() {
-                let mut s = rhs[i];
-                for k in i + 1..m {
-                    s -= rr[k][i] * alpha[k];
-                }
-                alpha[i] = s / rr[i][i];
-            }
-            for (i, &c) in kept.iter().enumerate() {
-                for (k, &j) in rows.iter().enumerate() {
-                    let _ = k;
+            for (i, &c) in qr.kept.iter().enumerate() {
+                for &j in rows {
                     out[j] += alpha[i] * cols_w[c][j];
                 }
             }
@@ -613,20 +605,10 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
             }
             let vr: Vec<DVector<f64>> = vs.iter().map(|v| DVector::from_iterator(rows.len(), rows.iter().map(|&j| v[j]))).collect();
             let rc = DVector::from_iterator(rows.len(), rows.iter().map(|&j| r[j]));
-            let (q, rr, kept) = filtered_qr(&vr.iter().collect::<Vec<_>>(), self.opts.filter);
-            let m = q.len();
-            // Solve R α = Qᵀ(−r) by back substitution; R's column i holds rr[i][0..=i].
-            let rhs: Vec<f64> = q.iter().map(|qi| -qi.dot(&rc)).collect();
-            let mut alpha = vec![0.0; m];
-            for i in (0..m).rev() {
-                let mut s = rhs[i];
-                for k in i + 1..m {
-                    s -= rr[k][i] * alpha[k];
-                }
-                alpha[i] = s / rr[i][i];
-            }
+            let qr = FilteredQr::new(&vr.iter().collect::<Vec<_>>(), self.opts.filter);
+            let alpha = qr.solve(&rc);
             let targets: &[usize] = if blocks.len() == 1 { &all[0] } else { block };
-            for (i, &c) in kept.iter().enumerate() {
+            for (i, &c) in qr.kept.iter().enumerate() {
                 let w = ws[c];
                 for &j in targets {
                     out[j] += w[j] * alpha[i];
@@ -640,52 +622,63 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
 /// The interface variables grouped by what precedes the first '.' of their names (INTERFACE.md's
 /// `wheelset[k]`): the rail motion under one wheelset answers mostly to that wheelset's forces.
 fn interface_blocks(names: &[String]) -> Vec<Vec<usize>> {
-    let mut keys: Vec<&str> = Vec::new();
-    let mut blocks: Vec<Vec<usize>> = Vec::new();
-    for (j, name) in names.iter().enumerate() {
-        // Variables of one wheelset together; anything else in one block of its own.
-        let key = if name.starts_with("wheelset[") { name.split('.').next().unwrap_or("") } else { "" };
-        match keys.iter().position(|k| *k == key) {
-            Some(b) => blocks[b].push(j),
-            None => {
-                keys.push(key);
-                blocks.push(vec![j]);
-            }
-        }
-    }
-    blocks
+    // Variables of one wheelset together; anything else in one block of its own.
+    group_by_key(names, |n| if n.starts_with("wheelset[") { n.split('.').next().unwrap_or("") } else { "" })
 }
 
-/// Modified Gram–Schmidt of `vs` with the filter (a column is dropped when its part orthogonal to the
-/// kept ones is below `filter` times its norm): Q (orthonormal), R (column i in `rr[i][0..=i]`), and
-/// the indices of the kept columns.
-fn filtered_qr(vs: &[&DVector<f64>], filter: f64) -> (Vec<DVector<f64>>, Vec<Vec<f64>>, Vec<usize>) {
-    let mut q: Vec<DVector<f64>> = Vec::new();
-    let mut rr: Vec<Vec<f64>> = Vec::new();
-    let mut kept = Vec::new();
-    for (c, v) in vs.iter().enumerate() {
-        let mut u = (*v).clone();
-        let norm0 = u.norm();
-        if norm0 == 0.0 || !norm0.is_finite() {
-            continue;
+/// Modified Gram–Schmidt of secant columns with the filter (a column is dropped when its part
+/// orthogonal to the kept ones is below `filter` times its norm).
+struct FilteredQr {
+    /// Orthonormal columns.
+    q: Vec<DVector<f64>>,
+    /// R by columns: column i in `rr[i][0..=i]`.
+    rr: Vec<Vec<f64>>,
+    /// Indices of the kept columns.
+    kept: Vec<usize>,
+}
+
+impl FilteredQr {
+    fn new(vs: &[&DVector<f64>], filter: f64) -> Self {
+        let mut qr = Self { q: Vec::new(), rr: Vec::new(), kept: Vec::new() };
+        for (c, v) in vs.iter().enumerate() {
+            let mut u = (*v).clone();
+            let norm0 = u.norm();
+            if norm0 == 0.0 || !norm0.is_finite() {
+                continue;
+            }
+            let mut coeffs = Vec::with_capacity(qr.q.len() + 1);
+            for qi in &qr.q {
+                let d = qi.dot(&u);
+                u.axpy(-d, qi, 1.0);
+                coeffs.push(d);
+            }
+            let nu = u.norm();
+            if nu < filter * norm0 {
+                continue;
+            }
+            coeffs.push(nu);
+            u /= nu;
+            qr.q.push(u);
+            qr.rr.push(coeffs);
+            qr.kept.push(c);
         }
-        let mut coeffs = Vec::with_capacity(q.len() + 1);
-        for qi in &q {
-            let d = qi.dot(&u);
-            u.axpy(-d, qi, 1.0);
-            coeffs.push(d);
-        }
-        let nu = u.norm();
-        if nu < filter * norm0 {
-            continue;
-        }
-        coeffs.push(nu);
-        u /= nu;
-        q.push(u);
-        rr.push(coeffs);
-        kept.push(c);
+        qr
     }
-    (q, rr, kept)
+
+    /// α minimising ‖V·α + r‖ over the kept columns: R·α = −Qᵀ·r by back substitution.
+    fn solve(&self, r: &DVector<f64>) -> Vec<f64> {
+        let m = self.q.len();
+        let rhs: Vec<f64> = self.q.iter().map(|qi| -qi.dot(r)).collect();
+        let mut alpha = vec![0.0; m];
+        for i in (0..m).rev() {
+            let mut s = rhs[i];
+            for k in i + 1..m {
+                s -= self.rr[k][i] * alpha[k];
+            }
+            alpha[i] = s / self.rr[i][i];
+        }
+        alpha
+    }
 }
 
 #[cfg(test)]
