@@ -51,7 +51,7 @@ pub use fastsim::{fastsim, FastsimInput, TangentialForces, TractionBound};
 pub use hertz::{hertz_exact, HertzEllipse, HertzTable};
 pub use kalker::{creep_coefficients, CreepCoefficients};
 pub use geometry::MAX_POINTS;
-pub use model::{equivalent_conicity, ContactModel, Equilibrium};
+pub use model::{equivalent_conicity, ContactModel, Equilibrium, StripStiffness, B_FLOOR};
 pub use polach::polach;
 
 use crate::profile::{FileConvention, ProfileError};

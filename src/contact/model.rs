@@ -1,7 +1,7 @@
 //! The contact model: configuration → profiles and tables; one evaluation per wheelset; equilibrium
 //! searches and the equivalent conicity.
 
-use super::geometry::{GeomPoint, SidePose, WheelRailGeometry};
+use super::geometry::{SidePose, WheelRailGeometry};
 use super::*;
 use crate::profile::{RailProfile, WheelProfile};
 use std::sync::Arc;
@@ -14,7 +14,152 @@ pub struct ContactModel {
     hertz: HertzTable,
     table: Arc<CreepTable>,
     coefficients: CreepCoefficientsCache,
+    stiffness: StripStiffness,
     e_star: f64,
+}
+
+/// Most overlap regions accumulated per wheel (a further one is added to the last).
+const MAX_REGIONS: usize = 8;
+
+/// Floor of the lateral Hertz constant relative to the rolling one, `B ≥ B_FLOOR·A`, for the strip
+/// stiffness and the ellipse of conformal zones (where the local curvatures nearly cancel or the pair is
+/// concave). The strip stiffness varies as `(B/A)^(1/4)` times a slowly varying ellipse factor there, so
+/// the floor changes it little (docs/contact.md gives the figures).
+pub const B_FLOOR: f64 = 0.02;
+
+/// Stiffness of a strip of the wheel profile per unit overlap area (Pa), `k = ¾·Kh(A, B)·√B`: for a
+/// lateral overlap profile `d − B·t²`, `∫(d − B·t²)⁺ dt = (4/3)·d^1.5/√B`, so `Σ k·o·Δℓ = Kh·d^1.5`, the
+/// Hertz force. `Kh` scales as `(curvature)^−½`, so `k` depends on the ratio `B/A` only (times E*); it is
+/// tabulated against `x = (B/(A+B))^¼` (smooth down to `B → 0`, where `k ∝ B^¼`), `B` floored at
+/// [`B_FLOOR`]·A.
+#[derive(Debug, Clone)]
+pub struct StripStiffness {
+    spline: crate::profile::UniformSpline,
+    x_min: f64,
+    x_max: f64,
+}
+
+impl StripStiffness {
+    /// Tabulates `k` for `E*` (Pa) with the given Hertz table.
+    pub fn new(hertz: &HertzTable, e_star: f64) -> Self {
+        let x_of = |ratio: f64| (ratio / (1.0 + ratio)).sqrt().sqrt();
+        let x_min = x_of(B_FLOOR);
+        // Up to B/A = 1e5 (the Hertz table's range).
+        let x_max = x_of(1.0 / HertzTable::MIN_RATIO);
+        let n = 801;
+        let h = (x_max - x_min) / (n - 1) as f64;
+        let ks = (0..n)
+            .map(|i| {
+                let x = x_min + h * i as f64;
+                let r = x.powi(4); // B/(A+B)
+                let b = r / (1.0 - r); // with A = 1
+                0.75 * hertz.at_approach(1.0, b, e_star).0 * b.sqrt()
+            })
+            .collect();
+        Self { spline: crate::profile::UniformSpline::natural(x_min, h, ks), x_min, x_max }
+    }
+
+    /// `k` (Pa) for the Hertz constants `a_curv` (> 0) and `b_curv` (any sign, floored), 1/m.
+    #[inline(always)]
+    pub fn at(&self, a_curv: f64, b_curv: f64) -> f64 {
+        let b = b_curv.max(B_FLOOR * a_curv);
+        let x = (b / (a_curv + b)).sqrt().sqrt().clamp(self.x_min, self.x_max);
+        self.spline.value(x)
+    }
+}
+
+/// Sums over the nodes of one overlap region (left-side frame).
+#[derive(Debug, Clone, Copy, Default)]
+struct Region {
+    /// Normal force on the wheel (with damping), N.
+    f: [f64; 3],
+    /// Elastic part, N.
+    fel: [f64; 3],
+    /// Moment of `f` about the wheelset centre, N·m.
+    m: [f64; 3],
+    /// Weight Σ o^2.5 and the weighted sums of the rail point, s, u, radius, A, B.
+    w: f64,
+    wq: [f64; 3],
+    ws: f64,
+    wu: f64,
+    wr: f64,
+    wa: f64,
+    wb: f64,
+    /// Σ area, Σ area·ℓ, Σ area·ℓ² (spread of the overlap along the profile).
+    area: f64,
+    area_l: f64,
+    area_l2: f64,
+    /// Largest overlap, m.
+    omax: f64,
+}
+
+impl Region {
+    fn absorb(&mut self, o: &Region) {
+        for i in 0..3 {
+            self.f[i] += o.f[i];
+            self.fel[i] += o.fel[i];
+            self.m[i] += o.m[i];
+            self.wq[i] += o.wq[i];
+        }
+        self.w += o.w;
+        self.ws += o.ws;
+        self.wu += o.wu;
+        self.wr += o.wr;
+        self.wa += o.wa;
+        self.wb += o.wb;
+        self.area += o.area;
+        self.area_l += o.area_l;
+        self.area_l2 += o.area_l2;
+        self.omax = self.omax.max(o.omax);
+    }
+}
+
+/// Rigid-body velocities of the wheelset and the rail (left-side frame).
+struct Kinematics {
+    /// Wheelset angular velocity, rad/s.
+    w: [f64; 3],
+    /// Wheelset centre velocity, m/s.
+    v: [f64; 3],
+    centre: [f64; 3],
+    rail_w: f64,
+    rail_v: [f64; 2],
+    rail_ref: [f64; 3],
+    speed: f64,
+}
+
+impl Kinematics {
+    fn new(sg: f64, sp: &SidePose, vel: &WheelsetVelocity, rail: &RailState, r0: f64, centre: [f64; 3], rail_ref: [f64; 3]) -> Self {
+        // Wheelset angular velocity: yaw rate about z, roll rate about the yawed x axis, spin about the axle.
+        let (s_yaw, c_yaw) = sp.yaw.sin_cos();
+        let (s_roll, c_roll) = sp.roll.sin_cos();
+        let axle = [-s_yaw * c_roll, c_yaw * c_roll, s_roll];
+        let omega_spin = vel.speed / r0 + vel.spin_perturbation;
+        let roll_rate = sg * vel.roll_rate;
+        let yaw_rate = sg * vel.yaw_rate;
+        let w = [roll_rate * c_yaw + omega_spin * axle[0], roll_rate * s_yaw + omega_spin * axle[1], yaw_rate + omega_spin * axle[2]];
+        Self { w, v: [vel.speed, sg * vel.vy, vel.vz], centre, rail_w: sg * rail.wroll, rail_v: [sg * rail.vy, rail.vz], rail_ref, speed: vel.speed }
+    }
+
+    /// Velocity of the wheel material relative to the rail material at `q`, m/s.
+    #[inline(always)]
+    fn slip(&self, q: [f64; 3]) -> [f64; 3] {
+        let rc = [q[0] - self.centre[0], q[1] - self.centre[1], q[2] - self.centre[2]];
+        let wxr = cross(self.w, rc);
+        let rr = [q[1] - self.rail_ref[1], q[2] - self.rail_ref[2]];
+        let vr = [0.0, self.rail_v[0] - self.rail_w * rr[1], self.rail_v[1] + self.rail_w * rr[0]];
+        [self.v[0] + wxr[0] - vr[0], self.v[1] + wxr[1] - vr[1], self.v[2] + wxr[2] - vr[2]]
+    }
+
+    /// Creepages ξ, η (1) and φ (1/m) at `q` with normal `n`.
+    fn creepages(&self, q: [f64; 3], n: [f64; 3], min_speed: f64) -> (f64, f64, f64) {
+        let dv = self.slip(q);
+        let t2 = [0.0, n[2], -n[1]];
+        let vref = self.speed.max(min_speed);
+        let xi = dv[0] / vref;
+        let eta = (dv[1] * t2[1] + dv[2] * t2[2]) / vref;
+        let phi = (self.w[1] * n[1] + self.w[2] * n[2] + (self.w[0] - self.rail_w) * n[0]) / vref;
+        (xi, eta, phi)
+    }
 }
 
 /// Kalker coefficients tabulated against ln(a/b) for the configured ν (saves the quadratic-in-ν
@@ -116,12 +261,15 @@ impl ContactModel {
                 Arc::new(CreepTable::parse(&p.display().to_string(), &text)?)
             }
         };
+        let hertz = HertzTable::new();
+        let stiffness = StripStiffness::new(&hertz, cfg.shear_modulus / (1.0 - cfg.poisson));
         Ok(Self {
             cfg: cfg.clone(),
             geom,
-            hertz: HertzTable::new(),
+            hertz,
             table,
             coefficients: CreepCoefficientsCache::new(cfg.poisson),
+            stiffness,
             e_star: cfg.shear_modulus / (1.0 - cfg.poisson),
         })
     }
@@ -171,6 +319,13 @@ impl ContactModel {
     }
 
     /// One wheel's contact into `wc` (which must be the default, empty contact).
+    ///
+    /// The normal force is the sum over the overlapping nodes of the wheel-profile grid
+    /// (`WheelRailGeometry::overlaps`): node `i` carries `k_i·area_i·(1 + χ·ḋ_i)` along its rail normal,
+    /// `k_i` the strip stiffness of [`StripStiffness`] (calibrated so that one Hertzian overlap carries
+    /// exactly `Kh·d^1.5`). Force, moment about the wheelset centre and rail load are sums over the
+    /// nodes, so they are continuous in the pose and the rail state. Connected runs of overlapping
+    /// nodes are the reported contact points, each with its creep forces.
     #[allow(clippy::too_many_arguments)]
     fn wheel(&self, side: Side, pose: &WheelsetPose, vel: &WheelsetVelocity, rail: &RailState, law: CreepLaw, check: bool, wc: &mut WheelContact) -> Result<(), ContactError> {
         let sg = side.sign();
@@ -183,41 +338,122 @@ impl ContactModel {
             rail_dz: rail.dz,
             rail_droll: sg * rail.droll,
         };
-        let found = self.geom.locate(&sp);
-        let mut f_tot = [0.0; 3];
-        let mut m_tot = [0.0; 3];
-        let mut m_rail = [0.0; 3];
         let centre = [0.0, sp.y, self.cfg.r0 + sp.z];
         let rp = self.geom.rail.reference_point;
         let rail_ref = [0.0, self.geom.rail_origin_y + rp[0] + sp.rail_dy, rp[1] + sp.rail_dz];
-        // Slots: 0 the deepest tread point, 1 the deepest flange point, 2 a further overlap of either kind.
-        let mut slots: [Option<&GeomPoint>; MAX_POINTS] = [None; MAX_POINTS];
-        for g in found.iter().flatten() {
-            let want = if g.s >= self.cfg.flange_split { 0 } else { 1 };
-            let slot = match slots[want] {
-                None => want,
-                Some(q) if g.penetration > q.penetration => {
-                    slots[2] = slots[want];
-                    want
-                }
-                Some(_) => 2,
+        let kin = Kinematics::new(sg, &sp, vel, rail, self.cfg.r0, centre, rail_ref);
+        let chi = self.cfg.damping;
+        let mut regs = [Region::default(); MAX_REGIONS];
+        let mut n_regs = 0usize;
+        let mut deepest = (0.0f64, 0.0f64);
+        self.geom.overlaps(&sp, false, |nd| {
+            let r = nd.region.min(MAX_REGIONS - 1);
+            n_regs = n_regs.max(r + 1);
+            let acc = &mut regs[r];
+            let k = self.stiffness.at(nd.a_curv, nd.b_curv);
+            let fel = k * nd.area;
+            let q = nd.rail_point;
+            let n = nd.normal;
+            let fnode = if chi > 0.0 {
+                let dv = kin.slip(q);
+                let rate = -(dv[1] * n[1] + dv[2] * n[2]);
+                (fel * (1.0 + chi * rate)).max(0.0)
+            } else {
+                fel
             };
-            slots[slot] = Some(g);
-        }
-        for (k, g) in slots.iter().enumerate() {
-            let Some(g) = *g else { continue };
-            let kind = if g.s >= self.cfg.flange_split { PointKind::Tread } else { PointKind::Flange };
-            if check && g.penetration > self.cfg.max_penetration {
-                return Err(ContactError::Penetration { side: side.name(), kind: kind.name(), penetration_mm: g.penetration * 1e3, max_mm: self.cfg.max_penetration * 1e3 });
+            let f = [0.0, fnode * n[1], fnode * n[2]];
+            let rc = [q[0] - centre[0], q[1] - centre[1], q[2] - centre[2]];
+            let m = cross(rc, f);
+            let o = nd.overlap;
+            let w = o * o * o.sqrt();
+            for i in 0..3 {
+                acc.f[i] += f[i];
+                acc.m[i] += m[i];
+                acc.wq[i] += w * q[i];
             }
-            let (pt, f, m, mr) = self.point(sg, kind, g, &sp, vel, rail, law, centre, rail_ref);
+            acc.fel[1] += fel * n[1];
+            acc.fel[2] += fel * n[2];
+            acc.w += w;
+            acc.ws += w * nd.s;
+            acc.wu += w * nd.u;
+            acc.wr += w * nd.radius;
+            acc.wa += w * nd.a_curv;
+            acc.wb += w * nd.b_curv;
+            acc.area += nd.area;
+            acc.area_l += nd.area * nd.arc;
+            acc.area_l2 += nd.area * nd.arc * nd.arc;
+            acc.omax = acc.omax.max(o);
+            if o > deepest.0 {
+                deepest = (o, nd.s);
+            }
+        });
+        if check && deepest.0 > self.cfg.max_penetration {
+            let kind = if deepest.1 >= self.cfg.flange_split { PointKind::Tread } else { PointKind::Flange };
+            return Err(ContactError::Penetration { side: side.name(), kind: kind.name(), penetration_mm: deepest.0 * 1e3, max_mm: self.cfg.max_penetration * 1e3 });
+        }
+        // Regions carrying no force (every node's damped force clamped at zero) are no contact.
+        let mut list: [Region; MAX_REGIONS] = [Region::default(); MAX_REGIONS];
+        let mut n_list = 0;
+        for r in regs.iter().take(n_regs) {
+            if r.f[1] != 0.0 || r.f[2] != 0.0 {
+                list[n_list] = *r;
+                n_list += 1;
+            }
+        }
+        // At most MAX_POINTS reported points: the region with the smallest force joins its nearer
+        // neighbour (sums add, so the normal forces and moments are unchanged; only the creep forces
+        // are computed for the joint region).
+        while n_list > MAX_POINTS {
+            let fm = |r: &Region| r.f[1].hypot(r.f[2]);
+            let (mut i_min, mut f_min) = (0, f64::INFINITY);
+            for (i, r) in list.iter().take(n_list).enumerate() {
+                if fm(r) < f_min {
+                    (i_min, f_min) = (i, fm(r));
+                }
+            }
+            let sc = |r: &Region| r.ws / r.w;
+            let j = if i_min == 0 {
+                1
+            } else if i_min == n_list - 1 || (sc(&list[i_min]) - sc(&list[i_min - 1])).abs() <= (sc(&list[i_min + 1]) - sc(&list[i_min])).abs() {
+                i_min - 1
+            } else {
+                i_min + 1
+            };
+            let add = list[i_min];
+            list[j].absorb(&add);
+            for i in i_min..n_list - 1 {
+                list[i] = list[i + 1];
+            }
+            n_list -= 1;
+        }
+        let mut f_tot = [0.0; 3];
+        let mut m_tot = [0.0; 3];
+        let mut pts: [Option<ContactPoint>; MAX_POINTS] = [None; MAX_POINTS];
+        for (k, r) in list.iter().take(n_list).enumerate() {
+            let (pt, f, m) = self.point(sg, r, &kin, law, centre);
             for i in 0..3 {
                 f_tot[i] += f[i];
                 m_tot[i] += m[i];
-                m_rail[i] += mr[i];
             }
-            wc.points[k] = Some(pt);
+            pts[k] = Some(pt);
         }
+        // Slots: 0 the tread point with the largest normal force, 1 the flange point with the largest,
+        // 2 (or any free slot) the others.
+        let mut order: [usize; MAX_POINTS] = [0, 1, 2];
+        order[..n_list].sort_by(|&a, &b| {
+            let (p, q) = (pts[a].as_ref().unwrap(), pts[b].as_ref().unwrap());
+            q.normal_force.total_cmp(&p.normal_force)
+        });
+        for &k in order.iter().take(n_list) {
+            let p = pts[k].take().unwrap();
+            let want = if p.kind == PointKind::Tread { 0 } else { 1 };
+            let slot = [want, 2, 1 - want].into_iter().find(|&s| wc.points[s].is_none()).unwrap_or(2);
+            wc.points[slot] = Some(p);
+        }
+        // The rail load: the opposite force, its moment about the rail reference point.
+        let d = [centre[0] - rail_ref[0], centre[1] - rail_ref[1], centre[2] - rail_ref[2]];
+        let dm = cross(d, f_tot);
+        let m_rail = [-(m_tot[0] + dm[0]), -(m_tot[1] + dm[1]), -(m_tot[2] + dm[2])];
         // Back to the track frame: y components of polar vectors and x, z of moments change sign.
         wc.force_on_wheelset = [f_tot[0], sg * f_tot[1], f_tot[2]];
         wc.moment_on_wheelset = [sg * m_tot[0], m_tot[1], sg * m_tot[2]];
@@ -227,55 +463,41 @@ impl ContactModel {
         Ok(())
     }
 
-    /// Forces at one located point (left-side frame): the point (in the track frame), the force on the
-    /// wheelset, its moment about the centre, the moment of the rail load about the rail reference point.
-    #[allow(clippy::too_many_arguments)]
-    fn point(&self, sg: f64, kind: PointKind, g: &GeomPoint, sp: &SidePose, vel: &WheelsetVelocity, rail: &RailState, law: CreepLaw, centre: [f64; 3], rail_ref: [f64; 3]) -> (ContactPoint, [f64; 3], [f64; 3], [f64; 3]) {
-        let n = g.normal;
-        let q = g.rail_point;
-        // Hertz constants: half the sums of the principal curvatures (convex positive). Wheel
-        // circumferential curvature 1/(r√(1+F'²)); the rail is straight.
-        let (df, d2f) = g.wheel_slope;
-        let (dh, d2h) = g.rail_slope;
-        let a_curv = 0.5 / (g.radius * (1.0 + df * df).sqrt());
-        let (qw, qr) = (1.0 + df * df, 1.0 + dh * dh);
-        let b_wheel = -d2f / (qw * qw.sqrt());
-        let b_rail = -d2h / (qr * qr.sqrt());
-        // Conformal contacts: the local curvatures may nearly cancel; the overlap's measured width gives
-        // the effective constant there (never below the local one).
-        let b_local = 0.5 * (b_wheel + b_rail);
-        let b_curv = g.lateral_hertz.map_or(b_local, |b| b.max(b_local)).max(1e-4 * a_curv);
-        let (kh, a_d, b_d) = self.hertz.at_approach(a_curv, b_curv, self.e_star);
-        // Kinematics (left-side frame). Wheelset angular velocity: yaw rate about z, roll rate about the
-        // yawed x axis, spin about the axle.
-        let (s_yaw, c_yaw) = sp.yaw.sin_cos();
-        let (s_roll, c_roll) = sp.roll.sin_cos();
-        let axle = [-s_yaw * c_roll, c_yaw * c_roll, s_roll];
-        let omega_spin = vel.speed / self.cfg.r0 + vel.spin_perturbation;
-        let roll_rate = sg * vel.roll_rate;
-        let yaw_rate = sg * vel.yaw_rate;
-        let w = [roll_rate * c_yaw + omega_spin * axle[0], roll_rate * s_yaw + omega_spin * axle[1], yaw_rate + omega_spin * axle[2]];
-        let rc = [q[0] - centre[0], q[1] - centre[1], q[2] - centre[2]];
-        let wxr = cross(w, rc);
-        let vw = [vel.speed + wxr[0], sg * vel.vy + wxr[1], vel.vz + wxr[2]];
-        let rail_w = sg * rail.wroll;
-        let rr = [q[0] - rail_ref[0], q[1] - rail_ref[1], q[2] - rail_ref[2]];
-        let vr = [0.0, sg * rail.vy - rail_w * rr[2], rail.vz + rail_w * rr[1]];
-        let dv = [vw[0] - vr[0], vw[1] - vr[1], vw[2] - vr[2]];
+    /// One region as a contact point (left-side frame): the point (in the track frame), the force on
+    /// the wheelset (normal sum plus creep forces) and its moment about the centre.
+    fn point(&self, sg: f64, r: &Region, kin: &Kinematics, law: CreepLaw, centre: [f64; 3]) -> (ContactPoint, [f64; 3], [f64; 3]) {
+        let fmag = r.f[1].hypot(r.f[2]);
+        let n = [0.0, r.f[1] / fmag, r.f[2] / fmag];
         let t2 = [0.0, n[2], -n[1]]; // n × x
-        let vref = vel.speed.max(self.cfg.min_speed);
-        let xi = dv[0] / vref;
-        let eta = (dv[1] * t2[1] + dv[2] * t2[2]) / vref;
-        let phi = ((w[1] - 0.0) * n[1] + w[2] * n[2] + (w[0] - rail_w) * n[0]) / vref;
-        // Normal force: Hertz with optional Hunt–Crossley damping; the approach rate is −Δv·n.
-        let d = g.penetration;
-        let d_rate = -(dv[1] * n[1] + dv[2] * n[2]);
-        let sd = d.sqrt();
-        let fn_el = kh * d * sd;
-        let fn_ = (fn_el * (1.0 + self.cfg.damping * d_rate)).max(0.0);
-        // Semi-axes at the elastic force (∝ Fn_el^(1/3) = ∝ √d).
+        // The (overlap)^2.5-weighted centre (CONTACT's reference point), moved within the contact plane
+        // onto the line of action of the summed normal force; the remaining couple is about the normal.
+        let inv_w = 1.0 / r.w;
+        let rc = [r.wq[0] * inv_w, r.wq[1] * inv_w, r.wq[2] * inv_w];
+        let arm = [rc[0] - centre[0], rc[1] - centre[1], rc[2] - centre[2]];
+        let mc = cross(arm, r.f);
+        let r0 = [r.m[0] - mc[0], r.m[1] - mc[1], r.m[2] - mc[2]];
+        let alpha = -(r0[1] * t2[1] + r0[2] * t2[2]) / fmag;
+        let beta = r0[0] / fmag;
+        let couple = r0[1] * n[1] + r0[2] * n[2];
+        let q = [rc[0] + alpha, rc[1] + beta * t2[1], rc[2] + beta * t2[2]];
+        let (s_c, u_c, radius) = (r.ws * inv_w, r.wu * inv_w, r.wr * inv_w);
+        // Hertz ellipse of the region: the constants at the centre; across, at least the constant of a
+        // parabola with the region's overlap spread (second moment of the overlap along the profile,
+        // w²/5 for a parabolic overlap of half-width w and depth d: B = d/(5·var)), which is what a wide
+        // conformal overlap behaves like.
+        let a_curv = r.wa * inv_w;
+        let mean_l = r.area_l / r.area;
+        let var = (r.area_l2 / r.area - mean_l * mean_l).max(0.0);
+        let b_spread = if var > 0.0 { r.omax / (5.0 * var) } else { 0.0 };
+        let b_curv = (r.wb * inv_w).max(b_spread).max(B_FLOOR * a_curv);
+        let (kh, a_d, b_d) = self.hertz.at_approach(a_curv, b_curv, self.e_star);
+        let fel = r.fel[1].hypot(r.fel[2]);
+        let d_eff = (fel / kh).powf(2.0 / 3.0);
+        let sd = d_eff.sqrt();
         let (a, b) = (a_d * sd, b_d * sd);
-        let tf = if fn_ > 0.0 {
+        let (xi, eta, phi) = kin.creepages(q, n, self.cfg.min_speed);
+        let fn_ = fmag;
+        let tf = if fn_ > 0.0 && a > 0.0 && b > 0.0 {
             let mu = self.cfg.friction;
             let gm = self.cfg.shear_modulus;
             match law {
@@ -293,32 +515,31 @@ impl ContactModel {
         } else {
             TangentialForces { fx: 0.0, fy: 0.0, mz: 0.0 }
         };
-        let f = [tf.fx, fn_ * n[1] + tf.fy * t2[1], fn_ * n[2] + tf.fy * t2[2]];
-        let mut m = cross(rc, f);
-        let mut mr = cross(rr, [-f[0], -f[1], -f[2]]);
-        for i in 0..3 {
-            m[i] += tf.mz * n[i];
-            mr[i] -= tf.mz * n[i];
-        }
+        let ft = [tf.fx, tf.fy * t2[1], tf.fy * t2[2]];
+        let f = [ft[0] + r.f[0], ft[1] + r.f[1], ft[2] + r.f[2]];
+        let arm_q = [q[0] - centre[0], q[1] - centre[1], q[2] - centre[2]];
+        let mt = cross(arm_q, ft);
+        let m = [r.m[0] + mt[0] + tf.mz * n[0], r.m[1] + mt[1] + tf.mz * n[1], r.m[2] + mt[2] + tf.mz * n[2]];
+        let kind = if s_c >= self.cfg.flange_split { PointKind::Tread } else { PointKind::Flange };
         let contact_angle = (-n[1]).atan2(n[2]);
         let pt = ContactPoint {
             kind,
             position: [q[0], sg * q[1], q[2]],
             normal: [n[0], sg * n[1], n[2]],
-            penetration: d,
+            penetration: r.omax,
             contact_angle,
-            rolling_radius: g.radius,
-            rail_y: sg * g.u,
-            wheel_y: sg * g.s,
+            rolling_radius: radius,
+            rail_y: sg * u_c,
+            wheel_y: sg * s_c,
             a,
             b,
             kh,
             normal_force: fn_,
             creepage: [xi, sg * eta, sg * phi],
             tangential_force: [tf.fx, sg * tf.fy],
-            spin_moment: sg * tf.mz,
+            spin_moment: sg * (tf.mz + couple),
         };
-        (pt, f, m, mr)
+        (pt, f, m)
     }
 
     /// Height `z` at which one wheel carries `load` (N, vertical force incl. tangential forces if `law`
