@@ -159,7 +159,11 @@ fn hunt_crossley_damping_scales_the_hertz_force_with_the_approach_rate() {
     for s in 0..2 {
         let (p, q) = (a.wheels[s].main_point().unwrap(), b.wheels[s].main_point().unwrap());
         let rate = 0.1 * p.normal[2];
-        assert!((q.normal_force / p.normal_force - (1.0 + chi * rate)).abs() < 1e-9, "{} vs {}", q.normal_force / p.normal_force, 1.0 + chi * rate);
+        // The damping acts on every strip of the patch at its own approach rate along its own normal;
+        // across the ~12 mm wide tread patch the rail normal turns by about ±0.03 rad, so the
+        // force-weighted rate differs from the rate along the mean normal by ⟨δ²⟩/2 ≈ 3e-4 of it
+        // (measured: 1.5e-5 on the ratio): the bound is 2e-3 of the damping term χ·rate = 0.05.
+        assert!((q.normal_force / p.normal_force - (1.0 + chi * rate)).abs() < 2e-3 * chi * rate.abs(), "{} vs {}", q.normal_force / p.normal_force, 1.0 + chi * rate);
     }
     // Separating fast enough, the damped force is clamped at zero, never negative.
     let v = WheelsetVelocity { speed: 30.0, vz: 5.0, ..Default::default() };

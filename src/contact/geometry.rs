@@ -145,7 +145,8 @@ struct Frame {
 /// A node evaluated against the rail.
 #[derive(Clone, Copy)]
 struct Eval {
-    /// Overlap, m (−∞ off the rail).
+    /// Overlap, m (−∞: a node that is not there or was not visited, beyond the wheel profile's ends or
+    /// across a skipped interval, where nothing overlaps).
     o: f64,
     u: f64,
     h: f64,
@@ -289,10 +290,10 @@ impl WheelRailGeometry {
     fn eval(&self, fr: &Frame, i: usize) -> Eval {
         let p = self.locus(fr, i);
         let (up, hp) = Self::to_rail(fr, &p);
-        let (u_lo, u_hi) = self.rail.profile.range();
-        if !(up >= u_lo && up <= u_hi) {
-            return OFF;
-        }
+        // Beyond the ends of the rail profile (cropped where it is steeper than 1:6: the gauge face below
+        // the contact zone, the field side) the rail continues straight, with its end slope (the
+        // spline's linear extension): a flange pressed that deep keeps its overlap, so that no node
+        // loses its force at the crop.
         let (h, dh, d2h) = self.rail.profile.eval(up);
         let cos_t = 1.0 / (1.0 + dh * dh).sqrt();
         Eval { o: (h - hp) * cos_t, u: up, h, dh, d2h, cos_t }
@@ -344,9 +345,7 @@ impl WheelRailGeometry {
         let mut cur: Option<(usize, Eval)> = None;
         for k in 0..nc - 1 {
             let j = first + k;
-            let (a, b) = (co[k], co[k + 1]);
-            let (a_off, b_off) = (a == f64::NEG_INFINITY, b == f64::NEG_INFINITY);
-            let refine = if a_off && b_off { exhaustive } else { exhaustive || a_off || b_off || a.max(b) > -self.margin[j] };
+            let refine = exhaustive || co[k].max(co[k + 1]) > -self.margin[j];
             if !refine {
                 continue;
             }
@@ -412,10 +411,20 @@ impl WheelRailGeometry {
                 let share = c.o / (c.o + nb.o);
                 area += 0.5 * h * c.o + share * h * h * h * b_local / 6.0;
             } else if nb.o > f64::NEG_INFINITY {
-                // Overlap ends inside the interval: the linear interpolant's positive part up to its zero
-                // t, with the correction of a parabola vanishing there.
-                let t = h * c.o / (c.o - nb.o);
-                area += 0.5 * c.o * t + t * t * t * b_local / 6.0;
+                // Overlap ends inside the interval. With B > 0: the parabola through both nodes with
+                // curvature −2B, o(t) = o_i + p·t − B·t², p = (o_j − o_i)/h + B·h, integrated up to its
+                // root (exact for a parabolic overlap; equal to the whole-interval formula above when
+                // o_j → 0). Otherwise the linear interpolant up to its zero, with the correction of a
+                // parabola vanishing there.
+                if b_local > 0.0 {
+                    let p = (nb.o - c.o) / h + b_local * h;
+                    let disc = (p * p + 4.0 * b_local * c.o).sqrt();
+                    let t = if p <= 0.0 { 2.0 * c.o / (disc - p) } else { (p + disc) / (2.0 * b_local) };
+                    area += t * (c.o + t * (0.5 * p - t * b_local / 3.0));
+                } else {
+                    let t = h * c.o / (c.o - nb.o);
+                    area += 0.5 * c.o * t + t * t * t * b_local / 6.0;
+                }
             }
             // (Off the rail beyond: the rail ends, so does the overlap.)
         }

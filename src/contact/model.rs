@@ -25,7 +25,7 @@ const MAX_REGIONS: usize = 8;
 /// stiffness and the ellipse of conformal zones (where the local curvatures nearly cancel or the pair is
 /// concave). The strip stiffness varies as `(B/A)^(1/4)` times a slowly varying ellipse factor there, so
 /// the floor changes it little (docs/contact.md gives the figures).
-pub const B_FLOOR: f64 = 0.02;
+pub const B_FLOOR: f64 = 0.1;
 
 /// Stiffness of a strip of the wheel profile per unit overlap area (Pa), `k = ¾·Kh(A, B)·√B`: for a
 /// lateral overlap profile `d − B·t²`, `∫(d − B·t²)⁺ dt = (4/3)·d^1.5/√B`, so `Σ k·o·Δℓ = Kh·d^1.5`, the
@@ -487,9 +487,14 @@ impl ContactModel {
         // conformal overlap behaves like.
         let a_curv = r.wa * inv_w;
         let mean_l = r.area_l / r.area;
-        let var = (r.area_l2 / r.area - mean_l * mean_l).max(0.0);
+        // (Plus h²/12: each node stands for a strip of width h, whose own spread the node sums miss.)
+        let h = self.geom.node_step();
+        let var = (r.area_l2 / r.area - mean_l * mean_l).max(0.0) + h * h / 12.0;
         let b_spread = if var > 0.0 { r.omax / (5.0 * var) } else { 0.0 };
-        let b_curv = (r.wb * inv_w).max(b_spread).max(B_FLOOR * a_curv);
+        // The spread enters with a factor 0.8, so that for a non-conformal, parabolic overlap (where the
+        // node sums give B_spread within about 10 % of the local B) the local constants decide, exactly
+        // as in Hertz; it takes over where the local B is far below what the overlap's width shows.
+        let b_curv = (r.wb * inv_w).max(0.8 * b_spread).max(B_FLOOR * a_curv);
         let (kh, a_d, b_d) = self.hertz.at_approach(a_curv, b_curv, self.e_star);
         let fel = r.fel[1].hypot(r.fel[2]);
         let d_eff = (fel / kh).powf(2.0 / 3.0);
