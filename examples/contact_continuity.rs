@@ -8,6 +8,9 @@
 //! jump is printed with the contact points on both sides of it. A contact law that is continuous in the
 //! pose gives none; strongly coupled runs (co-simulation and the monolithic reference alike) cannot
 //! converge a step on such a jump.
+//!
+//! At the end the largest force step found (jump or not) is evaluated again with a step 10 and 100 times
+//! smaller: a Lipschitz law shows a change 10 and 100 times smaller, a jump the same change.
 use railbridge::contact::*;
 use railbridge::coupling::interface::Side;
 
@@ -22,6 +25,8 @@ fn main() {
     };
     let (d, steps) = (2e-8, 40);
     let mut jumps = 0;
+    // Largest step seen: (change N, case, stepped coordinate, pose before, rails).
+    let mut worst: Option<(f64, usize, usize, WheelsetPose, [RailState; 2])> = None;
     for case in 0..cases {
         let y = (rnd() - 0.5) * 0.014;
         let yaw = (rnd() - 0.5) * 0.004;
@@ -46,6 +51,10 @@ fn main() {
             let cur = forces(k);
             if let (Some(a), Some(b)) = (&prev, &cur) {
                 let (fa, fb) = (a.force_on_wheelset, b.force_on_wheelset);
+                let change = (fb[2] - fa[2]).abs().max((fb[1] - fa[1]).abs());
+                if worst.as_ref().is_none_or(|w| change > w.0) {
+                    worst = Some((change, case, which, pose(k - 1), rails));
+                }
                 if (fb[2] - fa[2]).abs() > 300.0 || (fb[1] - fa[1]).abs() > 300.0 {
                     jumps += 1;
                     println!("case {case}: y = {:.3} mm, yaw = {yaw:.4}, {} stepped: Fz {:.0} -> {:.0} N, Fy {:.0} -> {:.0} N", y * 1e3, ["y", "z", "roll"][which], fa[2], fb[2], fa[1], fb[1]);
@@ -70,4 +79,21 @@ fn main() {
         }
     }
     println!("{jumps} jumps in {cases} cases");
+    if let Some((change, case, which, p0, rails)) = worst {
+        let left = |p: &WheelsetPose| m.evaluate(p, &vel, &rails).ok().map(|c| c.wheels[Side::Left.index()].force_on_wheelset);
+        print!("largest step: case {case}, {} stepped, {change:.2} N per {d:e}", ["y", "z", "roll"][which]);
+        for div in [10.0, 100.0] {
+            let mut p1 = p0;
+            let h = d / div;
+            match which {
+                0 => p1.y += h,
+                1 => p1.z += h,
+                _ => p1.roll += h,
+            }
+            if let (Some(a), Some(b)) = (left(&p0), left(&p1)) {
+                print!("; {:.3} N per {h:e}", (b[2] - a[2]).abs().max((b[1] - a[1]).abs()));
+            }
+        }
+        println!();
+    }
 }

@@ -102,9 +102,22 @@ pub struct WheelRailGeometry {
     step: f64,
     /// Nodes per coarse interval.
     stride: usize,
-    /// Per coarse interval: the refinement margin on the overlap, m (negative: always refined).
+    /// Per coarse interval: the wheel's part of the refinement margin on the overlap, m.
     margin: Vec<f64>,
+    /// Factor of the rail curvature in the margin, m² (`2·H²/8`).
+    margin_rail: f64,
+    /// Largest rail curvature per bin of [`RAIL_BIN`] along the rail profile, 1/m.
+    rail_kappa: Vec<f64>,
+    /// Largest rail curvature, 1/m.
+    rail_kappa_max: f64,
+    /// Coarse nodes: s, F, F' (contiguous, for the vectorised first pass).
+    coarse_s: Vec<f64>,
+    coarse_f: Vec<f64>,
+    coarse_df: Vec<f64>,
 }
+
+/// Bin width of the rail-curvature bound, m.
+const RAIL_BIN: f64 = 0.5e-3;
 
 /// The wheel-profile grid, structure of arrays.
 #[derive(Debug, Clone, Default)]
@@ -127,7 +140,7 @@ pub const NODE_STEP: f64 = 0.5e-3;
 /// Nodes per coarse interval (coarse step 2 mm of arc).
 const STRIDE: usize = 4;
 /// Most coarse nodes in one visit (stack buffer; longer profiles get a longer stride).
-const MAX_COARSE: usize = 160;
+const MAX_COARSE: usize = 128;
 
 struct Frame {
     c: [f64; 3],
@@ -145,6 +158,8 @@ struct Frame {
 /// A node evaluated against the rail.
 #[derive(Clone, Copy)]
 struct Eval {
+    /// Vertical overlap (rail frame), m: positive where the normal overlap is.
+    v: f64,
     /// Overlap, m (−∞: a node that is not there or was not visited, beyond the wheel profile's ends or
     /// across a skipped interval, where nothing overlaps).
     o: f64,
@@ -153,9 +168,23 @@ struct Eval {
     dh: f64,
     d2h: f64,
     cos_t: f64,
+    /// The wheel point, track frame.
+    p: [f64; 3],
 }
 
-const OFF: Eval = Eval { o: f64::NEG_INFINITY, u: 0.0, h: 0.0, dh: 0.0, d2h: 0.0, cos_t: 1.0 };
+const OFF: Eval = Eval { v: f64::NEG_INFINITY, o: f64::NEG_INFINITY, u: 0.0, h: 0.0, dh: 0.0, d2h: 0.0, cos_t: 1.0, p: [0.0; 3] };
+
+impl Eval {
+    /// The overlap along the normal and cos θ, formed only for the nodes that need them (overlapping
+    /// nodes and their neighbours): a square root and a division saved on every other node.
+    #[inline(always)]
+    fn settle(&mut self) {
+        if self.o.is_nan() {
+            self.cos_t = 1.0 / (1.0 + self.dh * self.dh).sqrt();
+            self.o = self.v * self.cos_t;
+        }
+    }
+}
 
 impl WheelRailGeometry {
     /// Builds the geometry; `gauge` and `back_to_back` in m, `flange_back`: S of the flange back, m.
@@ -204,22 +233,32 @@ impl WheelRailGeometry {
         // Refinement margin per coarse interval: the overlap between two nodes H apart can exceed the
         // chord between them by at most H²/8 times the largest |curvature| of the overlap along the profile,
         // which is at most the sum of the largest wheel curvature over the interval and the largest rail
-        // curvature. Twice that, plus 2 µm, is the margin.
+        // curvature under it. Twice that, plus 2 µm, is the margin; the rail's part is looked up per
+        // evaluation from the rail coordinates of the interval's ends (bins of 0.5 mm, one bin of
+        // padding on each side).
         let (ulo, uhi) = rail.profile.range();
-        let n_rail = (((uhi - ulo) / 1e-4).ceil() as usize).max(2);
-        let kappa_rail = (0..=n_rail)
-            .map(|i| {
-                let (_, d, c) = rail.profile.eval(ulo + (uhi - ulo) * i as f64 / n_rail as f64);
-                c.abs() / (1.0 + d * d).powf(1.5)
+        let n_bins = ((uhi - ulo) / RAIL_BIN).ceil() as usize + 1;
+        let rail_kappa: Vec<f64> = (0..n_bins)
+            .map(|b| {
+                let m = 20;
+                (0..=m)
+                    .map(|q| {
+                        let u = (ulo + (b as f64 + q as f64 / m as f64) * RAIL_BIN).min(uhi);
+                        let (_, d, c) = rail.profile.eval(u);
+                        c.abs() / (1.0 + d * d).powf(1.5)
+                    })
+                    .fold(0.0f64, f64::max)
             })
-            .fold(0.0f64, f64::max);
+            .collect();
+        let rail_kappa_max = rail_kappa.iter().copied().fold(0.0f64, f64::max);
         let h = stride as f64 * NODE_STEP;
         let n_coarse = (n_nodes - 1) / stride + 1;
+        let margin_rail = 2.0 * h * h / 8.0;
         let margin = (0..n_coarse)
             .map(|j| {
                 let (i0, i1) = (j * stride, ((j + 1) * stride).min(n_nodes - 1));
                 let mut kw = 0.0f64;
-                // Between the nodes too (the 10 µm arc grid).
+                // Between the nodes too.
                 let (s0, s1) = (nodes.s[i0], nodes.s[i1]);
                 let m = 40;
                 for q in 0..=m {
@@ -227,10 +266,29 @@ impl WheelRailGeometry {
                     let (_, d, c) = wheel.profile.eval(s);
                     kw = kw.max(c.abs() / (1.0 + d * d).powf(1.5));
                 }
-                2.0 * h * h / 8.0 * (kw + kappa_rail) + 2e-6
+                margin_rail * kw + 2e-6
             })
             .collect();
-        Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin }
+        let coarse_s = (0..n_coarse).map(|j| nodes.s[j * stride]).collect();
+        let coarse_f = (0..n_coarse).map(|j| nodes.f[j * stride]).collect();
+        let coarse_df = (0..n_coarse).map(|j| nodes.df[j * stride]).collect();
+        Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, coarse_s, coarse_f, coarse_df }
+    }
+
+    /// Largest rail curvature over the rail coordinates between `u0` and `u1` (one bin of padding), 1/m;
+    /// zero beyond the profile's ends (the straight continuation).
+    #[inline]
+    fn rail_kappa_between(&self, u0: f64, u1: f64) -> f64 {
+        let lo = self.rail.profile.range().0;
+        let n = self.rail_kappa.len() as f64;
+        let b0 = ((u0.min(u1) - lo) / RAIL_BIN - 1.0).floor().clamp(0.0, n);
+        let b1 = ((u0.max(u1) - lo) / RAIL_BIN + 1.0).ceil().clamp(0.0, n);
+        let mut k = 0.0f64;
+        for b in b0 as usize..b1 as usize {
+            k = k.max(self.rail_kappa[b]);
+        }
+        k
+
     }
 
     /// Number of grid nodes on the wheel profile.
@@ -295,8 +353,7 @@ impl WheelRailGeometry {
         // spline's linear extension): a flange pressed that deep keeps its overlap, so that no node
         // loses its force at the crop.
         let (h, dh, d2h) = self.rail.profile.eval(up);
-        let cos_t = 1.0 / (1.0 + dh * dh).sqrt();
-        Eval { o: (h - hp) * cos_t, u: up, h, dh, d2h, cos_t }
+        Eval { v: h - hp, o: f64::NAN, u: up, h, dh, d2h, cos_t: f64::NAN, p }
     }
 
     /// Deepest overlap of any node (m, negative: the smallest gap) and the number of overlapping nodes,
@@ -333,10 +390,40 @@ impl WheelRailGeometry {
             return 0;
         }
         let nc = (last - first + 1).min(MAX_COARSE);
-        let mut co = [f64::NEG_INFINITY; MAX_COARSE];
-        for (k, c) in co.iter_mut().enumerate().take(nc) {
-            *c = self.eval(&fr, (first + k) * m).o;
+        // Coarse pass in two loops: the wheel points in the rail frame (straight-line arithmetic the
+        // compiler can vectorise), then the rail under them.
+        let mut cu = [0.0f64; MAX_COARSE];
+        let mut co = [0.0f64; MAX_COARSE];
+        {
+            let (ax, c1, c2) = (fr.ax_rm, fr.cos_al, fr.sin_al);
+            let (cy, cz, ay, az) = (fr.c[1] - fr.origin[0], fr.c[2] - fr.origin[1], fr.a[1], fr.a[2]);
+            let (e1y, e1z, e2y, e2z) = (fr.e1[1], fr.e1[2], fr.e2[1], fr.e2[2]);
+            let (euy, euz, ehy, ehz) = (fr.eu[0], fr.eu[1], fr.eh[0], fr.eh[1]);
+            let range = first..first + nc;
+            let (ss, sf, sd) = (&self.coarse_s[range.clone()], &self.coarse_f[range.clone()], &self.coarse_df[range]);
+            for (k, ((&s, &f), &df)) in ss.iter().zip(sf).zip(sd).enumerate() {
+                let r = self.r0 + f;
+                let x = (df * ax).clamp(-0.99, 0.99);
+                let sq = (1.0 - x * x).sqrt();
+                let sin_t = x * c1 - sq * c2;
+                let cos_t = sq * c1 + x * c2;
+                let l = self.tape_y + s;
+                let dy = cy + l * ay + r * (cos_t * e1y + sin_t * e2y);
+                let dz = cz + l * az + r * (cos_t * e1z + sin_t * e2z);
+                cu[k] = dy * euy + dz * euz;
+                co[k] = dy * ehy + dz * ehz;
+            }
         }
+        // The vertical overlap and 1 + h'² (the overlap along the normal is their ratio's square root
+        // times the first; the refinement test below squares instead of dividing).
+        let mut cq = [0.0f64; MAX_COARSE];
+        for k in 0..nc {
+            let (h, dh, _) = self.rail.profile.eval(cu[k]);
+            co[k] = h - co[k];
+            cq[k] = 1.0 + dh * dh;
+        }
+        // Overlap along the normal above −M: v/√q > −M.
+        let close = |k: usize, m: f64| co[k] > 0.0 || co[k] * co[k] < m * m * cq[k];
         // Walk: a three-node window (previous, current, next) so that each overlapping node's share of
         // the integral is formed from its neighbours. Nodes are visited in increasing order; a skipped
         // coarse interval (whose nodes cannot overlap) breaks the window.
@@ -345,7 +432,9 @@ impl WheelRailGeometry {
         let mut cur: Option<(usize, Eval)> = None;
         for k in 0..nc - 1 {
             let j = first + k;
-            let refine = exhaustive || co[k].max(co[k + 1]) > -self.margin[j];
+            // The wheel's part of the margin first; the rail's only where that does not decide.
+            let near = |m: f64| close(k, m) || close(k + 1, m);
+            let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(cu[k], cu[k + 1])));
             if !refine {
                 continue;
             }
@@ -355,14 +444,14 @@ impl WheelRailGeometry {
                 if matches!(cur, Some((ci, _)) if i <= ci) {
                     continue;
                 }
-                let e = self.eval(&fr, i);
+                let mut e = self.eval(&fr, i);
                 match cur {
-                    Some((ci, ce)) if ci + 1 == i => {
-                        self.step(&fr, &mut st, &prev, &ce, ci, &e, &mut visit);
+                    Some((ci, mut ce)) if ci + 1 == i => {
+                        self.step(&fr, &mut st, &mut prev, &mut ce, ci, &mut e, &mut visit);
                         prev = ce;
                     }
-                    Some((ci, ce)) => {
-                        self.step(&fr, &mut st, &prev, &ce, ci, &OFF, &mut visit);
+                    Some((ci, mut ce)) => {
+                        self.step(&fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
                         st.close();
                         prev = OFF;
                     }
@@ -371,8 +460,8 @@ impl WheelRailGeometry {
                 cur = Some((i, e));
             }
         }
-        if let Some((ci, ce)) = cur {
-            self.step(&fr, &mut st, &prev, &ce, ci, &OFF, &mut visit);
+        if let Some((ci, mut ce)) = cur {
+            self.step(&fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
         }
         st.regions
     }
@@ -380,11 +469,14 @@ impl WheelRailGeometry {
     /// One node of the walk: closes or opens a region and completes an overlapping node.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn step(&self, fr: &Frame, st: &mut Walk, prev: &Eval, c: &Eval, i: usize, next: &Eval, visit: &mut impl FnMut(&NodeOverlap)) {
-        if !(c.o > 0.0) {
+    fn step(&self, fr: &Frame, st: &mut Walk, prev: &mut Eval, c: &mut Eval, i: usize, next: &mut Eval, visit: &mut impl FnMut(&NodeOverlap)) {
+        if !(c.v > 0.0) {
             st.close();
             return;
         }
+        prev.settle();
+        c.settle();
+        next.settle();
         if !st.in_region {
             st.in_region = true;
             st.regions += 1;
@@ -429,7 +521,7 @@ impl WheelRailGeometry {
             // (Off the rail beyond: the rail ends, so does the overlap.)
         }
         let area = area.max(0.0);
-        let p = self.locus(fr, i);
+        let p = c.p;
         let q = [p[0], fr.origin[0] + c.u * fr.eu[0] + c.h * fr.eh[0], fr.origin[1] + c.u * fr.eu[1] + c.h * fr.eh[1]];
         let (nu, nh) = (-c.dh * c.cos_t, c.cos_t);
         let normal = [0.0, nu * fr.eu[0] + nh * fr.eh[0], nu * fr.eu[1] + nh * fr.eh[1]];
