@@ -1,11 +1,13 @@
 //! Wheel–rail contact: geometric search for tread and flange points, Hertz normal contact, Kalker creep
 //! coefficients, FASTSIM and the precomputed creep table, Polach's method.
 //!
-//! The pipeline of one evaluation, per wheel (`ContactModel::evaluate`): profiles → locate (coarse
-//! scan of the vertical gap over the wheel profile, refined to the point of extremal normal distance,
-//! where the wheel tangent is perpendicular to the rail normal: the conditions of the seed paper's
-//! Eq. (1)) → undeformed distance along the normal (Eq. 3, contact only if `d·n ≤ 0`, Eq. 2) → Hertz
-//! (elliptic integrals, tabulated once) → creepages → creep forces (table, FASTSIM or Polach).
+//! The pipeline of one evaluation, per wheel (`ContactModel::evaluate`): profiles → overlap of the wheel
+//! with the rail at every node of a fixed grid on the wheel profile, uniform in arc length (the overlap
+//! along the rail normal, the seed paper's Eqs. 2–3, at each node's contact-locus point; coarse-to-fine,
+//! never skipping an overlap) → normal force as a sum over the strips, each with the stiffness that makes
+//! one Hertzian overlap carry exactly `Kh·d^1.5` → force, moment and rail load as sums over the strips
+//! (continuous, Lipschitz, in the pose and the rail state) → per connected overlap region a reported
+//! point with its Hertz ellipse, creepages and creep forces (table, FASTSIM or Polach).
 //! Nothing is allocated per call.
 //!
 //! # Frames and signs (INTERFACE.md)
@@ -248,7 +250,9 @@ pub struct ContactConfig {
     pub poisson: f64,
     /// Coefficient of friction. Default 0.3 (dry rail, Manchester benchmark).
     pub friction: f64,
-    /// Hunt–Crossley contact damping χ, s/m: `Fn = Kh·d^1.5·(1 + χ·ḋ)`. Default 0 (pure Hertz).
+    /// Hunt–Crossley contact damping χ, s/m: each strip of the overlap carries `k·area·(1 + χ·ḋ)` with its
+    /// own approach rate ḋ (for one Hertzian contact `Fn = Kh·d^1.5·(1 + χ·ḋ)`), clamped at zero. Default 0
+    /// (pure Hertz).
     pub damping: f64,
     /// Tangential law. Default: the table.
     pub creep_law: CreepLaw,
@@ -346,7 +350,7 @@ pub struct ContactPoint {
     /// Unit contact normal, pointing from the rail into the wheel (the direction of the normal force on
     /// the wheel), track frame.
     pub normal: [f64; 3],
-    /// Penetration along the normal (undeformed overlap), m.
+    /// Penetration along the normal (undeformed overlap), m: the largest overlap of the region's nodes.
     pub penetration: f64,
     /// Angle of the normal from the vertical, rad, positive leaning towards the track centre.
     pub contact_angle: f64,
@@ -368,7 +372,8 @@ pub struct ContactPoint {
     pub creepage: [f64; 3],
     /// Tangential force on the wheel, along x and along `t2 = n × x`, N.
     pub tangential_force: [f64; 2],
-    /// Spin moment on the wheel about the normal, N·m.
+    /// Moment on the wheel about the normal, N·m: the creep spin moment plus the couple of the normal
+    /// pressure about the normal through the reported position (small).
     pub spin_moment: f64,
 }
 
@@ -384,11 +389,13 @@ pub struct RailLoad {
 /// Contact of one wheel.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct WheelContact {
-    /// Contact points, `None` where absent: `points[0]` the (deepest) tread point, `points[1]` the
-    /// (deepest) flange point, `points[2]` a further overlap of either kind (e.g. the flange root next to
-    /// a flange contact). Every separate overlapping minimum of the gap is kept, rather than one per
-    /// region, so that the forces stay continuous when the contact moves across the profile; two minima
-    /// of one connected overlap are one contact.
+    /// Contact points, `None` where absent: `points[0]` the tread point with the largest normal force,
+    /// `points[1]` the flange point with the largest, `points[2]` (or a free slot) a further one. Each is one
+    /// connected overlap region of the wheel-profile grid (at most [`MAX_POINTS`]; beyond that the smallest
+    /// joins its neighbour). The wheel's forces and moments are sums over the grid's strips, so they stay
+    /// continuous when regions appear, merge or split; the points reproduce them exactly (normal force along
+    /// the region's summed normal, position on its line of action, the normal pressure's remaining couple
+    /// about the normal in `spin_moment`).
     pub points: [Option<ContactPoint>; MAX_POINTS],
     /// Sum of the contact forces on the wheelset from this rail, track frame, N.
     pub force_on_wheelset: [f64; 3],
