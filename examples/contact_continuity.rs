@@ -80,20 +80,34 @@ fn main() {
     }
     println!("{jumps} jumps in {cases} cases");
     if let Some((change, case, which, p0, rails)) = worst {
-        let left = |p: &WheelsetPose| m.evaluate(p, &vel, &rails).ok().map(|c| c.wheels[Side::Left.index()].force_on_wheelset);
-        print!("largest step: case {case}, {} stepped, {change:.2} N per {d:e}", ["y", "z", "roll"][which]);
-        for div in [10.0, 100.0] {
-            let mut p1 = p0;
-            let h = d / div;
+        let left = |p: &WheelsetPose| m.evaluate(p, &vel, &rails).ok().map(|c| c.wheels[Side::Left.index()]);
+        let at = |h: f64| {
+            let mut p = p0;
             match which {
-                0 => p1.y += h,
-                1 => p1.z += h,
-                _ => p1.roll += h,
+                0 => p.y += h,
+                1 => p.z += h,
+                _ => p.roll += h,
             }
-            if let (Some(a), Some(b)) = (left(&p0), left(&p1)) {
-                print!("; {:.3} N per {h:e}", (b[2] - a[2]).abs().max((b[1] - a[1]).abs()));
+            p
+        };
+        let diff = |a: &WheelContact, b: &WheelContact| (b.force_on_wheelset[2] - a.force_on_wheelset[2]).abs().max((b.force_on_wheelset[1] - a.force_on_wheelset[1]).abs());
+        println!("largest step: case {case}, {} stepped, {change:.2} N per {d:e}", ["y", "z", "roll"][which]);
+        // Bisection onto the part of the step where the change concentrates: a Lipschitz law's change
+        // halves with the interval, a jump keeps its size.
+        let (mut lo, mut hi) = (0.0, d);
+        for level in 1..=24 {
+            let mid = 0.5 * (lo + hi);
+            let (Some(a), Some(b), Some(c)) = (left(&at(lo)), left(&at(mid)), left(&at(hi))) else { break };
+            if diff(&a, &b) >= diff(&b, &c) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+            if level % 8 == 0 {
+                let (Some(a), Some(b)) = (left(&at(lo)), left(&at(hi))) else { break };
+                let n = |w: &WheelContact| w.points.iter().flatten().count();
+                println!("  after {level} halvings: {:.4} N over {:.1e} (points {} -> {})", diff(&a, &b), hi - lo, n(&a), n(&b));
             }
         }
-        println!();
     }
 }

@@ -93,7 +93,133 @@ struct Region {
     omax: f64,
 }
 
+/// A split of a region at its deepest waist (a local minimum of the overlap between two lobes): the
+/// part before the waist, the largest overlap after it, and the blending weight β = (overlap at the
+/// waist)/(smaller of the two lobes' peaks) ∈ [0, 1). The region's creep forces are
+/// `(1 − β)·(T(left) + T(right)) + β·T(whole)`: at β = 0 (the lobes just touch) they are the two separate
+/// patches' forces, at β → 1 (the waist fills up and vanishes) the single patch's: continuous when lobes
+/// merge or split.
+#[derive(Debug, Clone, Copy, Default)]
+struct Split {
+    left: Region,
+    right_omax: f64,
+    beta: f64,
+}
+
+/// A candidate waist while a region is streamed.
+#[derive(Debug, Clone, Copy, Default)]
+struct Snap {
+    prefix: Region,
+    o_min: f64,
+    max_left: f64,
+    max_right: f64,
+}
+
+/// A region's patch: normal, reference point, profile coordinates, ellipse, creepages, creep forces.
+struct Patch {
+    n: [f64; 3],
+    q: [f64; 3],
+    s_c: f64,
+    u_c: f64,
+    radius: f64,
+    a: f64,
+    b: f64,
+    kh: f64,
+    creepage: (f64, f64, f64),
+    /// Creep force on the wheel, N, and its moment about the wheelset centre (with the spin moment), N·m.
+    ft: [f64; 3],
+    mt: [f64; 3],
+}
+
+/// Candidate waists kept per region (the deepest).
+const SNAPS: usize = 3;
+/// Blending weights above this are taken as 1 (a shallow ripple of one patch; the difference is at most
+/// 0.1 % of the difference between the split and the whole patch's creep forces).
+const BETA_WHOLE: f64 = 0.999;
+
+/// Waist tracking of the region being streamed.
+#[derive(Debug, Clone, Copy, Default)]
+struct Waists {
+    region: usize,
+    snaps: [Snap; SNAPS],
+    n: usize,
+    tent: Region,
+    tent_max_left: f64,
+    prev_o: f64,
+    prev_desc: bool,
+    max_so_far: f64,
+}
+
+impl Waists {
+    /// A node with overlap `o` of the region arrives; `acc` is the region's sum before it.
+    #[inline(always)]
+    fn node(&mut self, o: f64, acc: &Region) {
+        if self.prev_desc && o >= self.prev_o {
+            // The previous node was a local minimum of the overlap: a candidate waist (the part before
+            // it is the left lobe).
+            let snap = Snap { prefix: self.tent, o_min: self.prev_o, max_left: self.tent_max_left, max_right: o };
+            if self.n < SNAPS {
+                self.snaps[self.n] = snap;
+                self.n += 1;
+            } else {
+                let (mut k_max, mut o_max) = (0, f64::MIN);
+                for (k, sn) in self.snaps.iter().enumerate() {
+                    if sn.o_min > o_max {
+                        (k_max, o_max) = (k, sn.o_min);
+                    }
+                }
+                if snap.o_min < o_max {
+                    self.snaps[k_max] = snap;
+                }
+            }
+        }
+        for sn in self.snaps.iter_mut().take(self.n) {
+            sn.max_right = sn.max_right.max(o);
+        }
+        let desc = self.max_so_far > 0.0 && o < self.prev_o;
+        if desc {
+            self.tent = *acc;
+            self.tent_max_left = self.max_so_far;
+        }
+        self.prev_o = o;
+        self.prev_desc = desc;
+        self.max_so_far = self.max_so_far.max(o);
+    }
+
+    /// The region is complete: its split at the deepest waist (smallest β), if any.
+    fn split(&self) -> Option<Split> {
+        let mut best: Option<Split> = None;
+        for sn in self.snaps.iter().take(self.n) {
+            let beta = sn.o_min / sn.max_left.min(sn.max_right);
+            if beta < BETA_WHOLE && best.is_none_or(|b| beta < b.beta) {
+                best = Some(Split { left: sn.prefix, right_omax: sn.max_right, beta });
+            }
+        }
+        best
+    }
+}
+
 impl Region {
+    fn minus(&self, o: &Region) -> Region {
+        let mut r = *self;
+        for i in 0..3 {
+            r.f[i] -= o.f[i];
+            r.fel[i] -= o.fel[i];
+            r.m[i] -= o.m[i];
+            r.wq[i] -= o.wq[i];
+        }
+        r.w -= o.w;
+        r.ws -= o.ws;
+        r.wu -= o.wu;
+        r.wr -= o.wr;
+        r.wa -= o.wa;
+        r.wb -= o.wb;
+        r.area -= o.area;
+        r.area_l -= o.area_l;
+        r.area_l2 -= o.area_l2;
+        r
+    }
+
     fn absorb(&mut self, o: &Region) {
         for i in 0..3 {
             self.f[i] += o.f[i];
@@ -344,12 +470,21 @@ impl ContactModel {
         let kin = Kinematics::new(sg, &sp, vel, rail, self.cfg.r0, centre, rail_ref);
         let chi = self.cfg.damping;
         let mut regs = [Region::default(); MAX_REGIONS];
+        let mut splits: [Option<Split>; MAX_REGIONS] = [None; MAX_REGIONS];
+        let mut waists = Waists::default();
         let mut n_regs = 0usize;
         let mut deepest = (0.0f64, 0.0f64);
         self.geom.overlaps(&sp, false, |nd| {
             let r = nd.region.min(MAX_REGIONS - 1);
+            if nd.region != waists.region || n_regs == 0 {
+                if n_regs > 0 && waists.region < MAX_REGIONS - 1 {
+                    splits[waists.region] = waists.split();
+                }
+                waists = Waists { region: nd.region, ..Default::default() };
+            }
             n_regs = n_regs.max(r + 1);
             let acc = &mut regs[r];
+            waists.node(nd.overlap, acc);
             let k = self.stiffness.at(nd.a_curv, nd.b_curv);
             let fel = k * nd.area;
             let q = nd.rail_point;
@@ -387,16 +522,19 @@ impl ContactModel {
                 deepest = (o, nd.s);
             }
         });
+        if n_regs > 0 && waists.region < MAX_REGIONS - 1 {
+            splits[waists.region] = waists.split();
+        }
         if check && deepest.0 > self.cfg.max_penetration {
             let kind = if deepest.1 >= self.cfg.flange_split { PointKind::Tread } else { PointKind::Flange };
             return Err(ContactError::Penetration { side: side.name(), kind: kind.name(), penetration_mm: deepest.0 * 1e3, max_mm: self.cfg.max_penetration * 1e3 });
         }
         // Regions carrying no force (every node's damped force clamped at zero) are no contact.
-        let mut list: [Region; MAX_REGIONS] = [Region::default(); MAX_REGIONS];
+        let mut list: [(Region, Option<Split>); MAX_REGIONS] = [(Region::default(), None); MAX_REGIONS];
         let mut n_list = 0;
-        for r in regs.iter().take(n_regs) {
+        for (r, sp) in regs.iter().zip(splits).take(n_regs) {
             if r.f[1] != 0.0 || r.f[2] != 0.0 {
-                list[n_list] = *r;
+                list[n_list] = (*r, sp);
                 n_list += 1;
             }
         }
@@ -406,7 +544,7 @@ impl ContactModel {
         while n_list > MAX_POINTS {
             let fm = |r: &Region| r.f[1].hypot(r.f[2]);
             let (mut i_min, mut f_min) = (0, f64::INFINITY);
-            for (i, r) in list.iter().take(n_list).enumerate() {
+            for (i, (r, _)) in list.iter().take(n_list).enumerate() {
                 if fm(r) < f_min {
                     (i_min, f_min) = (i, fm(r));
                 }
@@ -414,13 +552,17 @@ impl ContactModel {
             let sc = |r: &Region| r.ws / r.w;
             let j = if i_min == 0 {
                 1
-            } else if i_min == n_list - 1 || (sc(&list[i_min]) - sc(&list[i_min - 1])).abs() <= (sc(&list[i_min + 1]) - sc(&list[i_min])).abs() {
+            } else if i_min == n_list - 1 || (sc(&list[i_min].0) - sc(&list[i_min - 1].0)).abs() <= (sc(&list[i_min + 1].0) - sc(&list[i_min].0)).abs() {
                 i_min - 1
             } else {
                 i_min + 1
             };
-            let add = list[i_min];
-            list[j].absorb(&add);
+            // The joint region keeps the two parts' creep forces (β = 0), as while they were reported
+            // separately.
+            let (left, right) = if j < i_min { (list[j].0, list[i_min].0) } else { (list[i_min].0, list[j].0) };
+            let mut joint = left;
+            joint.absorb(&right);
+            list[j] = (joint, Some(Split { left, right_omax: right.omax, beta: 0.0 }));
             for i in i_min..n_list - 1 {
                 list[i] = list[i + 1];
             }
@@ -429,8 +571,8 @@ impl ContactModel {
         let mut f_tot = [0.0; 3];
         let mut m_tot = [0.0; 3];
         let mut pts: [Option<ContactPoint>; MAX_POINTS] = [None; MAX_POINTS];
-        for (k, r) in list.iter().take(n_list).enumerate() {
-            let (pt, f, m) = self.point(sg, r, &kin, law, centre);
+        for (k, (r, split)) in list.iter().take(n_list).enumerate() {
+            let (pt, f, m) = self.point(sg, r, split.as_ref(), &kin, law, centre);
             for i in 0..3 {
                 f_tot[i] += f[i];
                 m_tot[i] += m[i];
@@ -464,13 +606,78 @@ impl ContactModel {
     }
 
     /// One region as a contact point (left-side frame): the point (in the track frame), the force on
-    /// the wheelset (normal sum plus creep forces) and its moment about the centre.
-    fn point(&self, sg: f64, r: &Region, kin: &Kinematics, law: CreepLaw, centre: [f64; 3]) -> (ContactPoint, [f64; 3], [f64; 3]) {
+    /// the wheelset (normal sum plus creep forces) and its moment about the centre. A region with a
+    /// waist blends its creep forces between its two lobes and the whole (see [`Split`]).
+    fn point(&self, sg: f64, r: &Region, split: Option<&Split>, kin: &Kinematics, law: CreepLaw, centre: [f64; 3]) -> (ContactPoint, [f64; 3], [f64; 3]) {
+        let whole = self.patch(r, kin, law, centre);
+        let (mut ft, mut mt) = (whole.ft, whole.mt);
+        if let Some(sp) = split {
+            let mut right = r.minus(&sp.left);
+            right.omax = sp.right_omax;
+            let (mut fs, mut ms) = ([0.0; 3], [0.0; 3]);
+            for part in [&sp.left, &right] {
+                if part.w > 0.0 && part.area > 0.0 && part.f[1].hypot(part.f[2]) > 0.0 {
+                    let p = self.patch(part, kin, law, centre);
+                    for i in 0..3 {
+                        fs[i] += p.ft[i];
+                        ms[i] += p.mt[i];
+                    }
+                }
+            }
+            let b = sp.beta;
+            for i in 0..3 {
+                ft[i] = (1.0 - b) * fs[i] + b * ft[i];
+                mt[i] = (1.0 - b) * ms[i] + b * mt[i];
+            }
+        }
+        let n = whole.n;
+        let t2 = [0.0, n[2], -n[1]];
+        let f = [ft[0] + r.f[0], ft[1] + r.f[1], ft[2] + r.f[2]];
+        let m = [r.m[0] + mt[0], r.m[1] + mt[1], r.m[2] + mt[2]];
+        // Reported: the force in the region's frame (normal, x, t2), and the point and the couple about
+        // the normal that reproduce force and moment exactly: with ρ the arm from the centre,
+        // ρ × F + s·n = M gives s = M·F/(n·F) and ρ on the line ρ₀ + λF, ρ₀ = F × (M − s·n)/|F|², taken
+        // nearest to the region's point (without creep forces: that point itself).
+        let fnorm = f[1] * n[1] + f[2] * n[2];
+        let f2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2];
+        let spin = (m[0] * f[0] + m[1] * f[1] + m[2] * f[2]) / fnorm;
+        let v = [m[0] - spin * n[0], m[1] - spin * n[1], m[2] - spin * n[2]];
+        let rho0 = cross(f, v);
+        let rho0 = [rho0[0] / f2, rho0[1] / f2, rho0[2] / f2];
+        let dq = [whole.q[0] - centre[0] - rho0[0], whole.q[1] - centre[1] - rho0[1], whole.q[2] - centre[2] - rho0[2]];
+        let lambda = (dq[0] * f[0] + dq[1] * f[1] + dq[2] * f[2]) / f2;
+        let q = [centre[0] + rho0[0] + lambda * f[0], centre[1] + rho0[1] + lambda * f[1], centre[2] + rho0[2] + lambda * f[2]];
+        let kind = if whole.s_c >= self.cfg.flange_split { PointKind::Tread } else { PointKind::Flange };
+        let contact_angle = (-n[1]).atan2(n[2]);
+        let (xi, eta, phi) = whole.creepage;
+        let pt = ContactPoint {
+            kind,
+            position: [q[0], sg * q[1], q[2]],
+            normal: [n[0], sg * n[1], n[2]],
+            penetration: r.omax,
+            contact_angle,
+            rolling_radius: whole.radius,
+            rail_y: sg * whole.u_c,
+            wheel_y: sg * whole.s_c,
+            a: whole.a,
+            b: whole.b,
+            kh: whole.kh,
+            normal_force: fnorm,
+            creepage: [xi, sg * eta, sg * phi],
+            tangential_force: [f[0], sg * (f[1] * t2[1] + f[2] * t2[2])],
+            spin_moment: sg * spin,
+        };
+        (pt, f, m)
+    }
+
+    /// The contact patch of a region (left-side frame): normal, reference point, Hertz ellipse,
+    /// creepages there and the creep forces with their moment about the centre.
+    fn patch(&self, r: &Region, kin: &Kinematics, law: CreepLaw, centre: [f64; 3]) -> Patch {
         let fmag = r.f[1].hypot(r.f[2]);
         let n = [0.0, r.f[1] / fmag, r.f[2] / fmag];
         let t2 = [0.0, n[2], -n[1]]; // n × x
         // The (overlap)^2.5-weighted centre (CONTACT's reference point), moved within the contact plane
-        // onto the line of action of the summed normal force; the remaining couple is about the normal.
+        // onto the line of action of the summed normal force.
         let inv_w = 1.0 / r.w;
         let rc = [r.wq[0] * inv_w, r.wq[1] * inv_w, r.wq[2] * inv_w];
         let arm = [rc[0] - centre[0], rc[1] - centre[1], rc[2] - centre[2]];
@@ -478,7 +685,6 @@ impl ContactModel {
         let r0 = [r.m[0] - mc[0], r.m[1] - mc[1], r.m[2] - mc[2]];
         let alpha = -(r0[1] * t2[1] + r0[2] * t2[2]) / fmag;
         let beta = r0[0] / fmag;
-        let couple = r0[1] * n[1] + r0[2] * n[2];
         let q = [rc[0] + alpha, rc[1] + beta * t2[1], rc[2] + beta * t2[2]];
         let (s_c, u_c, radius) = (r.ws * inv_w, r.wu * inv_w, r.wr * inv_w);
         // Hertz ellipse of the region: the constants at the centre; across, at least the constant of a
@@ -521,30 +727,10 @@ impl ContactModel {
             TangentialForces { fx: 0.0, fy: 0.0, mz: 0.0 }
         };
         let ft = [tf.fx, tf.fy * t2[1], tf.fy * t2[2]];
-        let f = [ft[0] + r.f[0], ft[1] + r.f[1], ft[2] + r.f[2]];
         let arm_q = [q[0] - centre[0], q[1] - centre[1], q[2] - centre[2]];
-        let mt = cross(arm_q, ft);
-        let m = [r.m[0] + mt[0] + tf.mz * n[0], r.m[1] + mt[1] + tf.mz * n[1], r.m[2] + mt[2] + tf.mz * n[2]];
-        let kind = if s_c >= self.cfg.flange_split { PointKind::Tread } else { PointKind::Flange };
-        let contact_angle = (-n[1]).atan2(n[2]);
-        let pt = ContactPoint {
-            kind,
-            position: [q[0], sg * q[1], q[2]],
-            normal: [n[0], sg * n[1], n[2]],
-            penetration: r.omax,
-            contact_angle,
-            rolling_radius: radius,
-            rail_y: sg * u_c,
-            wheel_y: sg * s_c,
-            a,
-            b,
-            kh,
-            normal_force: fn_,
-            creepage: [xi, sg * eta, sg * phi],
-            tangential_force: [tf.fx, sg * tf.fy],
-            spin_moment: sg * (tf.mz + couple),
-        };
-        (pt, f, m)
+        let mq = cross(arm_q, ft);
+        let mt = [mq[0] + tf.mz * n[0], mq[1] + tf.mz * n[1], mq[2] + tf.mz * n[2]];
+        Patch { n, q, s_c, u_c, radius, a, b, kh, creepage: (xi, eta, phi), ft, mt }
     }
 
     /// Height `z` at which one wheel carries `load` (N, vertical force incl. tangential forces if `law`
