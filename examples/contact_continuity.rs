@@ -91,7 +91,7 @@ fn main() {
             p
         };
         let diff = |a: &WheelContact, b: &WheelContact| (b.force_on_wheelset[2] - a.force_on_wheelset[2]).abs().max((b.force_on_wheelset[1] - a.force_on_wheelset[1]).abs());
-        println!("largest step: case {case}, {} stepped, {change:.2} N per {d:e}", ["y", "z", "roll"][which]);
+        println!("largest step: case {case}, {} stepped, {change:.2} N per {d:e} (pose {p0:?}, left rail {:?})", ["y", "z", "roll"][which], rails[0]);
         // Bisection onto the part of the step where the change concentrates: a Lipschitz law's change
         // halves with the interval, a jump keeps its size.
         let (mut lo, mut hi) = (0.0, d);

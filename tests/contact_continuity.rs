@@ -291,3 +291,51 @@ fn coarse_to_fine_visit_misses_no_overlap() {
     println!("coarse-to-fine = exhaustive on {checked} wheel poses ({nodes_total} overlapping nodes)");
     assert!(checked > 800 && nodes_total > 10 * checked);
 }
+
+/// Two overlap lobes (tread and flange root) merge into one region and split again as the wheelset
+/// shifts between 4.4 and 4.9 mm: the creep forces, blended across the waist between the lobes, must not
+/// jump there. At every step where the number of reported points changes, the force change is compared
+/// with the changes of the 20 steps around it (where the points stay the same): a jump would stand out
+/// (before the blending: up to 750 N against about 1 N per 0.02 µm step).
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
+fn creep_forces_are_continuous_when_lobes_merge_or_split() {
+    let m = model(CreepLaw::Table);
+    let v = vel();
+    let rails = [RailState::default(); 2];
+    let mut events = 0;
+    let mut worst_ratio = 0.0f64;
+    for &(yaw, dz) in &[(0.001, 0.0), (-0.001, 0.0), (-0.001, 1e-5), (0.002, -5e-6)] {
+        let grid: Vec<(f64, f64, f64)> = (0..=2)
+            .map(|i| {
+                let y = 0.0044 + 0.25e-3 * i as f64;
+                let eq = m.settle(y, yaw, &v, 67e3, CreepLaw::Table).unwrap();
+                (y, eq.pose.z, eq.pose.roll)
+            })
+            .collect();
+        let n = 25000;
+        let mut forces = Vec::with_capacity(n + 1);
+        let mut counts = Vec::with_capacity(n + 1);
+        for k in 0..=n {
+            let y = 0.0044 + 2e-8 * k as f64;
+            let j = (((y - 0.0044) / 0.25e-3) as usize).min(1);
+            let t = (y - grid[j].0) / 0.25e-3;
+            let pose = WheelsetPose { y, z: grid[j].1 + t * (grid[j + 1].1 - grid[j].1) + dz, roll: grid[j].2 + t * (grid[j + 1].2 - grid[j].2), yaw };
+            let w = m.evaluate(&pose, &v, &rails).unwrap().wheels[0];
+            forces.push(w.force_on_wheelset);
+            counts.push(w.points.iter().flatten().count());
+        }
+        let step = |k: usize| (0..3).map(|i| (forces[k][i] - forces[k - 1][i]).abs()).fold(0.0, f64::max);
+        for k in 1..=n {
+            if counts[k] != counts[k - 1] {
+                let around = (k.saturating_sub(10).max(1)..=(k + 10).min(n)).filter(|&q| q != k && counts[q] == counts[q - 1]).map(step).fold(0.0, f64::max);
+                let ratio = step(k) / (3.0 * around + 1.0);
+                println!("yaw {yaw}, dz {dz}: y = {:.5} mm, points {} -> {}: step {:.2} N, steps around ≤ {around:.2} N", (0.0044 + 2e-8 * k as f64) * 1e3, counts[k - 1], counts[k], step(k));
+                worst_ratio = worst_ratio.max(ratio);
+                events += 1;
+            }
+        }
+    }
+    assert!(events >= 4, "the sweeps must cross region births and merges ({events})");
+    assert!(worst_ratio < 1.0, "a force step where the regions change exceeds 3 × the steps around it + 1 N (ratio {worst_ratio:.2})");
+}

@@ -495,24 +495,32 @@ impl WheelRailGeometry {
         // Each interval to a neighbour: the linear interpolant's positive part, plus the parabola
         // correction B·t(h − t) integrated over the overlapping length, shared by the overlap weights.
         let mut area = 0.0;
+        let inv_h2 = 1.0 / (h * h);
         for nb in [prev, next] {
             if nb.o > 0.0 {
                 // Whole interval overlapping: half the trapezoid, and the interval's parabola correction
                 // h³·B/6 in proportion to the overlaps, with the node's own B (so that the share is
                 // h³·B_i/6 when the neighbour's overlap vanishes, as below).
+                // B is capped at (o_i + o_j)/h²: only where the overlaps are smaller than the parabola's
+                // bulge B·h²/4 does the cap act, and it makes the formula meet the one below as o_j → 0.
                 let share = c.o / (c.o + nb.o);
-                area += 0.5 * h * c.o + share * h * h * h * b_local / 6.0;
+                let b = b_local.min((c.o + nb.o) * inv_h2);
+                area += 0.5 * h * c.o + share * h * h * h * b / 6.0;
             } else if nb.o > f64::NEG_INFINITY {
                 // Overlap ends inside the interval. With B > 0: the parabola through both nodes with
                 // curvature −2B, o(t) = o_i + p·t − B·t², p = (o_j − o_i)/h + B·h, integrated up to its
                 // root (exact for a parabolic overlap; equal to the whole-interval formula above when
                 // o_j → 0). Otherwise the linear interpolant up to its zero, with the correction of a
                 // parabola vanishing there.
+                // B is capped at (o_i − o_j)/h², so that the parabola never rises from node i
+                // (p ≤ 0): a lobe between two nodes is counted from when a node overlaps, starting
+                // from zero (continuous birth).
                 if b_local > 0.0 {
-                    let p = (nb.o - c.o) / h + b_local * h;
-                    let disc = (p * p + 4.0 * b_local * c.o).sqrt();
-                    let t = if p <= 0.0 { 2.0 * c.o / (disc - p) } else { (p + disc) / (2.0 * b_local) };
-                    area += t * (c.o + t * (0.5 * p - t * b_local / 3.0));
+                    let b = b_local.min((c.o - nb.o) * inv_h2);
+                    let p = ((nb.o - c.o) / h + b * h).min(0.0);
+                    let disc = (p * p + 4.0 * b * c.o).sqrt();
+                    let t = 2.0 * c.o / (disc - p);
+                    area += t * (c.o + t * (0.5 * p - t * b / 3.0));
                 } else {
                     let t = h * c.o / (c.o - nb.o);
                     area += 0.5 * c.o * t + t * t * t * b_local / 6.0;
