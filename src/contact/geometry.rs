@@ -139,6 +139,8 @@ pub const MAX_POINTS: usize = 3;
 pub const NODE_STEP: f64 = 0.5e-3;
 /// Nodes per coarse interval (coarse step 2 mm of arc).
 const STRIDE: usize = 4;
+/// Safety factor on the refinement margin (the coverage test checks it against the visit of every node).
+const SAFETY: f64 = 2.0;
 /// Most coarse nodes in one visit (stack buffer; longer profiles get a longer stride).
 const MAX_COARSE: usize = 128;
 
@@ -233,7 +235,7 @@ impl WheelRailGeometry {
         // Refinement margin per coarse interval: the overlap between two nodes H apart can exceed the
         // chord between them by at most H²/8 times the largest |curvature| of the overlap along the profile,
         // which is at most the sum of the largest wheel curvature over the interval and the largest rail
-        // curvature under it. Twice that, plus 2 µm, is the margin; the rail's part is looked up per
+        // curvature under it. SAFETY times that, plus 2 µm, is the margin; the rail's part is looked up per
         // evaluation from the rail coordinates of the interval's ends (bins of 0.5 mm, one bin of
         // padding on each side).
         let (ulo, uhi) = rail.profile.range();
@@ -253,7 +255,7 @@ impl WheelRailGeometry {
         let rail_kappa_max = rail_kappa.iter().copied().fold(0.0f64, f64::max);
         let h = stride as f64 * NODE_STEP;
         let n_coarse = (n_nodes - 1) / stride + 1;
-        let margin_rail = 2.0 * h * h / 8.0;
+        let margin_rail = SAFETY * h * h / 8.0;
         let margin = (0..n_coarse)
             .map(|j| {
                 let (i0, i1) = (j * stride, ((j + 1) * stride).min(n_nodes - 1));
