@@ -132,13 +132,14 @@ struct Nodes {
 
 /// Most contact points per wheel.
 pub const MAX_POINTS: usize = 3;
-/// Arc-length step of the wheel-profile grid, m. Chosen by measurement (docs/contact.md): the
-/// strip integral is exact for a parabolic overlap at any step (a single Hertzian contact is within
-/// 0.21 % of `Kh·d^1.5` at 0.5, 0.7 and 1.0 mm); the Manchester figures are best at 0.7 mm (flange
-/// angles within 0.0085 rad against 0.0122 at 0.5 mm and 0.0168 at 1.0 mm), and the cost grows with the
-/// number of overlapping nodes (3.0 µs per wheel in the tread case at 0.7 mm, 3.6 at 0.5 mm).
-pub const NODE_STEP: f64 = 0.7e-3;
-/// Nodes per coarse interval (coarse step 2.8 mm of arc).
+/// Arc-length step of the wheel-profile grid, m. Chosen by measurement (docs/contact.md, "Grid step"):
+/// the strip integral is exact for a parabolic overlap at any step (a single Hertzian contact within
+/// 0.21 % of `Kh·d^1.5` at 0.5, 0.7 and 1.0 mm), but the direction of the summed normal carries a bias
+/// growing as the step squared: on the cone-on-cylinder closed form (tests/contact_conical.rs, tolerance
+/// 2e-4 rad) it is 1.0e-4 rad at 0.5 mm, 1.5e-4 at 0.6 mm and 2.1e-4 at 0.7 mm. The cost grows with the
+/// number of overlapping nodes (about 15 % less per wheelset at 0.7 mm).
+pub const NODE_STEP: f64 = 0.5e-3;
+/// Nodes per coarse interval (coarse step 2 mm of arc).
 const STRIDE: usize = 4;
 /// Safety factor on the refinement margin (the coverage test checks it against the visit of every node).
 const SAFETY: f64 = 2.0;
