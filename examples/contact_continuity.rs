@@ -8,6 +8,9 @@
 //! jump is printed with the contact points on both sides of it. A contact law that is continuous in the
 //! pose gives none; strongly coupled runs (co-simulation and the monolithic reference alike) cannot
 //! converge a step on such a jump.
+//!
+//! At the end the largest force step found (jump or not) is evaluated again with a step 10 and 100 times
+//! smaller: a Lipschitz law shows a change 10 and 100 times smaller, a jump the same change.
 use railbridge::contact::*;
 use railbridge::coupling::interface::Side;
 
@@ -22,6 +25,8 @@ fn main() {
     };
     let (d, steps) = (2e-8, 40);
     let mut jumps = 0;
+    // Largest step seen: (change N, case, stepped coordinate, pose before, rails).
+    let mut worst: Option<(f64, usize, usize, WheelsetPose, [RailState; 2])> = None;
     for case in 0..cases {
         let y = (rnd() - 0.5) * 0.014;
         let yaw = (rnd() - 0.5) * 0.004;
@@ -46,6 +51,10 @@ fn main() {
             let cur = forces(k);
             if let (Some(a), Some(b)) = (&prev, &cur) {
                 let (fa, fb) = (a.force_on_wheelset, b.force_on_wheelset);
+                let change = (fb[2] - fa[2]).abs().max((fb[1] - fa[1]).abs());
+                if worst.as_ref().is_none_or(|w| change > w.0) {
+                    worst = Some((change, case, which, pose(k - 1), rails));
+                }
                 if (fb[2] - fa[2]).abs() > 300.0 || (fb[1] - fa[1]).abs() > 300.0 {
                     jumps += 1;
                     println!("case {case}: y = {:.3} mm, yaw = {yaw:.4}, {} stepped: Fz {:.0} -> {:.0} N, Fy {:.0} -> {:.0} N", y * 1e3, ["y", "z", "roll"][which], fa[2], fb[2], fa[1], fb[1]);
@@ -70,4 +79,35 @@ fn main() {
         }
     }
     println!("{jumps} jumps in {cases} cases");
+    if let Some((change, case, which, p0, rails)) = worst {
+        let left = |p: &WheelsetPose| m.evaluate(p, &vel, &rails).ok().map(|c| c.wheels[Side::Left.index()]);
+        let at = |h: f64| {
+            let mut p = p0;
+            match which {
+                0 => p.y += h,
+                1 => p.z += h,
+                _ => p.roll += h,
+            }
+            p
+        };
+        let diff = |a: &WheelContact, b: &WheelContact| (b.force_on_wheelset[2] - a.force_on_wheelset[2]).abs().max((b.force_on_wheelset[1] - a.force_on_wheelset[1]).abs());
+        println!("largest step: case {case}, {} stepped, {change:.2} N per {d:e} (pose {p0:?}, left rail {:?})", ["y", "z", "roll"][which], rails[0]);
+        // Bisection onto the part of the step where the change concentrates: a Lipschitz law's change
+        // halves with the interval, a jump keeps its size.
+        let (mut lo, mut hi) = (0.0, d);
+        for level in 1..=24 {
+            let mid = 0.5 * (lo + hi);
+            let (Some(a), Some(b), Some(c)) = (left(&at(lo)), left(&at(mid)), left(&at(hi))) else { break };
+            if diff(&a, &b) >= diff(&b, &c) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+            if level % 8 == 0 {
+                let (Some(a), Some(b)) = (left(&at(lo)), left(&at(hi))) else { break };
+                let n = |w: &WheelContact| w.points.iter().flatten().count();
+                println!("  after {level} halvings: {:.4} N over {:.1e} (points {} -> {})", diff(&a, &b), hi - lo, n(&a), n(&b));
+            }
+        }
+    }
 }
