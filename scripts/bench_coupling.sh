@@ -23,7 +23,7 @@ run() {
   printf '%-28s %8.2f s wall  %s\n' "$label" "$(echo "$t1 - $t0" | bc)" "$(echo "$log" | tr '\n' ' ')"
 }
 run "monolithic" ./target/release/railbridge monolithic "${common[@]}"
-for alg in iqn-ils aitken gauss-seidel; do
+for alg in iqn-ils iqn-imvj aitken gauss-seidel; do
   run "cosim $alg" ./target/release/railbridge cosim --train dist/train.fmu --bridge dist/bridge.fmu --algorithm "$alg" "${common[@]}"
 done
 for w in 0.3 0.5 0.7; do

@@ -3,10 +3,11 @@
 //! 300 km/h on alert-limit irregularities (4.5 mm). The co-simulation couples the packaged units
 //! (dist/*.fmu) with IQN-ILS at its default tolerances; the monolithic reference solves the units' own
 //! models as one system (exact condensation of the structure, Newton on the contact forces to 1 N).
-//! Both run the whole crossing, going on past the steps where they cannot converge (a wheel on a
-//! jump of the contact law has no exact solution; both solvers report those steps). Every step up to the
-//! first such step is compared: contact forces against 0.1 % of the static wheel load Q0, rail
-//! displacements and rotations against 0.1 % of their peaks. The test writes docs/master_alverca.svg.
+//! Both must converge at every step of the whole crossing (they are run with continue-on-divergence so
+//! that a failure is counted and reported rather than stopping the run), and every step is compared:
+//! contact forces against 0.1 % of the static wheel load Q0, rail displacements and rotations against
+//! 0.1 % of their peaks. IQN-ILS must average at most 4 iterations per step. The test writes
+//! docs/master_alverca.svg.
 
 use railbridge::coupling::monolithic::MonolithicOptions;
 use railbridge::coupling::run::{run_monolithic, MonolithicConfig};
@@ -186,8 +187,10 @@ fn plot(c: &Crossing) -> String {
         })
         .collect();
     let _ = writeln!(s, r##"<polyline fill="none" stroke="#444" stroke-width="0.8" points="{}"/>"##, pts.join(" "));
-    let tj = x(c.first_unconverged);
-    let _ = writeln!(s, r##"<line x1="{tj:.1}" x2="{tj:.1}" y1="{}" y2="{}" stroke="#2ca02c"/><text x="{:.1}" y="{}" fill="#2ca02c">first step without convergence</text>"##, h + m, 2.0 * h - m, tj + 4.0, h + m + 12.0);
+    if c.first_unconverged < t_max {
+        let tj = x(c.first_unconverged);
+        let _ = writeln!(s, r##"<line x1="{tj:.1}" x2="{tj:.1}" y1="{}" y2="{}" stroke="#2ca02c"/><text x="{:.1}" y="{}" fill="#2ca02c">first step without convergence</text>"##, h + m, 2.0 * h - m, tj + 4.0, h + m + 12.0);
+    }
     let lim = y2(1e-3);
     let _ = writeln!(s, r##"<line x1="{m}" x2="{}" y1="{lim:.1}" y2="{lim:.1}" stroke="#d62728" stroke-dasharray="4 3"/>"##, w - m);
     for e in [-9, -7, -5, -3] {
@@ -204,7 +207,7 @@ fn cosimulation_reproduces_the_monolithic_crossing_of_alverca() {
     let c = crossing(0.0045, "p45");
     let (df, du, at) = compare(&c);
     eprintln!(
-        "alverca, 2 cars, 300 km/h, 4.5 mm irregularities, {} steps: steps without convergence: co-simulation {}, monolithic {}, first at t = {:.3} s; up to it forces within {df:.2e} of Q0 = {:.0} N (worst at t = {at:.3} s), rail motion within {du:.2e} of its peak; iterations/step over the crossing: IQN-ILS {:.2}, monolithic Newton {:.2}",
+        "alverca, 2 cars, 300 km/h, 4.5 mm irregularities, {} steps: steps without convergence: co-simulation {}, monolithic {}, first at t = {:.3} s (the end: none); up to it forces within {df:.2e} of Q0 = {:.0} N (worst at t = {at:.3} s), rail motion within {du:.2e} of its peak; iterations/step over the crossing: IQN-ILS {:.2}, monolithic Newton {:.2}",
         c.cosim.len() - 1,
         c.unconverged.0,
         c.unconverged.1,
@@ -218,8 +221,8 @@ fn cosimulation_reproduces_the_monolithic_crossing_of_alverca() {
     if std::fs::read_to_string(path).ok().as_deref() != Some(svg.as_str()) {
         std::fs::write(path, svg).unwrap();
     }
-    // The train runs on the track model from t = 0.23 s and on the first span from t = 0.30 s.
-    assert!(c.first_unconverged > 0.4, "both solvers converge until the train is on the viaduct (first failure at {} s)", c.first_unconverged);
+    assert_eq!(c.unconverged, (0, 0), "steps without convergence (co-simulation, monolithic); the first at t = {} s", c.first_unconverged);
     assert!(df <= 1e-3, "contact forces differ by {df:e} of Q0");
     assert!(du <= 1e-3, "rail motion differs by {du:e} of its peak");
+    assert!(c.cosim_iterations <= 4.0, "IQN-ILS averaged {} iterations per step", c.cosim_iterations);
 }
