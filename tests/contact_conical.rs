@@ -5,36 +5,13 @@
 
 use railbridge::contact::*;
 use railbridge::profile::FileConvention;
-use std::path::PathBuf;
 
-const TAN_G: f64 = 0.05; // cone 1:20
-const R_RAIL: f64 = 0.040; // rail head radius, m
-
-fn write_profiles() -> (PathBuf, PathBuf) {
-    let dir = std::env::temp_dir().join(format!("railbridge-conical-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    // Wheel, native convention: S (mm, field side positive), F = −S·tan γ (radius falls outward).
-    let mut w = String::from("S_mm F_mm\n");
-    for i in 0..=240 {
-        let s = -60.0 + 0.5 * i as f64;
-        w.push_str(&format!("{s} {}\n", -s * TAN_G));
-    }
-    // Rail, native convention: circle of radius 40 mm, upright, crown at 0.
-    let mut r = String::from("u_mm h_mm\n");
-    for i in 0..=600 {
-        let u = -36.0 + 0.12 * i as f64;
-        let rr = R_RAIL * 1e3;
-        r.push_str(&format!("{u} {}\n", (rr * rr - u * u).sqrt() - rr));
-    }
-    let (wp, rp) = (dir.join("cone.txt"), dir.join("cylinder.txt"));
-    std::fs::write(&wp, w).unwrap();
-    std::fs::write(&rp, r).unwrap();
-    (wp, rp)
-}
+mod common;
+use common::{write_cone_profiles, R_RAIL, TAN_G};
 
 #[test]
 fn conical_wheel_on_cylindrical_rail_follows_the_closed_forms() {
-    let (wp, rp) = write_profiles();
+    let (wp, rp) = write_cone_profiles("conical");
     let cfg = ContactConfig {
         wheel: WheelSource::File { path: wp, convention: FileConvention::Native, smoothing: 0.0 },
         rail: RailSource::File { path: rp, convention: FileConvention::Native, smoothing: 0.0 },

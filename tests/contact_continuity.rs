@@ -126,13 +126,7 @@ fn tread_to_flange_sweep_is_lipschitz() {
     let yaw = 0.001;
     // Settled poses every 0.25 mm from 4 to 8 mm; between them height and roll are interpolated
     // linearly, so the path is continuous, and it is walked in 1 µm steps of y.
-    let grid: Vec<(f64, f64, f64)> = (0..=16)
-        .map(|i| {
-            let y = 0.004 + 0.25e-3 * i as f64;
-            let eq = m.settle(y, yaw, &v, 67e3, CreepLaw::Table).unwrap();
-            (y, eq.pose.z, eq.pose.roll)
-        })
-        .collect();
+    let grid = settled_grid(&m, &v, yaw, 0.004, 16);
     let rails = [RailState::default(); 2];
     let mut list = Vec::new();
     for k in 0..=4000 {
@@ -172,28 +166,25 @@ fn rail_roll_and_shift_sweeps_are_lipschitz() {
     }
 }
 
-const TAN_G: f64 = 0.05; // cone 1:20
-const R_RAIL: f64 = 0.040; // rail head radius, m
+/// Wheelsets settled under 67 kN per wheel at `n` + 1 lateral shifts 0.25 mm apart from `y0`: (y, z,
+/// roll) each.
+fn settled_grid(m: &ContactModel, v: &WheelsetVelocity, yaw: f64, y0: f64, n: usize) -> Vec<(f64, f64, f64)> {
+    (0..=n)
+        .map(|i| {
+            let y = y0 + 0.25e-3 * i as f64;
+            let eq = m.settle(y, yaw, v, 67e3, CreepLaw::Table).unwrap();
+            (y, eq.pose.z, eq.pose.roll)
+        })
+        .collect()
+}
+
+mod common;
+use common::{write_cone_profiles, R_RAIL, TAN_G};
 
 /// A conical wheel (1:20) on a cylindrical rail head (R 40 mm), upright: a single non-conformal contact
 /// whose overlap is exactly parabolic across.
 fn cone_model() -> ContactModel {
-    let dir = std::env::temp_dir().join(format!("railbridge-continuity-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut w = String::from("S_mm F_mm\n");
-    for i in 0..=240 {
-        let s = -60.0 + 0.5 * i as f64;
-        w.push_str(&format!("{s} {}\n", -s * TAN_G));
-    }
-    let mut r = String::from("u_mm h_mm\n");
-    for i in 0..=600 {
-        let u = -36.0 + 0.12 * i as f64;
-        let rr = R_RAIL * 1e3;
-        r.push_str(&format!("{u} {}\n", (rr * rr - u * u).sqrt() - rr));
-    }
-    let (wp, rp) = (dir.join("cone.txt"), dir.join("cylinder.txt"));
-    std::fs::write(&wp, w).unwrap();
-    std::fs::write(&rp, r).unwrap();
+    let (wp, rp) = write_cone_profiles("continuity");
     use railbridge::profile::FileConvention;
     ContactModel::new(&ContactConfig {
         wheel: WheelSource::File { path: wp, convention: FileConvention::Native, smoothing: 0.0 },
@@ -306,13 +297,7 @@ fn creep_forces_are_continuous_when_lobes_merge_or_split() {
     let mut events = 0;
     let mut worst_ratio = 0.0f64;
     for &(yaw, dz) in &[(0.001, 0.0), (-0.001, 0.0), (-0.001, 1e-5), (0.002, -5e-6)] {
-        let grid: Vec<(f64, f64, f64)> = (0..=2)
-            .map(|i| {
-                let y = 0.0044 + 0.25e-3 * i as f64;
-                let eq = m.settle(y, yaw, &v, 67e3, CreepLaw::Table).unwrap();
-                (y, eq.pose.z, eq.pose.roll)
-            })
-            .collect();
+        let grid = settled_grid(&m, &v, yaw, 0.0044, 2);
         let n = 25000;
         let mut forces = Vec::with_capacity(n + 1);
         let mut counts = Vec::with_capacity(n + 1);
