@@ -81,6 +81,31 @@ pub struct CosimArgs {
     pub out: PathBuf,
 }
 
+/// The end of a run command: its summary printed (after a failure too, with what the results file
+/// kept), and its error with `what` as the context.
+pub fn finish<S, E: std::error::Error + Send + Sync + 'static>(
+    result: Result<S, (E, Option<S>)>,
+    print: impl Fn(&S),
+    end_time: impl Fn(&S) -> f64,
+    out: &std::path::Path,
+    what: impl FnOnce() -> String,
+) -> anyhow::Result<()> {
+    match result {
+        Ok(s) => {
+            print(&s);
+            println!("results: {}", out.display());
+            Ok(())
+        }
+        Err((e, s)) => {
+            if let Some(s) = s {
+                print(&s);
+                println!("results up to t = {:.4} s kept in {}", end_time(&s), out.display());
+            }
+            Err(e).with_context(what)
+        }
+    }
+}
+
 /// Print the largest safety factors of a run, with where and when.
 pub fn print_extremes(extremes: &[railbridge::master::record::Extreme]) {
     for e in extremes {
@@ -135,18 +160,5 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         println!("wall time: train {:.3} s, bridge {:.3} s, master {:.3} s", s.wall.0, s.wall.1, s.wall.2);
         print_extremes(&s.extremes);
     };
-    match result {
-        Ok(s) => {
-            print(&s);
-            println!("results: {}", a.out.display());
-            Ok(())
-        }
-        Err((e, s)) => {
-            if let Some(s) = s {
-                print(&s);
-                println!("results up to t = {} s kept in {}", s.end_time, a.out.display());
-            }
-            Err(e).context(format!("co-simulation of {} with {}", a.train.display(), a.bridge.display()))
-        }
-    }
+    finish(result, print, |s| s.end_time, &a.out, || format!("co-simulation of {} with {}", a.train.display(), a.bridge.display()))
 }

@@ -1,6 +1,5 @@
 //! `railbridge monolithic`: the monolithic reference on the units' own models, with the options and
 //! outputs of `cosim` where they apply.
-use anyhow::Context;
 use clap::Args;
 use railbridge::coupling::monolithic::MonolithicOptions;
 use railbridge::coupling::run::{run_monolithic, MonolithicConfig, MonolithicSummary};
@@ -88,18 +87,5 @@ pub fn run(a: MonolithicArgs) -> anyhow::Result<()> {
         );
         crate::cosim::print_extremes(&s.extremes);
     };
-    match result {
-        Ok(s) => {
-            print(&s);
-            println!("results: {}", a.out.display());
-            Ok(())
-        }
-        Err((e, s)) => {
-            if let Some(s) = s {
-                print(&s);
-                println!("results up to t = {:.4} s kept in {}", s.end_time, a.out.display());
-            }
-            Err(e).context("monolithic run")
-        }
-    }
+    crate::cosim::finish(result, print, |s| s.end_time, &a.out, || "monolithic run".to_string())
 }
