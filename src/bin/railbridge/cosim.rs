@@ -57,12 +57,8 @@ pub struct CosimArgs {
     /// ones is below this fraction of its norm).
     #[arg(long, default_value_t = 0.1)]
     pub filter: f64,
-    /// Predictor: lags of the model fitted to the interface's last steps (0: linear extrapolation).
-    #[arg(long, default_value_t = 16)]
-    pub predictor_lags: usize,
-    /// Predictor: past steps the model is fitted over.
-    #[arg(long, default_value_t = 40)]
-    pub predictor_window: usize,
+    #[command(flatten)]
+    pub predictor: PredictorArgs,
     /// IQN-ILS, IQN-IMVJ: one secant least-squares problem for the whole interface instead of one per
     /// wheelset.
     #[arg(long)]
@@ -70,6 +66,24 @@ pub struct CosimArgs {
     /// Go on with a warning when a step does not converge, instead of stopping.
     #[arg(long)]
     pub continue_on_divergence: bool,
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+/// The predictor options of `cosim` and `monolithic`.
+#[derive(Args, Debug)]
+pub struct PredictorArgs {
+    /// Predictor: lags of the model fitted to the interface's last steps (0: linear extrapolation).
+    #[arg(long, default_value_t = 16)]
+    pub predictor_lags: usize,
+    /// Predictor: past steps the model is fitted over.
+    #[arg(long, default_value_t = 40)]
+    pub predictor_window: usize,
+}
+
+/// The recording options of `cosim` and `monolithic`.
+#[derive(Args, Debug)]
+pub struct OutputArgs {
     /// Variables to record (unit.name or a name); every output of both units when none is given.
     #[arg(long = "record")]
     pub record: Vec<String>,
@@ -124,8 +138,8 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         reuse_steps: a.reuse,
         filter: a.filter,
         continue_on_divergence: a.continue_on_divergence,
-        predictor_lags: a.predictor_lags,
-        predictor_window: a.predictor_window,
+        predictor_lags: a.predictor.predictor_lags,
+        predictor_window: a.predictor.predictor_window,
         block_by_wheelset: !a.no_blocks,
     };
     let tty = std::io::stderr().is_terminal();
@@ -138,9 +152,9 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         coupling,
         step: a.step,
         stop: a.stop,
-        record: a.record,
-        output_interval: a.output_interval,
-        out: a.out.clone(),
+        record: a.output.record,
+        output_interval: a.output.output_interval,
+        out: a.output.out.clone(),
         log: stderr_sink(),
         progress: tty.then(|| {
             Arc::new(move |t: f64, stop: f64, rep: &railbridge::master::coupling::StepReport| {
@@ -160,5 +174,5 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         println!("wall time: train {:.3} s, bridge {:.3} s, master {:.3} s", s.wall.0, s.wall.1, s.wall.2);
         print_extremes(&s.extremes);
     };
-    finish(result, print, |s| s.end_time, &a.out, || format!("co-simulation of {} with {}", a.train.display(), a.bridge.display()))
+    finish(result, print, |s| s.end_time, &a.output.out, || format!("co-simulation of {} with {}", a.train.display(), a.bridge.display()))
 }

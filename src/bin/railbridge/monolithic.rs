@@ -39,21 +39,10 @@ pub struct MonolithicArgs {
     /// Go on with the best iterate and a warning when a step does not converge, instead of stopping.
     #[arg(long)]
     pub continue_on_divergence: bool,
-    /// Predictor: lags of the model fitted to the forces of the last steps (0: linear extrapolation).
-    #[arg(long, default_value_t = 16)]
-    pub predictor_lags: usize,
-    /// Predictor: past steps the model is fitted over.
-    #[arg(long, default_value_t = 40)]
-    pub predictor_window: usize,
-    /// Variables to record (unit.name or a name); every output of both units when none is given.
-    #[arg(long = "record")]
-    pub record: Vec<String>,
-    /// Recording interval, s (0: every step).
-    #[arg(long, default_value_t = 0.0)]
-    pub output_interval: f64,
-    /// Results CSV.
-    #[arg(long, default_value = "results.csv")]
-    pub out: PathBuf,
+    #[command(flatten)]
+    pub predictor: crate::cosim::PredictorArgs,
+    #[command(flatten)]
+    pub output: crate::cosim::OutputArgs,
 }
 
 /// Run the command.
@@ -63,12 +52,12 @@ pub fn run(a: MonolithicArgs) -> anyhow::Result<()> {
         resources: a.resources.clone(),
         set: a.set,
         inputs: a.inputs,
-        options: MonolithicOptions { tolerance: a.tolerance, max_iterations: a.max_iterations, reuse_iterations: a.reuse_iterations, continue_on_divergence: a.continue_on_divergence, predictor_lags: a.predictor_lags, predictor_window: a.predictor_window, ..Default::default() },
+        options: MonolithicOptions { tolerance: a.tolerance, max_iterations: a.max_iterations, reuse_iterations: a.reuse_iterations, continue_on_divergence: a.continue_on_divergence, predictor_lags: a.predictor.predictor_lags, predictor_window: a.predictor.predictor_window, ..Default::default() },
         step: a.step,
         stop: a.stop,
-        record: a.record,
-        output_interval: a.output_interval,
-        out: a.out.clone(),
+        record: a.output.record,
+        output_interval: a.output.output_interval,
+        out: a.output.out.clone(),
         progress: tty.then(|| Arc::new(|t: f64, stop: f64| eprint!("\r  t = {t:8.4} s / {stop} s  ({:5.1} %)", 100.0 * t / stop)) as Arc<dyn Fn(f64, f64) + Send + Sync>),
     };
     let result = run_monolithic(&cfg);
@@ -87,5 +76,5 @@ pub fn run(a: MonolithicArgs) -> anyhow::Result<()> {
         );
         crate::cosim::print_extremes(&s.extremes);
     };
-    crate::cosim::finish(result, print, |s| s.end_time, &a.out, || "monolithic run".to_string())
+    crate::cosim::finish(result, print, |s| s.end_time, &a.output.out, || "monolithic run".to_string())
 }
