@@ -5,7 +5,7 @@
 //! moving wheelsets (Newmark, one sub-step, h = 2 ms).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use railbridge::coupling::interface::{GroundAcceleration, Side, WheelsetLoad};
+use railbridge::interface::{GroundAcceleration, Side, WheelsetLoad};
 use railbridge::fem::newmark::HhtParameters;
 use railbridge::fem::solver::{SolverKind, SpdFactor};
 use railbridge::fem::sparse::CsrMatrix;

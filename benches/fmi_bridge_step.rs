@@ -9,7 +9,7 @@ use std::ffi::{c_char, CString};
 use std::ptr::{null, null_mut};
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use railbridge::coupling::interface::Side;
+use railbridge::interface::Side;
 use railbridge::fmi::abi::fmi3FMUState;
 use railbridge::fmi::abi::fmi3Status::fmi3OK;
 use railbridge::fmi::exports::*;

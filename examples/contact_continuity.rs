@@ -12,7 +12,7 @@
 //! At the end the largest force step found (jump or not) is evaluated again with a step 10 and 100 times
 //! smaller: a Lipschitz law shows a change 10 and 100 times smaller, a jump the same change.
 use railbridge::contact::*;
-use railbridge::coupling::interface::Side;
+use railbridge::interface::Side;
 
 fn main() {
     let cases: usize = std::env::args().nth(1).and_then(|a| a.parse().ok()).unwrap_or(4000);

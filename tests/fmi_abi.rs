@@ -10,7 +10,7 @@ use railbridge::fmi::abi::fmi3Status::{self, *};
 use railbridge::fmi::abi::*;
 use railbridge::fmi::exports::*;
 use railbridge::fmus::bridge::{vr_force, vr_mid, vr_wheelset_x, TOKEN};
-use railbridge::coupling::interface::Side;
+use railbridge::interface::Side;
 
 unsafe extern "C" fn collect(env: *mut c_void, _s: fmi3Status, _c: fmi3String, msg: fmi3String) {
     // SAFETY: env is the &Mutex<Vec<String>> passed at instantiation; msg is NUL-terminated.

@@ -9,8 +9,8 @@
 //! 0.1 % of their peaks. IQN-ILS must average at most 4 iterations per step. The test writes
 //! docs/master_alverca.svg.
 
-use railbridge::coupling::monolithic::MonolithicOptions;
-use railbridge::coupling::run::{run_monolithic, MonolithicConfig};
+use railbridge::monolithic::MonolithicOptions;
+use railbridge::run::monolithic::{run_monolithic, MonolithicConfig};
 use railbridge::master::coupling::CouplingOptions;
 use railbridge::master::system::{run, RunConfig};
 use std::fmt::Write as _;

@@ -287,7 +287,7 @@ fn sprung_mass_cosimulated_matches_an_independent_modal_solution() {
 
     // The monolithic reference on the same models, in process: forces within 0.1 % of Q0 and
     // deflections within 0.1 % of the peak at every step.
-    use railbridge::coupling::monolithic::{Monolithic, MonolithicOptions};
+    use railbridge::monolithic::{Monolithic, MonolithicOptions};
     use railbridge::structure::{SimpleSpanBridge, SimpleSpanParams};
     use railbridge::vehicle::{ConicalContact, TrainDefinition, TrainInputs, TrainModel, TrainSettings};
     let def = TrainDefinition::from_file(&railbridge::vehicle::definition::shipped_trains_dir().join("sprung_mass.toml")).unwrap();

@@ -2,7 +2,7 @@
 //! process, solved as one system) on the Alverca viaduct: a Shinkansen-type car with real S1002/UIC60
 //! profiles enters the FE viaduct with its track at 300 km/h.
 
-use railbridge::coupling::monolithic::{Monolithic, MonolithicOptions};
+use railbridge::monolithic::{Monolithic, MonolithicOptions};
 use railbridge::fmus::train::{TrainUnit, TrainUnitParams};
 use railbridge::master::coupling::{Algorithm, CouplingOptions};
 use railbridge::master::system::{run, RunConfig};
@@ -75,7 +75,7 @@ fn cosimulation_reproduces_the_monolithic_solution_on_alverca() {
                 let c = 1 + (2 * w + s) * 4;
                 let b = (2 * w + s) * 4;
                 df = df.max((f[b + 1] - r[c]).abs()).max((f[b + 2] - r[c + 1]).abs());
-                let m = mono.structure.rail_motion(w, if s == 0 { railbridge::coupling::interface::Side::Left } else { railbridge::coupling::interface::Side::Right });
+                let m = mono.structure.rail_motion(w, if s == 0 { railbridge::interface::Side::Left } else { railbridge::interface::Side::Right });
                 du = du.max((m.uy - r[c + 2]).abs()).max((m.uz - r[c + 3]).abs());
                 peak_u = peak_u.max(r[c + 2].abs()).max(r[c + 3].abs());
             }
@@ -95,7 +95,7 @@ fn cosimulation_reproduces_the_monolithic_solution_on_alverca() {
 fn fe_influence_columns_equal_probed_steps() {
     // The monolithic condensation of an FE bridge reads its influence columns from the factorised
     // effective matrix; the definition is the change of one whole step under a unit end-of-step load.
-    use railbridge::coupling::interface::{GroundAcceleration, RailLoad, Side, WheelsetLoad};
+    use railbridge::interface::{GroundAcceleration, RailLoad, Side, WheelsetLoad};
     use railbridge::structure::InfluenceCache;
     let resources = Path::new(env!("CARGO_MANIFEST_DIR")).join("resources");
     let mut b = FeBridge::from_file("alverca", Some(&resources), 3, SolveOptions::default()).unwrap();
@@ -145,8 +145,8 @@ fn fe_influence_columns_equal_probed_steps() {
 
 #[test]
 fn monolithic_run_refuses_bad_settings_clearly() {
-    use railbridge::coupling::monolithic::MonolithicOptions;
-    use railbridge::coupling::run::{run_monolithic, MonolithicConfig};
+    use railbridge::monolithic::MonolithicOptions;
+    use railbridge::run::monolithic::{run_monolithic, MonolithicConfig};
     let dir = std::env::temp_dir().join(format!("railbridge-mono-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let base = MonolithicConfig {

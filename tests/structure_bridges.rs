@@ -1,7 +1,7 @@
 //! The bridges built from files: the shipped files, bad input, static and dynamic checks against
 //! hand calculations and closed forms.
 
-use railbridge::coupling::interface::{GroundAcceleration, Side, WheelsetLoad};
+use railbridge::interface::{GroundAcceleration, Side, WheelsetLoad};
 use railbridge::fem::solver::SolverKind;
 use railbridge::structure::{
     BridgeDefinition, FeBridge, SimpleSpanBridge, SimpleSpanParams, SolveOptions,

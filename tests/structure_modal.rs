@@ -1,6 +1,6 @@
 //! Modal reduction against the full model on alverca: a 16-wheelset train at 300 km/h.
 
-use railbridge::coupling::interface::{GroundAcceleration, Side, WheelsetLoad};
+use railbridge::interface::{GroundAcceleration, Side, WheelsetLoad};
 use railbridge::structure::{BridgeDefinition, FeBridge, SolveOptions};
 
 fn train(t: f64) -> Vec<WheelsetLoad> {

@@ -1,6 +1,6 @@
 //! Checks of the simply supported span (bridge unit v1) against closed forms.
 
-use railbridge::coupling::interface::{GroundAcceleration, Side, WheelsetLoad};
+use railbridge::interface::{GroundAcceleration, Side, WheelsetLoad};
 use railbridge::structure::{SimpleSpanBridge, SimpleSpanParams};
 use std::f64::consts::PI;
 

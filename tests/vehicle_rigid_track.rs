@@ -1,7 +1,7 @@
 //! Smooth rigid track: a train started in static equilibrium stays there (no dynamic response, every
 //! safety factor at its static value); a sprung mass follows the closed-form base-excited oscillator.
 
-use railbridge::coupling::interface::RailMotion;
+use railbridge::interface::RailMotion;
 use railbridge::vehicle::definition::{shipped_trains_dir, TrainDefinition};
 use railbridge::vehicle::{ConicalContact, TrainInputs, TrainModel, TrainSettings};
 use std::sync::Arc;

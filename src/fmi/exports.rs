@@ -4,7 +4,8 @@
 //! the call (log category `logCalls`), and runs the body under [`Instance::guarded`] (a panic becomes
 //! fmi3Fatal with a log message, an error fmi3Error with a message). The bodies only turn C arguments
 //! into Rust values (NULL pointers with a non-zero length are refused with a message) and call the
-//! safe [`Instance`] API. The units are picked by instantiationToken from [`crate::fmus::UNITS`].
+//! safe [`Instance`] API. The units are picked by instantiationToken among those the crate root
+//! registers with [`register_units!`](crate::register_units) (this layer never names them).
 #![allow(unsafe_code)]
 #![allow(non_snake_case)]
 #![allow(clippy::missing_safety_doc)]
@@ -20,9 +21,9 @@ use super::state::Snapshot;
 /// `fmi3Version` of `fmi3Functions.h`.
 pub const FMI_VERSION: &CStr = c"3.0";
 
-/// The units this library serves.
+/// The units this library serves, as registered at the crate root.
 fn units() -> &'static [Unit] {
-    crate::fmus::UNITS
+    crate::registered_units()
 }
 
 /// Wraps an importer-owned pointer so that the logging closure can be `Send`.

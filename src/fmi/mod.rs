@@ -3,7 +3,8 @@
 //! written from each unit's single source of truth.
 //!
 //! A unit plugs in as a [`Unit`] (token, description, factory) whose model implements the one trait
-//! [`FmuModel`]; the units the library serves are listed in [`crate::fmus::UNITS`].
+//! [`FmuModel`]; the crate root tells this layer which units the library serves with
+//! [`register_units!`](crate::register_units), so that the layer never imports them.
 
 pub mod abi;
 pub mod exports;
@@ -19,3 +20,15 @@ pub use model::{
     Variability, Variable,
 };
 pub use state::{ByteReader, ByteWriter, MachineState, Snapshot, StateError};
+
+/// Registers the units the shared library serves: `register_units!(path::TO_UNITS)` at the crate root
+/// defines `crate::registered_units()`, which the exports use to pick a unit by instantiationToken.
+#[macro_export]
+macro_rules! register_units {
+    ($units:expr) => {
+        /// The units the shared library serves (see [`register_units!`]).
+        pub fn registered_units() -> &'static [$crate::fmi::Unit] {
+            $units
+        }
+    };
+}

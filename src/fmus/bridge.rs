@@ -24,7 +24,7 @@
 
 use std::path::Path;
 
-use crate::coupling::interface::{names, GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad};
+use crate::interface::{names, GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad};
 use crate::fmi::{
     ByteReader, ByteWriter, DefaultExperiment, FmuModel, ModelDescription, ModelError, StateError, Unit, UnitDefinition,
     Value, Variability, Variable,

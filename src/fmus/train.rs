@@ -23,7 +23,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use crate::coupling::interface::{names, RailMotion, Side};
+use crate::interface::{names, RailMotion, Side};
 use crate::fmi::{
     ByteReader, ByteWriter, DefaultExperiment, FmuModel, ModelDescription, ModelError, StateError, Unit, UnitDefinition,
     Value, Variability, Variable,
@@ -40,7 +40,7 @@ pub const WHEELSETS: usize = 16;
 pub const CARS: usize = 4;
 /// Number of bogies with an unloading output.
 pub const BOGIES: usize = 2 * CARS;
-pub use crate::coupling::interface::ABSENT_X;
+pub use crate::interface::ABSENT_X;
 /// Train file used when `train.file` is not set: four Shinkansen-type cars.
 pub const DEFAULT_TRAIN: &str = "shinkansen_4car";
 

@@ -8,7 +8,7 @@
 //! (inputs are the values at `t + h`, interpolated linearly over the step) the converged iterate is the
 //! implicit, monolithic solution of the coupled equations at `t + h`.
 
-use crate::coupling::predict::{group_by_key, Extrapolator};
+use crate::master::predict::{group_by_key, Extrapolator};
 use nalgebra::{DMatrix, DVector};
 
 /// Errors of the unit side (loading or calling a unit), carried through the algorithms.
@@ -120,7 +120,7 @@ pub struct CouplingOptions {
     /// On non-convergence, continue with a warning instead of failing. Default false.
     pub continue_on_divergence: bool,
     /// Predictor lags: the first iterate of a step is linear extrapolation corrected by a model of the
-    /// interface's last steps with this many lags (see [`crate::coupling::predict`]); 0 is linear
+    /// interface's last steps with this many lags (see [`crate::master::predict`]); 0 is linear
     /// extrapolation alone. Default 16: more than two sleeper-passing periods at 300 km/h (7.2 steps
     /// of 1 ms), and over the first second of the 2-car Alverca crossing the first residual halves
     /// against linear extrapolation (0.49×; 8 lags: 0.64×, 12: 0.56×).

@@ -4,5 +4,6 @@ pub mod archive;
 pub mod coupling;
 pub mod description;
 pub mod loader;
+pub mod predict;
 pub mod record;
 pub mod system;

@@ -4,7 +4,7 @@
 use super::{
     FeBridge, MidspanResponse, SimpleSpanBridge, SimpleSpanParams, SolveOptions, StructureError,
 };
-use crate::coupling::interface::{GroundAcceleration, RailMotion, Side, WheelsetLoad};
+use crate::interface::{GroundAcceleration, RailMotion, Side, WheelsetLoad};
 
 /// Either structural model behind the bridge unit.
 #[derive(Debug, Clone)]

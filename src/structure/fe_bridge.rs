@@ -23,7 +23,7 @@
 use super::bridge_file::{Bearing, BridgeDefinition, Section};
 use super::simple_span::MidspanResponse;
 use super::StructureError;
-use crate::coupling::interface::{names, GroundAcceleration, RailMotion, Side, WheelsetLoad};
+use crate::interface::{names, GroundAcceleration, RailMotion, Side, WheelsetLoad};
 use crate::fem::beam::{self, BeamProperties};
 use crate::fem::modal::{lanczos_modes, Modes};
 use crate::fem::model::{Assembled, BeamElement, FeModel, PointMass, SpringDamper, Support};

@@ -20,7 +20,7 @@
 //!   all displacements, velocities and accelerations are relative to the ground frame.
 
 use super::StructureError;
-use crate::coupling::interface::{names, GroundAcceleration, RailMotion, Side, WheelsetLoad};
+use crate::interface::{names, GroundAcceleration, RailMotion, Side, WheelsetLoad};
 use crate::fem::banded::BandCholesky;
 use crate::fem::beam::{self, BeamProperties};
 use crate::fem::modal;

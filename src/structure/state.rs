@@ -2,7 +2,7 @@
 //! restore, the wheelset loads held for `t`, and the Newmark vectors `u`, `v`, `a`.
 
 use super::StructureError;
-use crate::coupling::interface::WheelsetLoad;
+use crate::interface::WheelsetLoad;
 
 /// Refuse a vector of the wrong length or with a non-finite value.
 pub(crate) fn check(state: &[f64], expected: usize) -> Result<(), StructureError> {

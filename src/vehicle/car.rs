@@ -15,7 +15,7 @@ use super::aero::{CarAero, WindLoad};
 use super::contact_law::{ContactLaw, RailInput, WheelsetForces, WheelsetState};
 use super::definition::FullCar;
 use super::integrator::Hht;
-use crate::coupling::interface::GroundAcceleration;
+use crate::interface::GroundAcceleration;
 use nalgebra::{DMatrix, DVector};
 
 /// Standard gravity, m/s².

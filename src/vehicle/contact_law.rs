@@ -7,7 +7,7 @@
 //! wheelset (conical wheels, Hertz springs, linear Kalker creep with saturation), used where a closed
 //! form is needed to check the vehicle equations.
 
-use crate::coupling::interface::RailLoad;
+use crate::interface::RailLoad;
 
 /// Pose and velocity of a wheelset centre relative to its nominal centred position on undeformed,
 /// perfect track (track frame; small rotations).

@@ -14,7 +14,7 @@
 use super::contact_law::{ContactLaw, ContactLawError, RailInput, WheelResult, WheelsetForces, WheelsetState};
 use super::definition::{Car, TrainDefinition};
 use crate::contact::{ContactConfig, ContactModel, RailSource, RailState, WheelSource, WheelsetPose, WheelsetVelocity};
-use crate::coupling::interface::RailLoad;
+use crate::interface::RailLoad;
 use std::sync::Arc;
 
 /// Number of contact evaluations made (diagnostics).

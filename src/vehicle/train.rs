@@ -12,7 +12,7 @@ use super::car::{CarLoads, CarStepError, FullCarSystem, NewtonSettings, GRAVITY}
 use super::contact_law::{ContactLaw, RailInput, WheelsetState};
 use super::definition::{Car, MovingForceDef, SprungMassDef, TrainDefinition};
 use super::integrator::{Hht, IntegratorError};
-use crate::coupling::interface::{GroundAcceleration, RailLoad, RailMotion};
+use crate::interface::{GroundAcceleration, RailLoad, RailMotion};
 use crate::safety::{self, RunningMaxima};
 use crate::track::Irregularity;
 use std::sync::Arc;

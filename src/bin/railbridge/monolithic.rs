@@ -1,8 +1,8 @@
 //! `railbridge monolithic`: the monolithic reference on the units' own models, with the options and
 //! outputs of `cosim` where they apply.
 use clap::Args;
-use railbridge::coupling::monolithic::MonolithicOptions;
-use railbridge::coupling::run::{run_monolithic, MonolithicConfig, MonolithicSummary};
+use railbridge::monolithic::MonolithicOptions;
+use railbridge::run::monolithic::{run_monolithic, MonolithicConfig, MonolithicSummary};
 use railbridge::master::system::parse_set;
 use std::io::IsTerminal;
 use std::path::PathBuf;

@@ -20,10 +20,10 @@
 //! solution does not depend on it) and rebuilt when it does not. It uses the same models, the same
 //! integrators and the same Δt as the units.
 
-use crate::coupling::interface::{GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad, ABSENT_X};
+use crate::interface::{GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad, ABSENT_X};
 use crate::structure::{BridgeModel, FeBridge, InfluenceCache, SimpleSpanBridge, StructureError};
 use crate::vehicle::{TrainError, TrainInputs, TrainModel};
-use crate::coupling::predict::Extrapolator;
+use crate::master::predict::Extrapolator;
 use nalgebra::{DMatrix, DVector};
 use std::time::Instant;
 
@@ -198,7 +198,7 @@ pub struct MonolithicOptions {
     /// Default false.
     pub continue_on_divergence: bool,
     /// Predictor of the forces at the end of a step: lags of the model fitted to the last steps (see
-    /// [`crate::coupling::predict`]), the same predictor as the co-simulation master's; 0 is linear
+    /// [`crate::master::predict`]), the same predictor as the co-simulation master's; 0 is linear
     /// extrapolation. Default 16.
     pub predictor_lags: usize,
     /// Predictor: past steps the model is fitted over. Default 40.

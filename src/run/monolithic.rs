@@ -2,8 +2,8 @@
 //! parameters the units take (`--set`), advanced together by [`MonolithicSolver`], with the same input
 //! signals and the same recording (names, CSV layout, summary) as a co-simulation.
 
-use super::interface::GroundAcceleration;
-use super::monolithic::{MonolithicError, MonolithicOptions, MonolithicSolver, MonolithicTimes};
+use crate::interface::GroundAcceleration;
+use crate::monolithic::{MonolithicError, MonolithicOptions, MonolithicSolver, MonolithicTimes};
 use crate::fmi::{Causality, FmuModel, ModelDescription, Value, VarType};
 use crate::fmus::bridge::BridgeModel as BridgeUnit;
 use crate::fmus::train::TrainUnit;

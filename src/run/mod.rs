@@ -1,0 +1,3 @@
+//! Drivers of a coupled run: the in-process monolithic run beside the co-simulation of the master.
+
+pub mod monolithic;
