@@ -689,23 +689,7 @@ impl FullCarSystem {
             let refresh = newton.refresh.max(1);
             let due = if reused { iter > 0 && iter % refresh == 0 } else { iter % refresh == 0 };
             if lu.is_none() || due || iter >= 2 * refresh {
-                let mut jac = base.clone();
-                for w in 0..4 {
-                    let mut t = self.contact_tangent(law, &q, &vel, &rails[w], w, &forces[w], a1, &[1, 2, 3, 4, 5])?;
-                    // x enters only through the spin perturbation v4 − v0/R0: its column is the spin
-                    // column times −1/R0.
-                    let r0 = self.def.wheelset.r0;
-                    for row in t.iter_mut() {
-                        row[0] = -row[4] / r0;
-                    }
-                    let o = 6 * (3 + w);
-                    for a in 0..6 {
-                        for b in 0..6 {
-                            jac[(o + a, o + b)] -= (1.0 + alpha) * t[a][b];
-                        }
-                    }
-                }
-                lu = Some(jac.lu());
+                lu = Some(self.iteration_matrix(&base, law, &q, &vel, rails, &forces, a1, alpha)?);
             }
             let solver = lu.as_ref().expect("set above");
             let mut dq = r.clone();
@@ -714,31 +698,7 @@ impl FullCarSystem {
             }
             // Backtracking on the residual norm (contact forces are only piecewise smooth: a full
             // step can jump between tread and flange branches and cycle).
-            let mut lambda = 1.0;
-            let (mut qt, mut at, mut vt, mut ft, mut rt);
-            loop {
-                qt = &q + &dq * lambda;
-                let (ac, ve) = kin(&qt);
-                at = ac;
-                vt = ve;
-                // A trial the contact law refuses (e.g. an unphysical penetration of an overshooting
-                // iterate) is backtracked like one that raises the residual.
-                match self.contact_all(law, &qt, &vt, rails) {
-                    Ok(f) => {
-                        ft = f;
-                        rt = residual(&qt, &at, &vt, &ft);
-                        if rt.norm() <= rnorm || lambda < 1.0 / 16.0 {
-                            break;
-                        }
-                    }
-                    Err(e) => {
-                        if lambda < 1.0 / 64.0 {
-                            return Err(e);
-                        }
-                    }
-                }
-                lambda *= 0.5;
-            }
+            let (lambda, qt, at, vt, ft, rt) = self.backtrack(law, rails, &q, &dq, rnorm, &kin, &residual)?;
             q = qt;
             acc = at;
             vel = vt;
@@ -786,6 +746,75 @@ impl FullCarSystem {
         self.a = acc;
         self.contact = forces;
         Ok(())
+    }
+
+    /// The Newton iteration matrix of a dynamic step: the constant part `base` (mass, damping and
+    /// stiffness with the HHT weights) minus each wheelset's contact tangent, factorised.
+    #[allow(clippy::too_many_arguments)]
+    fn iteration_matrix(
+        &self,
+        base: &DMatrix<f64>,
+        law: &dyn ContactLaw,
+        q: &DVector<f64>,
+        vel: &DVector<f64>,
+        rails: &[[RailInput; 2]; 4],
+        forces: &[WheelsetForces; 4],
+        a1: f64,
+        alpha: f64,
+    ) -> Result<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>, CarStepError> {
+        let mut jac = base.clone();
+        for w in 0..4 {
+            let mut t = self.contact_tangent(law, q, vel, &rails[w], w, &forces[w], a1, &[1, 2, 3, 4, 5])?;
+            // x enters only through the spin perturbation v4 − v0/R0: its column is the spin
+            // column times −1/R0.
+            let r0 = self.def.wheelset.r0;
+            for row in t.iter_mut() {
+                row[0] = -row[4] / r0;
+            }
+            let o = 6 * (3 + w);
+            for a in 0..6 {
+                for b in 0..6 {
+                    jac[(o + a, o + b)] -= (1.0 + alpha) * t[a][b];
+                }
+            }
+        }
+        Ok(jac.lu())
+    }
+
+    /// Backtracking along the Newton increment `dq` from `q`: halve the step until the residual norm
+    /// does not grow beyond `rnorm` (at most to 1/16), or, for a trial the contact law refuses (an
+    /// unphysical penetration of an overshooting iterate), until 1/64. Returns the step factor and
+    /// the trial's displacements, accelerations, velocities, contact forces and residual.
+    #[allow(clippy::type_complexity, clippy::too_many_arguments)]
+    fn backtrack(
+        &self,
+        law: &dyn ContactLaw,
+        rails: &[[RailInput; 2]; 4],
+        q: &DVector<f64>,
+        dq: &DVector<f64>,
+        rnorm: f64,
+        kin: &dyn Fn(&DVector<f64>) -> (DVector<f64>, DVector<f64>),
+        residual: &dyn Fn(&DVector<f64>, &DVector<f64>, &DVector<f64>, &[WheelsetForces; 4]) -> DVector<f64>,
+    ) -> Result<(f64, DVector<f64>, DVector<f64>, DVector<f64>, [WheelsetForces; 4], DVector<f64>), CarStepError> {
+        let mut lambda = 1.0;
+        loop {
+            let qt = q + dq * lambda;
+            let (at, vt) = kin(&qt);
+            match self.contact_all(law, &qt, &vt, rails) {
+                Ok(ft) => {
+                    let rt = residual(&qt, &at, &vt, &ft);
+                    if rt.norm() <= rnorm || lambda < 1.0 / 16.0 {
+                        return Ok((lambda, qt, at, vt, ft, rt));
+                    }
+                }
+                Err(e) => {
+                    if lambda < 1.0 / 64.0 {
+                        return Err(e);
+                    }
+                }
+            }
+            lambda *= 0.5;
+        }
     }
 
     /// Forget the iteration matrix kept from the previous sub-step (call at every communication point).
