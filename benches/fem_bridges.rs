@@ -9,7 +9,7 @@ use railbridge::interface::{GroundAcceleration, Side, WheelsetLoad};
 use railbridge::fem::newmark::HhtParameters;
 use railbridge::fem::solver::{SolverKind, SpdFactor};
 use railbridge::fem::sparse::CsrMatrix;
-use railbridge::structure::{BridgeDefinition, FeBridge, SolveOptions};
+use railbridge::structure::{BridgeDefinition, FeBridge, SolveOptions, StructuralModel};
 use std::hint::black_box;
 
 fn train(t: f64) -> Vec<WheelsetLoad> {

@@ -6,7 +6,7 @@ use railbridge::monolithic::{Monolithic, MonolithicOptions};
 use railbridge::fmus::train::{TrainUnit, TrainUnitParams};
 use railbridge::master::coupling::{Algorithm, CouplingOptions};
 use railbridge::master::system::{run, RunConfig};
-use railbridge::structure::{FeBridge, SolveOptions};
+use railbridge::structure::{FeBridge, SolveOptions, StructuralModel};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 

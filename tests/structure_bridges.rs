@@ -4,7 +4,7 @@
 use railbridge::interface::{GroundAcceleration, Side, WheelsetLoad};
 use railbridge::fem::solver::SolverKind;
 use railbridge::structure::{
-    BridgeDefinition, FeBridge, SimpleSpanBridge, SimpleSpanParams, SolveOptions,
+    BridgeDefinition, FeBridge, SimpleSpanBridge, SimpleSpanParams, SolveOptions, StructuralModel,
 };
 use std::f64::consts::PI;
 
@@ -405,7 +405,7 @@ fn alverca_state_round_trip_is_bit_identical() {
                 let m = b.span_midspan(j);
                 out.extend([m.uy, m.uz, m.ay, m.az].map(f64::to_bits));
             }
-            out.push(b.max_deck_acceleration().to_bits());
+            out.push(b.max_deck_acceleration().expect("tracked").to_bits());
         }
         out
     };

@@ -1,7 +1,7 @@
 //! Modal reduction against the full model on alverca: a 16-wheelset train at 300 km/h.
 
 use railbridge::interface::{GroundAcceleration, Side, WheelsetLoad};
-use railbridge::structure::{BridgeDefinition, FeBridge, SolveOptions};
+use railbridge::structure::{BridgeDefinition, FeBridge, SolveOptions, StructuralModel};
 
 fn train(t: f64) -> Vec<WheelsetLoad> {
     let v = 300.0 / 3.6;

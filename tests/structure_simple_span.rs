@@ -1,7 +1,7 @@
 //! Checks of the simply supported span (bridge unit v1) against closed forms.
 
 use railbridge::interface::{GroundAcceleration, Side, WheelsetLoad};
-use railbridge::structure::{SimpleSpanBridge, SimpleSpanParams};
+use railbridge::structure::{SimpleSpanBridge, SimpleSpanParams, StructuralModel};
 use std::f64::consts::PI;
 
 /// A wheelset pressing with `p` in total, half on each rail, at `x`.
@@ -210,11 +210,18 @@ fn save_and_restore_give_bit_identical_results() {
     assert_eq!(first, third, "fresh instance differs");
     // the response is not trivially zero
     assert!(b.midspan().uz.abs() > 1e-5);
-    // bad states are refused
-    assert!(fresh.restore_state(&saved[1..]).is_err());
+    // bad states are refused, naming the entry
+    let mut short = saved.clone();
+    short.u.pop();
+    let msg = fresh.restore_state(&short).unwrap_err().to_string();
+    assert!(msg.contains("field u") && msg.contains(&format!("expected {}", saved.u.len())), "{msg}");
     let mut nan = saved.clone();
-    nan[10] = f64::NAN;
-    assert!(fresh.restore_state(&nan).is_err());
+    nan.loads[2].rails[0].fz = f64::NAN;
+    let msg = fresh.restore_state(&nan).unwrap_err().to_string();
+    assert!(msg.contains("loads[2].rails[0].fz"), "{msg}");
+    let mut other = saved.clone();
+    other.wind = vec![0.0];
+    assert!(fresh.restore_state(&other).unwrap_err().to_string().contains("wind"));
 }
 
 #[test]

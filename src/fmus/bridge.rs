@@ -29,7 +29,10 @@ use crate::fmi::{
     ByteReader, ByteWriter, DefaultExperiment, FmuModel, ModelDescription, ModelError, StateError, Unit, UnitDefinition,
     Value, Variability, Variable,
 };
-use crate::structure::{BridgeModel as Structure, SimpleSpanParams, SolveOptions, StructureError};
+use crate::structure::{SimpleSpanParams, SolveOptions, StructuralModel, StructureError, StructureState};
+
+/// The structural model behind the unit: any [`StructuralModel`].
+type Structure = Box<dyn StructuralModel>;
 
 /// Number of wheelsets K the packaged unit has: 16, four cars of two bogies with two wheelsets each.
 /// Fixed at packaging (the variables are generated from it); a longer train needs a rebuilt unit.
@@ -337,7 +340,7 @@ impl BridgeModel {
     /// A new structure from the current parameters and file.
     fn build(&self) -> Result<Structure, ModelError> {
         if self.file.is_empty() {
-            Structure::simple_span(&self.params, WHEELSETS).map_err(Self::structure_error)
+            crate::structure::simple_span_model(&self.params, WHEELSETS).map_err(Self::structure_error)
         } else {
             if self.params.substeps < 1 {
                 return Err(ModelError::new(format!("span.substeps (vr {VR_SUBSTEPS}): expected at least 1 but got 0")));
@@ -349,7 +352,7 @@ impl BridgeModel {
                 )));
             }
             let options = SolveOptions { substeps: self.params.substeps, hht_alpha: self.params.hht_alpha, ..SolveOptions::default() };
-            Structure::from_bridge_file(&self.file, self.resources.as_deref(), WHEELSETS, options)
+            crate::structure::bridge_file_model(&self.file, self.resources.as_deref(), WHEELSETS, options)
                 .map_err(|e| ModelError::new(format!("bridge.file (vr {VR_FILE}) `{}`: {e}", self.file)))
         }
     }
@@ -369,12 +372,12 @@ impl BridgeModel {
     }
     /// The structure built at initialization, for solvers that advance it in process (the monolithic
     /// reference); the unit's outputs are recomputed from it afterwards.
-    pub fn structure_mut(&mut self) -> Option<&mut Structure> {
+    pub fn structure_mut(&mut self) -> Option<&mut (dyn StructuralModel + 'static)> {
         if self.stale() {
             return None;
         }
         self.moved();
-        self.span.as_mut()
+        self.span.as_deref_mut()
     }
 
     fn motion(&mut self, k: usize, side: Side) -> Result<RailMotion, ModelError> {
@@ -649,7 +652,7 @@ impl FmuModel for BridgeModel {
         match (&self.span, self.stale()) {
             (Some(s), false) => {
                 w.bool(true);
-                w.f64s(&s.save_state());
+                w.f64s(&s.save_state().to_f64s());
             }
             _ => w.bool(false),
         }
@@ -703,7 +706,7 @@ impl FmuModel for BridgeModel {
                     probe.file = wanted.1.clone();
                     probe.build()?
                 };
-                if let Err(err) = s.restore_state(&state) {
+                if let Err(err) = StructureState::from_f64s(&state).and_then(|state| s.restore_state(&state)) {
                     if reusable {
                         self.span = Some(s);
                     }

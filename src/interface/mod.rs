@@ -48,7 +48,7 @@ impl Side {
 
 /// Force exerted by a wheel on its rail, reduced to the rail reference point (top of the rail head on
 /// the rail's centre plane). A wheel pressing on the rail gives `fz < 0`.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct RailLoad {
     /// Longitudinal component, N.
     pub fx: f64,
@@ -78,7 +78,7 @@ pub struct RailMotion {
 }
 
 /// What the train gives the structure for one wheelset.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct WheelsetLoad {
     /// Longitudinal position of the wheelset's contact points in the track frame, m.
     pub x: f64,
@@ -87,7 +87,7 @@ pub struct WheelsetLoad {
 }
 
 /// Uniform seismic ground acceleration, m/s².
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct GroundAcceleration {
     /// Lateral component, m/s².
     pub ay: f64,

@@ -9,11 +9,12 @@
 //! `x(X) = x₀ + S·X`,
 //!
 //! where `x₀` is the rail motion under zero contact forces at `t + h` and the column `S_j` the rail
-//! motion due to a unit force component `j`. The FE bridges give `S` from their factorised effective
-//! matrix (`(1+α)·K_eff⁻¹` applied to the shape-function load of each component, read at every
-//! wheelset; the solved columns are kept while the wheels stay on the same rail elements); any other
-//! structure is probed, one step per component with its state restored each time. Both are exact
-//! because the structure is linear. The train (with its own Newton on the contact nonlinearity) gives
+//! motion due to a unit force component `j`, both from [`StructuralModel::end_step_response`]: the FE
+//! bridges give `S` from their factorised effective matrix (`(1+α)·K_eff⁻¹` applied to the
+//! shape-function load of each component, read at every wheelset; the solved columns are kept while
+//! the wheels stay on the same rail elements); any other structure is probed (the trait's default),
+//! one step per component with its state restored each time. Both are exact because the structure is
+//! linear. The solver knows the structure only through [`StructuralModel`]. The train (with its own Newton on the contact nonlinearity) gives
 //! `X = F(x)`. Newton's method solves `R(X) = F(x₀ + S·X) − X = 0` with the Jacobian `∂F/∂x·S − I`,
 //! whose columns are directional derivatives of the train along `S_j` by finite differences. The
 //! Jacobian is kept over steps while Newton converges quickly with it (modified Newton; the converged
@@ -21,128 +22,11 @@
 //! integrators and the same Δt as the units.
 
 use crate::interface::{GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad, ABSENT_X};
-use crate::structure::{BridgeModel, FeBridge, InfluenceCache, SimpleSpanBridge, StructureError};
+use crate::structure::{StructuralModel, StructureError};
 use crate::vehicle::{TrainError, TrainInputs, TrainModel};
 use crate::master::predict::Extrapolator;
 use nalgebra::{DMatrix, DVector};
 use std::time::Instant;
-
-/// The structure as the monolithic solver needs it.
-pub trait Structure {
-    /// Set the inputs held for the current time (initialization).
-    fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration);
-    /// One step to the inputs at `t + h`.
-    fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError>;
-    /// Rail motion at wheelset `k` (0-based).
-    fn rail_motion(&self, k: usize, side: Side) -> RailMotion;
-    /// Everything that evolves.
-    fn save_state(&self) -> Vec<f64>;
-    /// Back to a saved state.
-    fn restore_state(&mut self, s: &[f64]) -> Result<(), StructureError>;
-    /// Whether a load at `x` acts on the structure (false off the structural model).
-    fn carries(&self, x: f64) -> bool;
-    /// Number of wheelset load slots the structure takes (at least the train's wheelsets).
-    fn wheelset_slots(&self) -> usize;
-    /// Crosswind per span at the end of the next step, m/s (ignored by structures without wind).
-    fn set_wind(&mut self, _u: &[f64]) {}
-    /// Exact influence columns of unit end-of-step loads on the rail motion at `read`, when the
-    /// structure can give them without stepping (see [`FeBridge::end_load_influence`]).
-    fn end_load_influence(
-        &mut self,
-        _h: f64,
-        _read: &[f64],
-        _loads: &[(f64, Side, usize)],
-        _cache: &mut InfluenceCache,
-    ) -> Result<Option<Vec<Vec<f64>>>, StructureError> {
-        Ok(None)
-    }
-}
-
-/// The methods every structure type has under the same names.
-macro_rules! delegate_structure {
-    ($t:ty) => {
-        fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
-            <$t>::set_current_inputs(self, loads, ground)
-        }
-        fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
-            <$t>::step(self, h, loads_end, ground_end)
-        }
-        fn rail_motion(&self, k: usize, side: Side) -> RailMotion {
-            <$t>::rail_motion(self, k, side)
-        }
-        fn save_state(&self) -> Vec<f64> {
-            <$t>::save_state(self)
-        }
-        fn restore_state(&mut self, s: &[f64]) -> Result<(), StructureError> {
-            <$t>::restore_state(self, s)
-        }
-    };
-}
-
-impl Structure for SimpleSpanBridge {
-    delegate_structure!(SimpleSpanBridge);
-    fn carries(&self, x: f64) -> bool {
-        (0.0..=self.params().length).contains(&x)
-    }
-    fn wheelset_slots(&self) -> usize {
-        self.n_wheelsets()
-    }
-}
-
-impl Structure for FeBridge {
-    delegate_structure!(FeBridge);
-    fn carries(&self, x: f64) -> bool {
-        // The track runs onto the embankments for its approach length beyond each abutment.
-        let approach = self.definition().track.as_ref().map_or(0.0, |t| t.approach_length);
-        (-approach..=self.definition().deck.spans.iter().sum::<f64>() + approach).contains(&x)
-    }
-    fn wheelset_slots(&self) -> usize {
-        self.n_wheelsets()
-    }
-    fn set_wind(&mut self, u: &[f64]) {
-        FeBridge::set_wind(self, u)
-    }
-    fn end_load_influence(
-        &mut self,
-        h: f64,
-        read: &[f64],
-        loads: &[(f64, Side, usize)],
-        cache: &mut InfluenceCache,
-    ) -> Result<Option<Vec<Vec<f64>>>, StructureError> {
-        FeBridge::end_load_influence(self, h, read, loads, cache)
-    }
-}
-
-impl Structure for BridgeModel {
-    delegate_structure!(BridgeModel);
-    fn carries(&self, x: f64) -> bool {
-        match self {
-            BridgeModel::SimpleSpan(b) => Structure::carries(b, x),
-            BridgeModel::Fe(b) => Structure::carries(b.as_ref(), x),
-        }
-    }
-    fn wheelset_slots(&self) -> usize {
-        match self {
-            BridgeModel::SimpleSpan(b) => b.n_wheelsets(),
-            BridgeModel::Fe(b) => b.n_wheelsets(),
-        }
-    }
-    fn set_wind(&mut self, u: &[f64]) {
-        BridgeModel::set_wind(self, u)
-    }
-    fn end_load_influence(
-        &mut self,
-        h: f64,
-        read: &[f64],
-        loads: &[(f64, Side, usize)],
-        cache: &mut InfluenceCache,
-    ) -> Result<Option<Vec<Vec<f64>>>, StructureError> {
-        match self {
-            BridgeModel::SimpleSpan(_) => Ok(None),
-            BridgeModel::Fe(b) => b.end_load_influence(h, read, loads, cache),
-        }
-    }
-}
 
 /// Errors of the monolithic solve.
 #[derive(Debug, thiserror::Error)]
@@ -255,7 +139,6 @@ pub struct MonolithicSolver {
     ground: GroundAcceleration,
     wind: Vec<f64>,
     jac: Option<Jacobian>,
-    cache: InfluenceCache,
     predictor: Extrapolator,
     /// Wall time split.
     pub times: MonolithicTimes,
@@ -292,14 +175,6 @@ fn forces_of(train: &TrainModel, out: &mut [f64]) {
     }
 }
 
-fn motion_of<S: Structure>(s: &S, n: usize) -> Vec<[RailMotion; 2]> {
-    (0..n).map(|k| [s.rail_motion(k, Side::Left), s.rail_motion(k, Side::Right)]).collect()
-}
-
-fn motion_vec(m: &[[RailMotion; 2]]) -> DVector<f64> {
-    DVector::from_iterator(m.len() * 12, m.iter().flat_map(|r| r.iter().flat_map(|x| [x.uy, x.uz, x.rx, x.vy, x.vz, x.wx])))
-}
-
 fn motion_from(v: &DVector<f64>) -> Vec<[RailMotion; 2]> {
     (0..v.len() / 12)
         .map(|k| {
@@ -320,9 +195,9 @@ impl MonolithicSolver {
     /// A solver for an initialised train (static equilibrium on undeformed rails) and a structure at
     /// rest, both at t = 0: the structure is given the train's static loads as its current inputs, so
     /// that the first step starts from them, as the co-simulation does.
-    pub fn new<S: Structure>(train: &TrainModel, structure: &mut S, opts: MonolithicOptions) -> Result<Self, MonolithicError> {
+    pub fn new<S: StructuralModel + ?Sized>(train: &TrainModel, structure: &mut S, opts: MonolithicOptions) -> Result<Self, MonolithicError> {
         let n = train.wheelset_count();
-        let slots = structure.wheelset_slots();
+        let slots = structure.n_wheelsets();
         if slots < n {
             return Err(MonolithicError::Setup(format!("the structure takes {slots} wheelsets but the train has {n}")));
         }
@@ -343,7 +218,6 @@ impl MonolithicSolver {
             ground: GroundAcceleration::default(),
             wind,
             jac: None,
-            cache: InfluenceCache::default(),
             predictor,
             times: MonolithicTimes::default(),
             jacobians: 0,
@@ -368,42 +242,24 @@ impl MonolithicSolver {
     }
 
     /// Advance the train and the structure by `h`.
-    pub fn step<S: Structure>(&mut self, train: &mut TrainModel, structure: &mut S, h: f64) -> Result<MonolithicStep, MonolithicError> {
+    pub fn step<S: StructuralModel + ?Sized>(&mut self, train: &mut TrainModel, structure: &mut S, h: f64) -> Result<MonolithicStep, MonolithicError> {
         let t_start = Instant::now();
         let (mut t_train, mut t_struct) = (0.0, 0.0);
         let t1 = self.time + h;
         let n = train.wheelset_count();
-        let slots = structure.wheelset_slots();
+        let slots = structure.n_wheelsets();
         let nf = self.forces.len();
         let t0 = Instant::now();
-        let s0 = structure.save_state();
         // Free response and exact condensation of the structure at t + h.
-        let zero = vec![0.0; nf];
-        structure.step(h, &loads_from(train, slots, t1, &zero), self.ground)?;
-        let x0 = motion_vec(&motion_of(structure, n));
-        structure.restore_state(&s0)?;
         let active: Vec<usize> = (0..nf).filter(|&j| structure.carries(train.wheelset_x(j / (2 * PER_RAIL), t1))).collect();
         let read: Vec<f64> = (0..n).map(|k| train.wheelset_x(k, t1)).collect();
-        let comps: Vec<(f64, Side, usize)> =
-            active.iter().map(|&j| (read[j / (2 * PER_RAIL)], if (j / PER_RAIL) % 2 == 0 { Side::Left } else { Side::Right }, j % PER_RAIL)).collect();
+        let comps: Vec<(usize, Side, usize)> =
+            active.iter().map(|&j| (j / (2 * PER_RAIL), if (j / PER_RAIL) % 2 == 0 { Side::Left } else { Side::Right }, j % PER_RAIL)).collect();
+        let response = structure.end_step_response(h, self.ground, &read, &comps)?;
+        let x0 = DVector::from_vec(response.free);
         let mut s_cols = DMatrix::<f64>::zeros(x0.len(), active.len());
-        match structure.end_load_influence(h, &read, &comps, &mut self.cache)? {
-            Some(cols) => {
-                for (c, col) in cols.iter().enumerate() {
-                    s_cols.set_column(c, &DVector::from_column_slice(col));
-                }
-            }
-            None => {
-                let mut unit = zero.clone();
-                for (c, &j) in active.iter().enumerate() {
-                    unit[j] = 1.0;
-                    structure.step(h, &loads_from(train, slots, t1, &unit), self.ground)?;
-                    let x = motion_vec(&motion_of(structure, n));
-                    s_cols.set_column(c, &(x - &x0));
-                    structure.restore_state(&s0)?;
-                    unit[j] = 0.0;
-                }
-            }
+        for (c, col) in response.columns.iter().enumerate() {
+            s_cols.set_column(c, &DVector::from_column_slice(col));
         }
         t_struct += since(t0);
         let t0 = Instant::now();
@@ -528,7 +384,7 @@ impl MonolithicSolver {
 }
 
 /// The coupled system, owning its models.
-pub struct Monolithic<S: Structure> {
+pub struct Monolithic<S: StructuralModel> {
     /// The train.
     pub train: TrainModel,
     /// The structure.
@@ -537,7 +393,7 @@ pub struct Monolithic<S: Structure> {
     pub solver: MonolithicSolver,
 }
 
-impl<S: Structure> Monolithic<S> {
+impl<S: StructuralModel> Monolithic<S> {
     /// Couple an initialised train (static equilibrium on undeformed rails) and a structure at rest,
     /// both at t = 0 (see [`MonolithicSolver::new`]).
     pub fn new(train: TrainModel, mut structure: S, opts: MonolithicOptions) -> Result<Self, MonolithicError> {
@@ -569,7 +425,7 @@ impl<S: Structure> Monolithic<S> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::structure::SimpleSpanParams;
+    use crate::structure::{SimpleSpanBridge, SimpleSpanParams};
     use crate::vehicle::{ConicalContact, TrainDefinition, TrainSettings};
     use std::sync::Arc;
 

@@ -38,19 +38,22 @@ pub enum StructureError {
         /// The step size given, s.
         h: f64,
     },
-    /// A state vector to restore has the wrong length.
-    #[error("state vector has {got} values, expected {expected}")]
+    /// A state to restore has a part of the wrong length (another model, or a model built from
+    /// other parameters).
+    #[error("state field {field} has {got} values, expected {expected}")]
     StateLength {
+        /// The part of the state (`loads`, `u`, ...).
+        field: &'static str,
         /// Values the model's state has.
         expected: usize,
         /// Values given.
         got: usize,
     },
-    /// A state vector to restore holds a NaN or infinite value.
-    #[error("state value {index} = {value} is not finite")]
+    /// A state to restore holds a NaN or infinite value.
+    #[error("state entry {entry} = {value} is not finite")]
     NonFiniteState {
-        /// Position in the state vector.
-        index: usize,
+        /// The entry, e.g. `u[12]` or `loads[3].rails[0].fz`.
+        entry: String,
         /// The value found.
         value: f64,
     },

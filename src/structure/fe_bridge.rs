@@ -2,9 +2,9 @@
 //! and, optionally, the ballasted track (rails as beams, pads, sleepers, ballast), with moving wheel
 //! loads, uniform ground motion and crosswind on the deck.
 //!
-//! It has the same method shape as [`super::SimpleSpanBridge`] (`new`, `set_current_inputs`, `step`,
-//! `rail_motion`, `midspan`, `frequencies`, `save_state`, `restore_state`), so the bridge unit can
-//! switch between them.
+//! It implements [`StructuralModel`] on the shared [`SteppingCore`]: it supplies the load vector of
+//! its inputs ([`LoadMap`]), the rail motion read from its beam lines, and the exact condensation of
+//! a step onto the wheel loads for the monolithic reference.
 //!
 //! Geometry: the deck beam axis is at `z = 0` on the track centre line; the top of rail at
 //! `deck.rail_height`; bearings and pier tops at `−deck.axis_above_bearing`. Deck and rail elements
@@ -21,9 +21,11 @@
 //!   [`super::SimpleSpanBridge`].
 
 use super::bridge_file::{Bearing, BridgeDefinition, Section};
+use super::stepping::{check_inputs, check_stepping, failed_equation, LoadMap, SteppingCore};
+use super::model::{free_end_step_response, probe_columns, EndStepResponse, LoadComponent, StructuralModel, StructureState};
 use super::simple_span::MidspanResponse;
 use super::StructureError;
-use crate::interface::{names, GroundAcceleration, RailMotion, Side, WheelsetLoad};
+use crate::interface::{GroundAcceleration, RailMotion, Side, WheelsetLoad};
 use crate::fem::beam::{self, BeamProperties};
 use crate::fem::modal::{lanczos_modes, Modes};
 use crate::fem::model::{Assembled, BeamElement, FeModel, PointMass, SpringDamper, Support};
@@ -109,44 +111,65 @@ pub struct InfluenceCache {
 /// crossing peaks at 214 MB resident, all included).
 const INFLUENCE_KEEP: u64 = 1_000;
 
-/// The bridge with its state.
+impl Clone for InfluenceCache {
+    /// A clone starts empty: the columns are solved again on demand.
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+/// Where the bridge's loads go and its motion is read (definition, equation numbering, beam lines,
+/// modal basis), apart from the stepping core so that both can be borrowed at once.
 #[derive(Debug, Clone)]
-pub struct FeBridge {
+struct FeLayout {
     def: BridgeDefinition,
-    options: SolveOptions,
-    n_wheelsets: usize,
-    model: FeModel,
     asm: Assembled,
-    sys: LinearDynamics,
-    integ: HhtIntegrator,
-    mass_factor: SpdFactor,
     /// The reduced basis when stepping in modal coordinates.
     modal: Option<ModalBasis>,
-    modes: Modes,
-    rayleigh: (f64, f64),
     /// One line per span (simple spans) or one for the whole deck (continuous).
     deck_lines: Vec<BeamLine>,
     /// Left and right rail beams (empty without a track).
     rails: [Option<BeamLine>; 2],
     span_starts: Vec<f64>,
     span_mids: Vec<f64>,
-    deck_node_set: Vec<usize>,
     /// Deck elements as (line, element) with their wind reference depth, for the wind loads.
     wind_elems: Vec<(usize, usize, f64)>,
-    // state
-    time: f64,
-    u: Vec<f64>,
-    v: Vec<f64>,
-    a: Vec<f64>,
-    loads: Vec<WheelsetLoad>,
-    ground: GroundAcceleration,
-    wind: Vec<f64>,
-    wind_end: Vec<f64>,
-    max_deck_az: f64,
-    // scratch
-    f_n: Vec<f64>,
-    f_n1: Vec<f64>,
-    lerp_loads: Vec<WheelsetLoad>,
+}
+
+/// The bridge with its state.
+#[derive(Debug, Clone)]
+pub struct FeBridge {
+    layout: FeLayout,
+    core: SteppingCore,
+    options: SolveOptions,
+    model: FeModel,
+    modes: Modes,
+    rayleigh: (f64, f64),
+    deck_node_set: Vec<usize>,
+    /// Solved columns of [`FeBridge::end_load_influence`] for [`StructuralModel::end_step_response`].
+    influence: InfluenceCache,
+}
+
+/// The deck as built by [`build_deck`]: its beam lines and the nodes the supports and the track
+/// attach to.
+struct Deck {
+    span_starts: Vec<f64>,
+    lines: Vec<BeamLine>,
+    /// Sleeper positions on the deck with their deck node (with a track).
+    sleepers: Vec<(f64, Option<usize>)>,
+    nodes: Vec<usize>,
+    /// Per support: the deck node ending the span before it and the one starting the span after.
+    end_nodes: Vec<[Option<usize>; 2]>,
+}
+
+/// The system to step, from the assembled model: modes, Rayleigh damping, full or modal order.
+struct Solution {
+    sys: LinearDynamics,
+    modal: Option<ModalBasis>,
+    mass_factor: SpdFactor,
+    solver: SolverKind,
+    modes: Modes,
+    rayleigh: (f64, f64),
 }
 
 fn beam_props(s: &Section, ei_factor: f64, added_mass: f64, added_inertia: f64) -> BeamProperties {
@@ -181,6 +204,434 @@ fn lerp_f(a: f64, b: f64, tau: f64) -> f64 {
     (1.0 - tau) * a + tau * b
 }
 
+/// A singular factorisation, named by the equation it failed at.
+fn singular(asm: &Assembled, source: crate::fem::FemError) -> StructureError {
+    let dof = failed_equation(&source).map_or_else(String::new, |i| asm.label(i));
+    StructureError::Singular { dof, source }
+}
+
+/// Deck nodes (sleeper positions with a track, or a uniform division, plus the span ends) and the
+/// deck's beam lines.
+fn build_deck(def: &BridgeDefinition, model: &mut FeModel) -> Deck {
+    let d = &def.deck;
+    let n_spans = d.spans.len();
+    let mut span_starts = Vec::with_capacity(n_spans + 1);
+    let mut x0 = 0.0;
+    for &l in &d.spans {
+        span_starts.push(x0);
+        x0 += l;
+    }
+    span_starts.push(x0);
+    let mut deck_lines: Vec<BeamLine> = Vec::new();
+    let mut sleeper_deck: Vec<(f64, Option<usize>)> = Vec::new(); // (x, deck node)
+    let mut deck_node_set = Vec::new();
+    let mut end_nodes: Vec<[Option<usize>; 2]> = vec![[None, None]; n_spans + 1];
+    let mut current: Option<BeamLine> = None;
+    for (j, &l) in d.spans.iter().enumerate() {
+        let xs_inner: Vec<f64> = match &def.track {
+            Some(t) => {
+                let n = ((l / t.sleeper_spacing).round() as usize).max(1);
+                (0..n)
+                    .map(|i| span_starts[j] + (i as f64 + 0.5) * l / n as f64)
+                    .collect()
+            }
+            None => {
+                let n = ((l / d.element_length).round() as usize).max(2);
+                (1..n)
+                    .map(|i| span_starts[j] + i as f64 * l / n as f64)
+                    .collect()
+            }
+        };
+        let start_node = match (&current, d.continuous) {
+            (Some(line), true) => *line.nodes.last().expect("a line has nodes"),
+            _ => {
+                let n = model.add_node([span_starts[j], 0.0, 0.0]);
+                deck_node_set.push(n);
+                n
+            }
+        };
+        if current.is_none() || !d.continuous {
+            if let Some(line) = current.take() {
+                deck_lines.push(line);
+            }
+            current = Some(BeamLine {
+                xs: vec![span_starts[j]],
+                nodes: vec![start_node],
+            });
+        }
+        end_nodes[j][1] = Some(start_node);
+        let line = current.as_mut().expect("set above");
+        for &x in &xs_inner {
+            let n = model.add_node([x, 0.0, 0.0]);
+            deck_node_set.push(n);
+            line.xs.push(x);
+            line.nodes.push(n);
+            if def.track.is_some() {
+                sleeper_deck.push((x, Some(n)));
+            }
+        }
+        let end = model.add_node([span_starts[j + 1], 0.0, 0.0]);
+        deck_node_set.push(end);
+        line.xs.push(span_starts[j + 1]);
+        line.nodes.push(end);
+        end_nodes[j + 1][0] = Some(end);
+    }
+    if let Some(line) = current.take() {
+        deck_lines.push(line);
+    }
+    Deck { span_starts, lines: deck_lines, sleepers: sleeper_deck, nodes: deck_node_set, end_nodes }
+}
+
+/// The deck section and depth at `x`, interpolated linearly between the stations (if any).
+fn station_props(d: &super::bridge_file::Deck, x: f64) -> (Section, f64) {
+    let mut s = d.section;
+    let st = &d.station;
+    if st.is_empty() {
+        return (s, d.depth);
+    }
+    let i = st.partition_point(|p| p.x <= x);
+    let (a, b, t) = if i == 0 {
+        (&st[0], &st[0], 0.0)
+    } else if i == st.len() {
+        (&st[i - 1], &st[i - 1], 0.0)
+    } else {
+        let (a, b) = (&st[i - 1], &st[i]);
+        (a, b, (x - a.x) / (b.x - a.x))
+    };
+    s.A = lerp_f(a.A, b.A, t);
+    s.Iy = lerp_f(a.Iy, b.Iy, t);
+    s.Iz = lerp_f(a.Iz, b.Iz, t);
+    s.J = lerp_f(a.J, b.J, t);
+    (s, lerp_f(a.depth, b.depth, t))
+}
+
+/// The deck's beam elements; returns each element's (line, element, wind reference depth).
+fn add_deck_elements(def: &BridgeDefinition, model: &mut FeModel, lines: &[BeamLine]) -> Vec<(usize, usize, f64)> {
+    let d = &def.deck;
+    let mut wind_elems = Vec::new();
+    for (li, line) in lines.iter().enumerate() {
+        for e in 0..line.nodes.len() - 1 {
+            let xm = 0.5 * (line.xs[e] + line.xs[e + 1]);
+            let (s, depth) = station_props(d, xm);
+            let props = beam_props(&s, 1.0, d.added_mass, d.added_inertia);
+            model.beams.push(BeamElement {
+                nodes: [line.nodes[e], line.nodes[e + 1]],
+                props,
+                orientation: None,
+                offsets: [[0.0; 3]; 2],
+            });
+            let exposed = d.wind.map_or(0.0, |w| w.exposed_height);
+            wind_elems.push((li, e, depth + exposed));
+        }
+    }
+    wind_elems
+}
+
+/// Supports: piers (beams from a clamped base, with the cap mass), bearings (springs, rigid where
+/// infinite) and monolithic connections.
+fn add_supports(def: &BridgeDefinition, model: &mut FeModel, deck: &Deck) {
+    let bearing_z = -def.deck.axis_above_bearing;
+    for (i, sl) in def.supports.iter().enumerate() {
+        let x = deck.span_starts[i];
+        let deck_ends: Vec<usize> = {
+            let mut v: Vec<usize> = deck.end_nodes[i].iter().flatten().copied().collect();
+            v.dedup();
+            v
+        };
+        let top: Option<usize> = match &sl.pier {
+            None => None,
+            Some(p) => {
+                let props = beam_props(&p.section, p.cracked_factor, 0.0, 0.0);
+                let base_z = bearing_z - p.height;
+                let mut prev = model.add_node([x, 0.0, base_z]);
+                model.supports.push(Support {
+                    node: prev,
+                    fixed: [true; 6],
+                });
+                let monolithic = sl.bearing == "monolithic";
+                for k in 1..=p.elements {
+                    let z = base_z + p.height * k as f64 / p.elements as f64;
+                    let (node, offsets) = if monolithic && k == p.elements {
+                        (deck_ends[0], [[0.0; 3], [0.0, 0.0, bearing_z]])
+                    } else {
+                        (model.add_node([x, 0.0, z]), [[0.0; 3]; 2])
+                    };
+                    model.beams.push(BeamElement {
+                        nodes: [prev, node],
+                        props,
+                        orientation: None,
+                        offsets,
+                    });
+                    prev = node;
+                }
+                if sl.cap_mass > 0.0 {
+                    model.masses.push(PointMass {
+                        node: prev,
+                        mass: sl.cap_mass,
+                        inertia: [0.0; 3],
+                    });
+                }
+                Some(prev)
+            }
+        };
+        if sl.bearing != "monolithic" {
+            let mut br = def.bearings[&sl.bearing];
+            let rigid = br.stiffness.map(|k| k == f64::INFINITY);
+            for k in &mut br.stiffness {
+                if *k == f64::INFINITY {
+                    *k = 0.0;
+                }
+            }
+            for &dn in &deck_ends {
+                if rigid.contains(&true) {
+                    // validated: an abutment with no offset, so the deck node itself is held
+                    model.supports.push(Support {
+                        node: dn,
+                        fixed: rigid,
+                    });
+                }
+                model.springs.push(spring(
+                    top,
+                    Some(dn),
+                    &br,
+                    [[0.0; 3], [0.0, 0.0, bearing_z]],
+                ));
+            }
+        }
+    }
+}
+
+/// The sleeper positions of the whole track: the approach on rigid ground before the bridge, those
+/// on the deck, the approach after it.
+fn sleeper_positions(t: &super::bridge_file::Track, total: f64, on_deck: &[(f64, Option<usize>)]) -> Vec<(f64, Option<usize>)> {
+    let na = (t.approach_length / t.sleeper_spacing).round() as usize;
+    let mut sleepers: Vec<(f64, Option<usize>)> = Vec::new();
+    if na > 0 {
+        let sa = t.approach_length / na as f64;
+        sleepers.extend((0..na).map(|i| (-t.approach_length + (i as f64 + 0.5) * sa, None)));
+    }
+    sleepers.extend(on_deck.iter().copied());
+    if na > 0 {
+        let sa = t.approach_length / na as f64;
+        sleepers.extend((0..na).map(|i| (total + (i as f64 + 0.5) * sa, None)));
+    }
+    sleepers
+}
+
+/// The two rails: beams with a node at every sleeper, over the approaches, clamped at their ends.
+fn add_rails(def: &BridgeDefinition, t: &super::bridge_file::Track, model: &mut FeModel, total: f64, sleepers: &[(f64, Option<usize>)]) -> [Option<BeamLine>; 2] {
+    let d = &def.deck;
+    let rail_z = d.rail_height - t.rail.head_above_axis;
+    let na = (t.approach_length / t.sleeper_spacing).round() as usize;
+    let rail_props = BeamProperties {
+        ea: t.rail.E * t.rail.A,
+        ei_y: t.rail.E * t.rail.Iy,
+        ei_z: t.rail.E * t.rail.Iz,
+        gj: t.rail.G * t.rail.J,
+        mass: t.rail.mass,
+        im: t.rail.mass * (t.rail.Iy + t.rail.Iz) / t.rail.A,
+        shear: None,
+    };
+    let x_first = -t.approach_length;
+    let x_last = total + t.approach_length;
+    let mut rails: [Option<BeamLine>; 2] = [None, None];
+    for side in Side::BOTH {
+        let y = side.sign() * d.rail_half_distance;
+        let mut line = BeamLine {
+            xs: Vec::new(),
+            nodes: Vec::new(),
+        };
+        let mut xs: Vec<f64> = sleepers.iter().map(|s| s.0).collect();
+        if xs.first().is_none_or(|&x| x > x_first) {
+            xs.insert(0, x_first);
+        }
+        if xs.last().is_none_or(|&x| x < x_last) {
+            xs.push(x_last);
+        }
+        for x in xs {
+            let n = model.add_node([x, y, rail_z]);
+            line.xs.push(x);
+            line.nodes.push(n);
+        }
+        for e in 0..line.nodes.len() - 1 {
+            model.beams.push(BeamElement {
+                nodes: [line.nodes[e], line.nodes[e + 1]],
+                props: rail_props,
+                orientation: None,
+                offsets: [[0.0; 3]; 2],
+            });
+        }
+        // The rail's ends continue on the rigid track beyond the model (where the train sees
+        // zero rail motion): clamped there, so that a wheel enters the model without a jump.
+        if na > 0 {
+            for &n in [line.nodes[0], *line.nodes.last().expect("two nodes at least")].iter() {
+                model.supports.push(Support { node: n, fixed: [true; 6] });
+            }
+        }
+        rails[side.index()] = Some(line);
+    }
+    rails
+}
+
+/// At every sleeper: the sleeper mass on the rail pads, the ballast mass under it, and the layers
+/// down to the deck (or the rigid ground on the approaches).
+fn add_sleepers(def: &BridgeDefinition, t: &super::bridge_file::Track, model: &mut FeModel, sleepers: &[(f64, Option<usize>)], rails: &[Option<BeamLine>; 2]) {
+    let d = &def.deck;
+    let rail_z = d.rail_height - t.rail.head_above_axis;
+    let sh = t.sleeper_height;
+    for &(x, deck_node) in sleepers {
+        let sleeper = model.add_node([x, 0.0, sh]);
+        model.masses.push(PointMass {
+            node: sleeper,
+            mass: t.sleeper_mass,
+            inertia: t.sleeper_inertia,
+        });
+        for side in Side::BOTH {
+            let line = rails[side.index()].as_ref().expect("built above");
+            let idx = line
+                .xs
+                .iter()
+                .position(|&p| p == x)
+                .expect("a rail node at each sleeper");
+            let y = side.sign() * d.rail_half_distance;
+            model.springs.push(spring(
+                Some(sleeper),
+                Some(line.nodes[idx]),
+                &t.pad,
+                [[0.0, y, rail_z - sh], [0.0; 3]],
+            ));
+        }
+        // ballast mass: translations only (its rotations are held), at the sleeper's position
+        let ballast = model.add_node([x, 0.0, sh]);
+        model.masses.push(PointMass {
+            node: ballast,
+            mass: t.ballast_mass,
+            inertia: [0.0; 3],
+        });
+        model.supports.push(Support {
+            node: ballast,
+            fixed: [false, false, false, true, true, true],
+        });
+        // ballast translations: sleeper to ballast mass; its rotational stiffness (the bed
+        // resisting the sleeper's rotations) acts between the sleeper and the deck (or ground)
+        let mut trans = t.ballast;
+        let mut rot = t.ballast;
+        for i in 0..6 {
+            if i < 3 {
+                rot.stiffness[i] = 0.0;
+                rot.damping[i] = 0.0;
+            } else {
+                trans.stiffness[i] = 0.0;
+                trans.damping[i] = 0.0;
+            }
+        }
+        model
+            .springs
+            .push(spring(Some(sleeper), Some(ballast), &trans, [[0.0; 3]; 2]));
+        match deck_node {
+            Some(dn) => {
+                model.springs.push(spring(
+                    Some(dn),
+                    Some(ballast),
+                    &t.subballast,
+                    [[0.0, 0.0, sh], [0.0; 3]],
+                ));
+                model.springs.push(spring(
+                    Some(dn),
+                    Some(sleeper),
+                    &rot,
+                    [[0.0, 0.0, sh], [0.0; 3]],
+                ));
+            }
+            None => {
+                model.springs.push(spring(
+                    None,
+                    Some(ballast),
+                    &t.subballast,
+                    [[0.0; 3]; 2],
+                ));
+                model
+                    .springs
+                    .push(spring(None, Some(sleeper), &rot, [[0.0; 3]; 2]));
+            }
+        }
+    }
+}
+
+/// The lowest modes (as many as the file asks, at least 2 and at least the modal order) and the
+/// Rayleigh coefficients fitted at the file's two frequencies or at the first two modes.
+fn modes_and_damping(def: &BridgeDefinition, options: &SolveOptions, asm: &Assembled) -> Result<(Modes, (f64, f64)), StructureError> {
+    let n = asm.order();
+    let n_wanted = match options.modal_modes {
+        Some(nm) => {
+            if nm == 0 || nm > n {
+                return Err(StructureError::InvalidParameter {
+                    name: "modal_modes",
+                    value: nm as f64,
+                    expected: "between 1 and the number of free dofs",
+                });
+            }
+            def.modes.max(nm).max(2)
+        }
+        None => def.modes.max(2),
+    };
+    let modes = lanczos_modes(&asm.k, &asm.m, n_wanted, 0.0, options.solver).map_err(|e| singular(asm, e))?;
+    let rayleigh = if def.damping.zeta > 0.0 {
+        let (w1, w2) = match def.damping.frequencies {
+            Some([f1, f2]) => (
+                2.0 * std::f64::consts::PI * f1,
+                2.0 * std::f64::consts::PI * f2,
+            ),
+            None => (modes.omega2[0].sqrt(), modes.omega2[1].sqrt()),
+        };
+        rayleigh_coefficients(w1, def.damping.zeta, w2, def.damping.zeta)
+    } else {
+        (0.0, 0.0)
+    };
+    Ok((modes, rayleigh))
+}
+
+/// The system to step: the full model with Rayleigh plus discrete damping, or its projection on the
+/// lowest `modal_modes` mass-normalised modes.
+fn solution(def: &BridgeDefinition, options: &SolveOptions, asm: &Assembled) -> Result<Solution, StructureError> {
+    let (modes, rayleigh) = modes_and_damping(def, options, asm)?;
+    let n = asm.order();
+    let c_r = CsrMatrix::linear_combination(rayleigh.0, &asm.m, rayleigh.1, &asm.k);
+    let c = CsrMatrix::linear_combination(1.0, &c_r, 1.0, &asm.c);
+    let Some(nm) = options.modal_modes else {
+        let mass_factor = SpdFactor::factor(options.solver, &asm.m).map_err(|e| singular(asm, e))?;
+        let sys = LinearDynamics { m: asm.m.clone(), c, k: asm.k.clone() };
+        return Ok(Solution { sys, modal: None, mass_factor, solver: options.solver, modes, rayleigh });
+    };
+    let shapes = &modes.shapes[..nm];
+    let mut rows = vec![0.0; n * nm];
+    for (j, phi) in shapes.iter().enumerate() {
+        for i in 0..n {
+            rows[i * nm + j] = phi[i];
+        }
+    }
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let mut mt = crate::fem::sparse::Triplets::new(nm);
+    let mut kt = crate::fem::sparse::Triplets::new(nm);
+    let mut ct = crate::fem::sparse::Triplets::new(nm);
+    for j in 0..nm {
+        mt.add(j, j, 1.0);
+        kt.add(j, j, modes.omega2[j]);
+        let cphi = c.mul_vec(&shapes[j]);
+        for (i, phi_i) in shapes.iter().enumerate() {
+            ct.add(i, j, dot(phi_i, &cphi));
+        }
+    }
+    let mr = [
+        shapes.iter().map(|p| dot(p, &asm.mr[1])).collect(),
+        shapes.iter().map(|p| dot(p, &asm.mr[2])).collect(),
+    ];
+    let m_r = mt.to_csr();
+    let mass_factor = SpdFactor::factor(SolverKind::Band, &m_r).map_err(|e| singular(asm, e))?;
+    let sys = LinearDynamics { m: m_r, c: ct.to_csr(), k: kt.to_csr() };
+    Ok(Solution { sys, modal: Some(ModalBasis { n: nm, rows, mr }), mass_factor, solver: SolverKind::Band, modes, rayleigh })
+}
+
 impl FeBridge {
     /// Build the bridge of a definition file for `n_wheelsets` wheelsets, at rest at `t = 0`.
     pub fn new(
@@ -188,470 +639,45 @@ impl FeBridge {
         n_wheelsets: usize,
         options: SolveOptions,
     ) -> Result<Self, StructureError> {
-        if !(1..=100_000).contains(&options.substeps) {
-            return Err(StructureError::InvalidParameter {
-                name: "substeps",
-                value: options.substeps as f64,
-                expected: "an integer in [1, 100000]",
-            });
-        }
-        if !(options.hht_alpha.is_finite() && (-1.0 / 3.0..=0.0).contains(&options.hht_alpha)) {
-            return Err(StructureError::InvalidParameter {
-                name: "hht_alpha",
-                value: options.hht_alpha,
-                expected: "a value in [-1/3, 0]",
-            });
-        }
-        let d = &def.deck;
+        check_stepping(options.substeps, options.hht_alpha)?;
         let mut model = FeModel::default();
-        let n_spans = d.spans.len();
-        let mut span_starts = Vec::with_capacity(n_spans + 1);
-        let mut x0 = 0.0;
-        for &l in &d.spans {
-            span_starts.push(x0);
-            x0 += l;
-        }
-        span_starts.push(x0);
-        let total = x0;
-
-        // deck nodes: sleeper positions (with a track) or a uniform division, plus the span ends
-        let mut deck_lines: Vec<BeamLine> = Vec::new();
-        let mut sleeper_deck: Vec<(f64, Option<usize>)> = Vec::new(); // (x, deck node)
-        let mut deck_node_set = Vec::new();
-        let mut end_nodes: Vec<[Option<usize>; 2]> = vec![[None, None]; n_spans + 1]; // per support: (end of span before, start of span after)
-        let mut current: Option<BeamLine> = None;
-        for (j, &l) in d.spans.iter().enumerate() {
-            let xs_inner: Vec<f64> = match &def.track {
-                Some(t) => {
-                    let n = ((l / t.sleeper_spacing).round() as usize).max(1);
-                    (0..n)
-                        .map(|i| span_starts[j] + (i as f64 + 0.5) * l / n as f64)
-                        .collect()
-                }
-                None => {
-                    let n = ((l / d.element_length).round() as usize).max(2);
-                    (1..n)
-                        .map(|i| span_starts[j] + i as f64 * l / n as f64)
-                        .collect()
-                }
-            };
-            let start_node = match (&current, d.continuous) {
-                (Some(line), true) => *line.nodes.last().expect("a line has nodes"),
-                _ => {
-                    let n = model.add_node([span_starts[j], 0.0, 0.0]);
-                    deck_node_set.push(n);
-                    n
-                }
-            };
-            if current.is_none() || !d.continuous {
-                if let Some(line) = current.take() {
-                    deck_lines.push(line);
-                }
-                current = Some(BeamLine {
-                    xs: vec![span_starts[j]],
-                    nodes: vec![start_node],
-                });
-            }
-            end_nodes[j][1] = Some(start_node);
-            let line = current.as_mut().expect("set above");
-            for &x in &xs_inner {
-                let n = model.add_node([x, 0.0, 0.0]);
-                deck_node_set.push(n);
-                line.xs.push(x);
-                line.nodes.push(n);
-                if def.track.is_some() {
-                    sleeper_deck.push((x, Some(n)));
-                }
-            }
-            let end = model.add_node([span_starts[j + 1], 0.0, 0.0]);
-            deck_node_set.push(end);
-            line.xs.push(span_starts[j + 1]);
-            line.nodes.push(end);
-            end_nodes[j + 1][0] = Some(end);
-        }
-        if let Some(line) = current.take() {
-            deck_lines.push(line);
-        }
-        // deck elements
-        let station_props = |x: f64| -> (Section, f64) {
-            let mut s = d.section;
-            let st = &d.station;
-            if st.is_empty() {
-                return (s, d.depth);
-            }
-            let i = st.partition_point(|p| p.x <= x);
-            let (a, b, t) = if i == 0 {
-                (&st[0], &st[0], 0.0)
-            } else if i == st.len() {
-                (&st[i - 1], &st[i - 1], 0.0)
-            } else {
-                let (a, b) = (&st[i - 1], &st[i]);
-                (a, b, (x - a.x) / (b.x - a.x))
-            };
-            s.A = lerp_f(a.A, b.A, t);
-            s.Iy = lerp_f(a.Iy, b.Iy, t);
-            s.Iz = lerp_f(a.Iz, b.Iz, t);
-            s.J = lerp_f(a.J, b.J, t);
-            (s, lerp_f(a.depth, b.depth, t))
-        };
-        let mut wind_elems = Vec::new();
-        for (li, line) in deck_lines.iter().enumerate() {
-            for e in 0..line.nodes.len() - 1 {
-                let xm = 0.5 * (line.xs[e] + line.xs[e + 1]);
-                let (s, depth) = station_props(xm);
-                let props = beam_props(&s, 1.0, d.added_mass, d.added_inertia);
-                model.beams.push(BeamElement {
-                    nodes: [line.nodes[e], line.nodes[e + 1]],
-                    props,
-                    orientation: None,
-                    offsets: [[0.0; 3]; 2],
-                });
-                let exposed = d.wind.map_or(0.0, |w| w.exposed_height);
-                wind_elems.push((li, e, depth + exposed));
-            }
-        }
-
-        // supports: piers, bearings, monolithic connections
-        let bearing_z = -d.axis_above_bearing;
-        for (i, sl) in def.supports.iter().enumerate() {
-            let x = span_starts[i];
-            let deck_ends: Vec<usize> = {
-                let mut v: Vec<usize> = end_nodes[i].iter().flatten().copied().collect();
-                v.dedup();
-                v
-            };
-            let top: Option<usize> = match &sl.pier {
-                None => None,
-                Some(p) => {
-                    let props = beam_props(&p.section, p.cracked_factor, 0.0, 0.0);
-                    let base_z = bearing_z - p.height;
-                    let mut prev = model.add_node([x, 0.0, base_z]);
-                    model.supports.push(Support {
-                        node: prev,
-                        fixed: [true; 6],
-                    });
-                    let monolithic = sl.bearing == "monolithic";
-                    for k in 1..=p.elements {
-                        let z = base_z + p.height * k as f64 / p.elements as f64;
-                        let (node, offsets) = if monolithic && k == p.elements {
-                            (deck_ends[0], [[0.0; 3], [0.0, 0.0, bearing_z]])
-                        } else {
-                            (model.add_node([x, 0.0, z]), [[0.0; 3]; 2])
-                        };
-                        model.beams.push(BeamElement {
-                            nodes: [prev, node],
-                            props,
-                            orientation: None,
-                            offsets,
-                        });
-                        prev = node;
-                    }
-                    if sl.cap_mass > 0.0 {
-                        model.masses.push(PointMass {
-                            node: prev,
-                            mass: sl.cap_mass,
-                            inertia: [0.0; 3],
-                        });
-                    }
-                    Some(prev)
-                }
-            };
-            if sl.bearing != "monolithic" {
-                let mut br = def.bearings[&sl.bearing];
-                let rigid = br.stiffness.map(|k| k == f64::INFINITY);
-                for k in &mut br.stiffness {
-                    if *k == f64::INFINITY {
-                        *k = 0.0;
-                    }
-                }
-                for &dn in &deck_ends {
-                    if rigid.contains(&true) {
-                        // validated: an abutment with no offset, so the deck node itself is held
-                        model.supports.push(Support {
-                            node: dn,
-                            fixed: rigid,
-                        });
-                    }
-                    model.springs.push(spring(
-                        top,
-                        Some(dn),
-                        &br,
-                        [[0.0; 3], [0.0, 0.0, bearing_z]],
-                    ));
-                }
-            }
-        }
-
-        // track
+        let deck = build_deck(def, &mut model);
+        let wind_elems = add_deck_elements(def, &mut model, &deck.lines);
+        add_supports(def, &mut model, &deck);
         let mut rails: [Option<BeamLine>; 2] = [None, None];
         if let Some(t) = &def.track {
-            let rail_z = d.rail_height - t.rail.head_above_axis;
-            let sh = t.sleeper_height;
-            let na = (t.approach_length / t.sleeper_spacing).round() as usize;
-            let mut sleepers: Vec<(f64, Option<usize>)> = Vec::new();
-            if na > 0 {
-                let sa = t.approach_length / na as f64;
-                sleepers
-                    .extend((0..na).map(|i| (-t.approach_length + (i as f64 + 0.5) * sa, None)));
-            }
-            sleepers.extend(sleeper_deck.iter().copied());
-            if na > 0 {
-                let sa = t.approach_length / na as f64;
-                sleepers.extend((0..na).map(|i| (total + (i as f64 + 0.5) * sa, None)));
-            }
-            let rail_props = BeamProperties {
-                ea: t.rail.E * t.rail.A,
-                ei_y: t.rail.E * t.rail.Iy,
-                ei_z: t.rail.E * t.rail.Iz,
-                gj: t.rail.G * t.rail.J,
-                mass: t.rail.mass,
-                im: t.rail.mass * (t.rail.Iy + t.rail.Iz) / t.rail.A,
-                shear: None,
-            };
-            let x_first = -t.approach_length;
-            let x_last = total + t.approach_length;
-            for side in Side::BOTH {
-                let y = side.sign() * d.rail_half_distance;
-                let mut line = BeamLine {
-                    xs: Vec::new(),
-                    nodes: Vec::new(),
-                };
-                let mut xs: Vec<f64> = sleepers.iter().map(|s| s.0).collect();
-                if xs.first().is_none_or(|&x| x > x_first) {
-                    xs.insert(0, x_first);
-                }
-                if xs.last().is_none_or(|&x| x < x_last) {
-                    xs.push(x_last);
-                }
-                for x in xs {
-                    let n = model.add_node([x, y, rail_z]);
-                    line.xs.push(x);
-                    line.nodes.push(n);
-                }
-                for e in 0..line.nodes.len() - 1 {
-                    model.beams.push(BeamElement {
-                        nodes: [line.nodes[e], line.nodes[e + 1]],
-                        props: rail_props,
-                        orientation: None,
-                        offsets: [[0.0; 3]; 2],
-                    });
-                }
-                // The rail's ends continue on the rigid track beyond the model (where the train sees
-                // zero rail motion): clamped there, so that a wheel enters the model without a jump.
-                if na > 0 {
-                    for &n in [line.nodes[0], *line.nodes.last().expect("two nodes at least")].iter() {
-                        model.supports.push(Support { node: n, fixed: [true; 6] });
-                    }
-                }
-                rails[side.index()] = Some(line);
-            }
-            for &(x, deck_node) in &sleepers {
-                let sleeper = model.add_node([x, 0.0, sh]);
-                model.masses.push(PointMass {
-                    node: sleeper,
-                    mass: t.sleeper_mass,
-                    inertia: t.sleeper_inertia,
-                });
-                for side in Side::BOTH {
-                    let line = rails[side.index()].as_ref().expect("built above");
-                    let idx = line
-                        .xs
-                        .iter()
-                        .position(|&p| p == x)
-                        .expect("a rail node at each sleeper");
-                    let y = side.sign() * d.rail_half_distance;
-                    model.springs.push(spring(
-                        Some(sleeper),
-                        Some(line.nodes[idx]),
-                        &t.pad,
-                        [[0.0, y, rail_z - sh], [0.0; 3]],
-                    ));
-                }
-                // ballast mass: translations only (its rotations are held), at the sleeper's position
-                let ballast = model.add_node([x, 0.0, sh]);
-                model.masses.push(PointMass {
-                    node: ballast,
-                    mass: t.ballast_mass,
-                    inertia: [0.0; 3],
-                });
-                model.supports.push(Support {
-                    node: ballast,
-                    fixed: [false, false, false, true, true, true],
-                });
-                // ballast translations: sleeper to ballast mass; its rotational stiffness (the bed
-                // resisting the sleeper's rotations) acts between the sleeper and the deck (or ground)
-                let mut trans = t.ballast;
-                let mut rot = t.ballast;
-                for i in 0..6 {
-                    if i < 3 {
-                        rot.stiffness[i] = 0.0;
-                        rot.damping[i] = 0.0;
-                    } else {
-                        trans.stiffness[i] = 0.0;
-                        trans.damping[i] = 0.0;
-                    }
-                }
-                model
-                    .springs
-                    .push(spring(Some(sleeper), Some(ballast), &trans, [[0.0; 3]; 2]));
-                match deck_node {
-                    Some(dn) => {
-                        model.springs.push(spring(
-                            Some(dn),
-                            Some(ballast),
-                            &t.subballast,
-                            [[0.0, 0.0, sh], [0.0; 3]],
-                        ));
-                        model.springs.push(spring(
-                            Some(dn),
-                            Some(sleeper),
-                            &rot,
-                            [[0.0, 0.0, sh], [0.0; 3]],
-                        ));
-                    }
-                    None => {
-                        model.springs.push(spring(
-                            None,
-                            Some(ballast),
-                            &t.subballast,
-                            [[0.0; 3]; 2],
-                        ));
-                        model
-                            .springs
-                            .push(spring(None, Some(sleeper), &rot, [[0.0; 3]; 2]));
-                    }
-                }
-            }
+            let total = *deck.span_starts.last().expect("a bridge has spans");
+            let sleepers = sleeper_positions(t, total, &deck.sleepers);
+            rails = add_rails(def, t, &mut model, total, &sleepers);
+            add_sleepers(def, t, &mut model, &sleepers, &rails);
         }
-
         let asm = model.assemble().map_err(|e| StructureError::Model {
             problem: e.to_string(),
         })?;
-        let n = asm.order();
-        let singular = |asm: &Assembled, source: crate::fem::FemError| {
-            let dof = match &source {
-                crate::fem::FemError::NotPositiveDefinite { equation, .. } => asm.label(*equation),
-                _ => String::new(),
-            };
-            StructureError::Singular { dof, source }
-        };
-        let n_wanted = match options.modal_modes {
-            Some(nm) => {
-                if nm == 0 || nm > n {
-                    return Err(StructureError::InvalidParameter {
-                        name: "modal_modes",
-                        value: nm as f64,
-                        expected: "between 1 and the number of free dofs",
-                    });
-                }
-                def.modes.max(nm).max(2)
-            }
-            None => def.modes.max(2),
-        };
-        let modes = lanczos_modes(&asm.k, &asm.m, n_wanted, 0.0, options.solver)
-            .map_err(|e| singular(&asm, e))?;
-        let rayleigh = if def.damping.zeta > 0.0 {
-            let (w1, w2) = match def.damping.frequencies {
-                Some([f1, f2]) => (
-                    2.0 * std::f64::consts::PI * f1,
-                    2.0 * std::f64::consts::PI * f2,
-                ),
-                None => (modes.omega2[0].sqrt(), modes.omega2[1].sqrt()),
-            };
-            rayleigh_coefficients(w1, def.damping.zeta, w2, def.damping.zeta)
-        } else {
-            (0.0, 0.0)
-        };
-        let c_r = CsrMatrix::linear_combination(rayleigh.0, &asm.m, rayleigh.1, &asm.k);
-        let c = CsrMatrix::linear_combination(1.0, &c_r, 1.0, &asm.c);
-        let (sys, modal, mass_factor, n_state, solver) = match options.modal_modes {
-            None => {
-                let mass_factor =
-                    SpdFactor::factor(options.solver, &asm.m).map_err(|e| singular(&asm, e))?;
-                let sys = LinearDynamics {
-                    m: asm.m.clone(),
-                    c,
-                    k: asm.k.clone(),
-                };
-                (sys, None, mass_factor, n, options.solver)
-            }
-            Some(nm) => {
-                let shapes = &modes.shapes[..nm];
-                let mut rows = vec![0.0; n * nm];
-                for (j, phi) in shapes.iter().enumerate() {
-                    for i in 0..n {
-                        rows[i * nm + j] = phi[i];
-                    }
-                }
-                let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-                let mut mt = crate::fem::sparse::Triplets::new(nm);
-                let mut kt = crate::fem::sparse::Triplets::new(nm);
-                let mut ct = crate::fem::sparse::Triplets::new(nm);
-                for j in 0..nm {
-                    mt.add(j, j, 1.0);
-                    kt.add(j, j, modes.omega2[j]);
-                    let cphi = c.mul_vec(&shapes[j]);
-                    for (i, phi_i) in shapes.iter().enumerate() {
-                        ct.add(i, j, dot(phi_i, &cphi));
-                    }
-                }
-                let mr = [
-                    shapes.iter().map(|p| dot(p, &asm.mr[1])).collect(),
-                    shapes.iter().map(|p| dot(p, &asm.mr[2])).collect(),
-                ];
-                let m_r = mt.to_csr();
-                let mass_factor =
-                    SpdFactor::factor(SolverKind::Band, &m_r).map_err(|e| singular(&asm, e))?;
-                let sys = LinearDynamics {
-                    m: m_r,
-                    c: ct.to_csr(),
-                    k: kt.to_csr(),
-                };
-                (
-                    sys,
-                    Some(ModalBasis { n: nm, rows, mr }),
-                    mass_factor,
-                    nm,
-                    SolverKind::Band,
-                )
-            }
-        };
+        let sol = solution(def, &options, &asm)?;
+        let n_state = sol.sys.m.order();
+        let integ = HhtIntegrator::with_solver(HhtParameters::hht(options.hht_alpha), n_state, sol.solver);
+        let n_spans = def.deck.spans.len();
+        let core = SteppingCore::new(sol.sys, integ, sol.mass_factor, n_wheelsets, n_spans, options.substeps, true);
+        let span_starts = deck.span_starts;
         Ok(Self {
-            def: def.clone(),
+            layout: FeLayout {
+                def: def.clone(),
+                asm,
+                modal: sol.modal,
+                deck_lines: deck.lines,
+                rails,
+                span_mids: (0..n_spans).map(|j| 0.5 * (span_starts[j] + span_starts[j + 1])).collect(),
+                span_starts,
+                wind_elems,
+            },
+            core,
             options,
-            n_wheelsets,
-            integ: HhtIntegrator::with_solver(
-                HhtParameters::hht(options.hht_alpha),
-                n_state,
-                solver,
-            ),
-            modal,
             model,
-            asm,
-            sys,
-            mass_factor,
-            modes,
-            rayleigh,
-            deck_lines,
-            rails,
-            span_mids: (0..n_spans)
-                .map(|j| 0.5 * (span_starts[j] + span_starts[j + 1]))
-                .collect(),
-            span_starts,
-            deck_node_set,
-            wind_elems,
-            time: 0.0,
-            u: vec![0.0; n_state],
-            v: vec![0.0; n_state],
-            a: vec![0.0; n_state],
-            loads: vec![WheelsetLoad::default(); n_wheelsets],
-            ground: GroundAcceleration::default(),
-            wind: vec![0.0; n_spans],
-            wind_end: vec![0.0; n_spans],
-            max_deck_az: 0.0,
-            f_n: vec![0.0; n_state],
-            f_n1: vec![0.0; n_state],
-            lerp_loads: vec![WheelsetLoad::default(); n_wheelsets],
+            modes: sol.modes,
+            rayleigh: sol.rayleigh,
+            deck_node_set: deck.nodes,
+            influence: InfluenceCache::default(),
         })
     }
 
@@ -670,7 +696,7 @@ impl FeBridge {
 
     /// The definition the bridge was built from.
     pub fn definition(&self) -> &BridgeDefinition {
-        &self.def
+        &self.layout.def
     }
 
     /// The FE model (nodes, elements).
@@ -680,32 +706,22 @@ impl FeBridge {
 
     /// The assembled matrices (free dofs).
     pub fn assembled(&self) -> &Assembled {
-        &self.asm
+        &self.layout.asm
     }
 
     /// The system matrices including the Rayleigh and discrete damping.
     pub fn system(&self) -> &LinearDynamics {
-        &self.sys
+        &self.core.sys
     }
 
     /// Number of free degrees of freedom.
     pub fn dof_count(&self) -> usize {
-        self.u.len()
-    }
-
-    /// Number of spans.
-    pub fn span_count(&self) -> usize {
-        self.def.deck.spans.len()
-    }
-
-    /// Number of wheelsets the bridge takes loads from.
-    pub fn n_wheelsets(&self) -> usize {
-        self.n_wheelsets
+        self.core.u.len()
     }
 
     /// Current time, s.
     pub fn time(&self) -> f64 {
-        self.time
+        self.core.time
     }
 
     /// Rayleigh coefficients `(a0, a1)`.
@@ -715,24 +731,19 @@ impl FeBridge {
 
     /// Current displacement of the free dofs (for checks).
     pub fn displacements(&self) -> Vec<f64> {
-        (0..self.asm.order())
-            .map(|i| self.field_value(&self.u, i))
+        (0..self.layout.asm.order())
+            .map(|i| self.layout.field_value(&self.core.u, i))
             .collect()
     }
 
     /// Number of factorisations of the effective matrix so far.
     pub fn factorisations(&self) -> usize {
-        self.integ.factorisations()
+        self.core.integ.factorisations()
     }
 
     /// The lowest modes computed at construction.
     pub fn modes(&self) -> &Modes {
         &self.modes
-    }
-
-    /// Natural frequencies (Hz), lowest first (at most the `modes` of the file).
-    pub fn frequencies(&self, n: usize) -> Vec<f64> {
-        self.modes.frequencies_hz().into_iter().take(n).collect()
     }
 
     /// Static displacements (free dofs) `K⁻¹·f` under the given wheel loads, a constant ground
@@ -744,21 +755,14 @@ impl FeBridge {
         wind: &[f64],
     ) -> Result<Vec<f64>, StructureError> {
         check_inputs(loads, ground, wind)?;
-        let mut f = vec![0.0; self.asm.order()];
-        let mut w = vec![0.0; self.wind.len()];
+        let asm = &self.layout.asm;
+        let mut f = vec![0.0; asm.order()];
+        let mut w = vec![0.0; self.core.wind.len()];
         for (j, x) in w.iter_mut().enumerate() {
             *x = wind.get(j).copied().unwrap_or(0.0);
         }
-        self.load_vector(loads, ground, &w, &mut f, true);
-        let factor = SpdFactor::factor(self.options.solver, &self.asm.k).map_err(|source| {
-            let dof = match &source {
-                crate::fem::FemError::NotPositiveDefinite { equation, .. } => {
-                    self.asm.label(*equation)
-                }
-                _ => String::new(),
-            };
-            StructureError::Singular { dof, source }
-        })?;
+        self.layout.load_vector_of(loads, ground, &w, &mut f, true);
+        let factor = SpdFactor::factor(self.options.solver, &asm.k).map_err(|source| singular(asm, source))?;
         factor.solve_in_place(&mut f);
         Ok(f)
     }
@@ -767,7 +771,7 @@ impl FeBridge {
     pub fn node_values(&self, field: &[f64], node: usize) -> [f64; 6] {
         let mut out = [0.0; 6];
         for (d, o) in out.iter_mut().enumerate() {
-            if let Some(i) = self.asm.eq.get(6 * node + d).copied().flatten() {
+            if let Some(i) = self.layout.asm.eq.get(6 * node + d).copied().flatten() {
                 *o = field[i];
             }
         }
@@ -782,147 +786,106 @@ impl FeBridge {
             .unwrap_or(0)
     }
 
-    /// Set the crosswind speeds normal to the deck, one per span (m/s, positive blowing towards +y),
-    /// at the current time (initialization). Missing spans read 0.
-    pub fn set_current_wind(&mut self, u: &[f64]) {
-        for (j, w) in self.wind.iter_mut().enumerate() {
-            *w = u.get(j).copied().unwrap_or(0.0);
-        }
-        self.wind_end.copy_from_slice(&self.wind);
+    /// Midspan response of the first span (the shape of [`super::SimpleSpanBridge::midspan`]).
+    pub fn midspan(&self) -> MidspanResponse {
+        self.span_midspan(0)
     }
-
-    /// Set the crosswind speeds at the end of the next step (`span[j].wind.u` at `t + h`); the step
-    /// interpolates linearly from the values held for `t`. Missing spans read 0.
-    pub fn set_wind(&mut self, u: &[f64]) {
-        for (j, w) in self.wind_end.iter_mut().enumerate() {
-            *w = u.get(j).copied().unwrap_or(0.0);
-        }
-    }
-
-    /// Set the input values at the current time without stepping (initialization); the acceleration
-    /// is made consistent with them.
-    pub fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
-        for (k, slot) in self.loads.iter_mut().enumerate() {
-            *slot = loads.get(k).copied().unwrap_or_default();
-        }
-        self.ground = ground;
-        if check_inputs(&self.loads, ground, &self.wind).is_ok() {
-            let mut f = std::mem::take(&mut self.f_n);
-            let wind = self.wind.clone();
-            self.load_vector(&self.loads, ground, &wind, &mut f, false);
-            let cv = self.sys.c.mul_vec(&self.v);
-            let ku = self.sys.k.mul_vec(&self.u);
-            for i in 0..f.len() {
-                f[i] -= cv[i] + ku[i];
-            }
-            self.mass_factor.solve_in_place(&mut f);
-            self.a.copy_from_slice(&f);
-            self.f_n = f;
-        }
-    }
-
-    /// Advance by `h` (s) to the inputs `loads_end`, `ground_end` (and the wind set by
-    /// [`set_wind`](Self::set_wind)) at `t + h`, interpolating linearly from the values held for `t`.
-    pub fn step(
+    /// The exact response of the rail motion at the end of a step of length `h` to unit end-of-step
+    /// wheel loads, for the monolithic reference's condensation: column `c` is the change of the rail
+    /// motion at the positions `read` (per position left then right rail, `[uy, uz, rx, vy, vz, wx]`
+    /// each) caused by a unit load component `loads[c] = (x, side, q)` (`q` indexes `[Fx, Fy, Fz, Mx]`)
+    /// at the end of the step. `cache` keeps the solved columns `K_eff⁻¹·e_i` between calls (the wheels
+    /// stay on the same rail elements for several steps); entries not used in a call are dropped.
+    /// `None` when the bridge steps in modal coordinates or in sub-steps (the caller then probes whole
+    /// steps).
+    pub fn end_load_influence(
         &mut self,
         h: f64,
-        loads_end: &[WheelsetLoad],
-        ground_end: GroundAcceleration,
-    ) -> Result<(), StructureError> {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(StructureError::InvalidStep { h });
+        read: &[f64],
+        loads: &[(f64, Side, usize)],
+        cache: &mut InfluenceCache,
+    ) -> Result<Option<Vec<Vec<f64>>>, StructureError> {
+        if self.layout.modal.is_some() || self.options.substeps != 1 {
+            return Ok(None);
         }
-        if loads_end.len() != self.n_wheelsets {
-            return Err(StructureError::WheelsetCount {
-                expected: self.n_wheelsets,
-                got: loads_end.len(),
-            });
+        if cache.h != h {
+            cache.columns.clear();
+            cache.h = h;
         }
-        check_inputs(&self.loads, self.ground, &self.wind)?;
-        check_inputs(loads_end, ground_end, &self.wind_end)?;
-        let ns = self.options.substeps;
-        let hs = h / ns as f64;
-        let mut f_n = std::mem::take(&mut self.f_n);
-        let mut f_n1 = std::mem::take(&mut self.f_n1);
-        let mut lerp = std::mem::take(&mut self.lerp_loads);
-        let mut wind = self.wind.clone();
-        let interp = |this: &Self,
-                      tau: f64,
-                      out: &mut Vec<WheelsetLoad>,
-                      wind: &mut Vec<f64>|
-         -> GroundAcceleration {
-            for ((o, a), b) in out.iter_mut().zip(&this.loads).zip(loads_end) {
-                o.x = lerp_f(a.x, b.x, tau);
-                for s in 0..2 {
-                    let (ra, rb) = (a.rails[s], b.rails[s]);
-                    o.rails[s].fx = lerp_f(ra.fx, rb.fx, tau);
-                    o.rails[s].fy = lerp_f(ra.fy, rb.fy, tau);
-                    o.rails[s].fz = lerp_f(ra.fz, rb.fz, tau);
-                    o.rails[s].mx = lerp_f(ra.mx, rb.mx, tau);
+        let neq = self.core.u.len();
+        // Load weights: equation → coefficient, per load component.
+        let mut load_w: Vec<Vec<(usize, f64)>> = Vec::with_capacity(loads.len());
+        for &(x, side, q) in loads {
+            let mut lw = Vec::new();
+            if let Some((line, y, z)) = self.layout.rail_line_at(side, x) {
+                let mut comp = [0.0; 4];
+                comp[q] = 1.0;
+                let comp = [comp[0], comp[1], comp[2], comp[3] + y * comp[2] - z * comp[1]];
+                for (i, c) in self.layout.line_weights(line, x) {
+                    let v: f64 = (0..4).map(|k| c[k] * comp[k]).sum();
+                    if v != 0.0 {
+                        lw.push((i, v));
+                    }
                 }
             }
-            for ((w, a), b) in wind.iter_mut().zip(&this.wind).zip(&this.wind_end) {
-                *w = lerp_f(*a, *b, tau);
-            }
-            GroundAcceleration {
-                ay: lerp_f(this.ground.ay, ground_end.ay, tau),
-                az: lerp_f(this.ground.az, ground_end.az, tau),
-            }
-        };
-        let g0 = interp(self, 0.0, &mut lerp, &mut wind);
-        self.load_vector(&lerp, g0, &wind, &mut f_n, false);
-        let mut result = Ok(());
-        for s in 0..ns {
-            let tau = (s + 1) as f64 / ns as f64;
-            let g1 = interp(self, tau, &mut lerp, &mut wind);
-            self.load_vector(&lerp, g1, &wind, &mut f_n1, false);
-            if let Err(source) = self.integ.step(
-                &self.sys,
-                hs,
-                &mut self.u,
-                &mut self.v,
-                &mut self.a,
-                &f_n,
-                &f_n1,
-            ) {
-                let dof = match &source {
-                    crate::fem::FemError::NotPositiveDefinite { equation, .. } => {
-                        self.asm.label(*equation)
+            load_w.push(lw);
+        }
+        cache.calls += 1;
+        let now = cache.calls;
+        for lw in &load_w {
+            for &(i, _) in lw {
+                match cache.columns.get_mut(&i) {
+                    Some(entry) => entry.0 = now,
+                    None => {
+                        let mut col = vec![0.0; neq];
+                        col[i] = 1.0;
+                        self.core.integ.end_load_response(&self.core.sys, h, &mut col).map_err(|source| singular(&self.layout.asm, source))?;
+                        cache.columns.insert(i, (now, col));
                     }
-                    _ => String::new(),
-                };
-                result = Err(StructureError::Singular { dof, source });
-                break;
-            }
-            std::mem::swap(&mut f_n, &mut f_n1);
-        }
-        self.f_n = f_n;
-        self.f_n1 = f_n1;
-        self.lerp_loads = lerp;
-        result?;
-        if self
-            .u
-            .iter()
-            .chain(&self.v)
-            .chain(&self.a)
-            .any(|x| !x.is_finite())
-        {
-            return Err(StructureError::NonFiniteSolution {
-                time: self.time + h,
-            });
-        }
-        self.time += h;
-        self.loads.copy_from_slice(loads_end);
-        self.ground = ground_end;
-        self.wind.copy_from_slice(&self.wind_end);
-        for &node in &self.deck_node_set {
-            if let Some(i) = self.asm.eq[6 * node + 2] {
-                self.max_deck_az = self.max_deck_az.max(self.field_value(&self.a, i).abs());
+                }
             }
         }
-        Ok(())
+        if now % 100 == 0 {
+            cache.columns.retain(|_, (used, _)| now - *used <= INFLUENCE_KEEP);
+        }
+        let (fu, fv) = self.core.integ.response_factors(h);
+        // Read weights per position and side: equation → [uy, uz, rx] coefficients.
+        let mut read_w: Vec<Vec<(usize, [f64; 3])>> = Vec::with_capacity(2 * read.len());
+        for &x in read {
+            for side in Side::BOTH {
+                let mut rw = Vec::new();
+                if let Some((line, y, z)) = self.layout.rail_line_at(side, x) {
+                    for (i, c) in self.layout.line_weights(line, x) {
+                        rw.push((i, [c[1] - z * c[3], c[2] + y * c[3], c[3]]));
+                    }
+                }
+                read_w.push(rw);
+            }
+        }
+        let mut out = Vec::with_capacity(loads.len());
+        for lw in &load_w {
+            let mut col = vec![0.0; 6 * read_w.len()];
+            for (r, rw) in read_w.iter().enumerate() {
+                let mut da = [0.0; 3];
+                for &(j, c) in rw {
+                    let aj: f64 = lw.iter().map(|&(i, w)| w * cache.columns[&i].1[j]).sum();
+                    for m in 0..3 {
+                        da[m] += c[m] * aj;
+                    }
+                }
+                for m in 0..3 {
+                    col[6 * r + m] = fu * da[m];
+                    col[6 * r + 3 + m] = fv * da[m];
+                }
+            }
+            out.push(col);
+        }
+        Ok(Some(out))
     }
 
+}
+
+impl FeLayout {
     /// Value of a state field (`u`, `v` or `a`) at equation `i` of the full model.
     fn field_value(&self, field: &[f64], i: usize) -> f64 {
         match &self.modal {
@@ -977,99 +940,6 @@ impl FeBridge {
             }
         }
         out
-    }
-
-    /// The exact response of the rail motion at the end of a step of length `h` to unit end-of-step
-    /// wheel loads, for the monolithic reference's condensation: column `c` is the change of the rail
-    /// motion at the positions `read` (per position left then right rail, `[uy, uz, rx, vy, vz, wx]`
-    /// each) caused by a unit load component `loads[c] = (x, side, q)` (`q` indexes `[Fx, Fy, Fz, Mx]`)
-    /// at the end of the step. `cache` keeps the solved columns `K_eff⁻¹·e_i` between calls (the wheels
-    /// stay on the same rail elements for several steps); entries not used in a call are dropped.
-    /// `None` when the bridge steps in modal coordinates or in sub-steps (the caller then probes whole
-    /// steps).
-    pub fn end_load_influence(
-        &mut self,
-        h: f64,
-        read: &[f64],
-        loads: &[(f64, Side, usize)],
-        cache: &mut InfluenceCache,
-    ) -> Result<Option<Vec<Vec<f64>>>, StructureError> {
-        if self.modal.is_some() || self.options.substeps != 1 {
-            return Ok(None);
-        }
-        if cache.h != h {
-            cache.columns.clear();
-            cache.h = h;
-        }
-        let neq = self.u.len();
-        // Load weights: equation → coefficient, per load component.
-        let mut load_w: Vec<Vec<(usize, f64)>> = Vec::with_capacity(loads.len());
-        for &(x, side, q) in loads {
-            let mut lw = Vec::new();
-            if let Some((line, y, z)) = self.rail_line_at(side, x) {
-                let mut comp = [0.0; 4];
-                comp[q] = 1.0;
-                let comp = [comp[0], comp[1], comp[2], comp[3] + y * comp[2] - z * comp[1]];
-                for (i, c) in self.line_weights(line, x) {
-                    let v: f64 = (0..4).map(|k| c[k] * comp[k]).sum();
-                    if v != 0.0 {
-                        lw.push((i, v));
-                    }
-                }
-            }
-            load_w.push(lw);
-        }
-        cache.calls += 1;
-        let now = cache.calls;
-        for lw in &load_w {
-            for &(i, _) in lw {
-                match cache.columns.get_mut(&i) {
-                    Some(entry) => entry.0 = now,
-                    None => {
-                        let mut col = vec![0.0; neq];
-                        col[i] = 1.0;
-                        self.integ.end_load_response(&self.sys, h, &mut col).map_err(|source| StructureError::Singular { dof: String::new(), source })?;
-                        cache.columns.insert(i, (now, col));
-                    }
-                }
-            }
-        }
-        if now % 100 == 0 {
-            cache.columns.retain(|_, (used, _)| now - *used <= INFLUENCE_KEEP);
-        }
-        let (fu, fv) = self.integ.response_factors(h);
-        // Read weights per position and side: equation → [uy, uz, rx] coefficients.
-        let mut read_w: Vec<Vec<(usize, [f64; 3])>> = Vec::with_capacity(2 * read.len());
-        for &x in read {
-            for side in Side::BOTH {
-                let mut rw = Vec::new();
-                if let Some((line, y, z)) = self.rail_line_at(side, x) {
-                    for (i, c) in self.line_weights(line, x) {
-                        rw.push((i, [c[1] - z * c[3], c[2] + y * c[3], c[3]]));
-                    }
-                }
-                read_w.push(rw);
-            }
-        }
-        let mut out = Vec::with_capacity(loads.len());
-        for lw in &load_w {
-            let mut col = vec![0.0; 6 * read_w.len()];
-            for (r, rw) in read_w.iter().enumerate() {
-                let mut da = [0.0; 3];
-                for &(j, c) in rw {
-                    let aj: f64 = lw.iter().map(|&(i, w)| w * cache.columns[&i].1[j]).sum();
-                    for m in 0..3 {
-                        da[m] += c[m] * aj;
-                    }
-                }
-                for m in 0..3 {
-                    col[6 * r + m] = fu * da[m];
-                    col[6 * r + 3 + m] = fv * da[m];
-                }
-            }
-            out.push(col);
-        }
-        Ok(Some(out))
     }
 
     /// Interpolate `[ux, uy, uz, rx]` of a field on a beam line at `x`.
@@ -1139,7 +1009,9 @@ impl FeBridge {
         wind[wind.len() - 1]
     }
 
-    fn load_vector(
+    /// The load vector of the inputs: of the full model when `full`, else of the stepped system
+    /// (projected when modal).
+    fn load_vector_of(
         &self,
         loads: &[WheelsetLoad],
         ground: GroundAcceleration,
@@ -1221,18 +1093,61 @@ impl FeBridge {
         }
     }
 
+}
+
+impl LoadMap for FeLayout {
+    fn load_vector(&self, loads: &[WheelsetLoad], ground: GroundAcceleration, wind: &[f64], f: &mut [f64]) {
+        self.load_vector_of(loads, ground, wind, f, false)
+    }
+
+    fn equation_label(&self, i: usize) -> String {
+        self.asm.label(i)
+    }
+}
+
+impl StructuralModel for FeBridge {
+    fn n_wheelsets(&self) -> usize {
+        self.core.n_wheelsets
+    }
+
+    fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
+        self.core.set_current_inputs(&self.layout, loads, ground)
+    }
+
+    /// Normal to the deck, positive blowing towards +y; missing spans read 0.
+    fn set_current_wind(&mut self, u: &[f64]) {
+        self.core.set_current_wind(u)
+    }
+
+    /// `span[j].wind.u` at `t + h`; the step interpolates linearly from the values held for `t`.
+    fn set_wind(&mut self, u: &[f64]) {
+        self.core.set_wind(u)
+    }
+
+    fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
+        self.core.step(&self.layout, h, loads_end, ground_end)?;
+        let mut max_az = self.core.max_deck_az.unwrap_or(0.0);
+        for &node in &self.deck_node_set {
+            if let Some(i) = self.layout.asm.eq[6 * node + 2] {
+                max_az = max_az.max(self.layout.field_value(&self.core.a, i).abs());
+            }
+        }
+        self.core.max_deck_az = Some(max_az);
+        Ok(())
+    }
+
     /// Rail motion at wheelset `k` (0-based) at its current `x`; zeros where no rail is modelled.
-    pub fn rail_motion(&self, k: usize, side: Side) -> RailMotion {
-        let Some(load) = self.loads.get(k) else {
+    fn rail_motion(&self, k: usize, side: Side) -> RailMotion {
+        let Some(load) = self.core.loads.get(k) else {
             return RailMotion::default();
         };
         let x = load.x;
-        let d = &self.def.deck;
-        match (&self.rails[side.index()], &self.def.track) {
+        let d = &self.layout.def.deck;
+        match (&self.layout.rails[side.index()], &self.layout.def.track) {
             (Some(line), Some(t)) => {
                 let (Some(u), Some(v)) = (
-                    self.line_values(line, &self.u, x),
-                    self.line_values(line, &self.v, x),
+                    self.layout.line_values(line, &self.core.u, x),
+                    self.layout.line_values(line, &self.core.v, x),
                 ) else {
                     return RailMotion::default();
                 };
@@ -1247,12 +1162,12 @@ impl FeBridge {
                 }
             }
             _ => {
-                let Some(line) = self.deck_line_at(x) else {
+                let Some(line) = self.layout.deck_line_at(x) else {
                     return RailMotion::default();
                 };
                 let (Some(u), Some(v)) = (
-                    self.line_values(line, &self.u, x),
-                    self.line_values(line, &self.v, x),
+                    self.layout.line_values(line, &self.core.u, x),
+                    self.layout.line_values(line, &self.core.v, x),
                 ) else {
                     return RailMotion::default();
                 };
@@ -1271,18 +1186,18 @@ impl FeBridge {
     }
 
     /// Deck response at the midpoint of span `j` (0-based) on the deck axis, relative to the ground.
-    pub fn span_midspan(&self, j: usize) -> MidspanResponse {
+    fn span_midspan(&self, j: usize) -> MidspanResponse {
         if j >= self.span_count() {
             return MidspanResponse::default();
         }
-        let x = 0.5 * (self.span_starts[j] + self.span_starts[j + 1]);
-        let line = if self.def.deck.continuous {
-            &self.deck_lines[0]
+        let x = 0.5 * (self.layout.span_starts[j] + self.layout.span_starts[j + 1]);
+        let line = if self.layout.def.deck.continuous {
+            &self.layout.deck_lines[0]
         } else {
-            &self.deck_lines[j]
+            &self.layout.deck_lines[j]
         };
-        let u = self.line_values(line, &self.u, x).unwrap_or_default();
-        let a = self.line_values(line, &self.a, x).unwrap_or_default();
+        let u = self.layout.line_values(line, &self.core.u, x).unwrap_or_default();
+        let a = self.layout.line_values(line, &self.core.a, x).unwrap_or_default();
         MidspanResponse {
             uy: u[1],
             uz: u[2],
@@ -1291,79 +1206,57 @@ impl FeBridge {
         }
     }
 
-    /// Midspan response of the first span (the shape of [`super::SimpleSpanBridge::midspan`]).
-    pub fn midspan(&self) -> MidspanResponse {
-        self.span_midspan(0)
+    fn carries(&self, x: f64) -> bool {
+        // The track runs onto the embankments for its approach length beyond each abutment.
+        let def = &self.layout.def;
+        let approach = def.track.as_ref().map_or(0.0, |t| t.approach_length);
+        (-approach..=def.deck.spans.iter().sum::<f64>() + approach).contains(&x)
     }
 
-    /// Largest |vertical acceleration| of any deck node since `t = 0`, m/s² (relative to the ground;
-    /// compare with the EN 1990 Annex A2 limit of 3.5 m/s² for ballasted track).
-    pub fn max_deck_acceleration(&self) -> f64 {
-        self.max_deck_az
+    fn span_count(&self) -> usize {
+        self.layout.def.deck.spans.len()
     }
 
-    /// Length of the state vector.
-    pub fn state_len(&self) -> usize {
-        4 + 2 * self.wind.len() + 9 * self.n_wheelsets + 3 * self.u.len()
+    /// At most the `modes` of the file.
+    fn frequencies(&self, n: usize) -> Vec<f64> {
+        self.modes.frequencies_hz().into_iter().take(n).collect()
     }
 
-    /// Everything that evolves: time, ground acceleration, the running maximum deck acceleration,
-    /// the wind held for `t` and set for `t + h`, the wheelset inputs held for `t`, then `u`, `v`, `a`.
-    pub fn save_state(&self) -> Vec<f64> {
-        let mut s = Vec::with_capacity(self.state_len());
-        s.extend([self.time, self.ground.ay, self.ground.az, self.max_deck_az]);
-        s.extend(&self.wind);
-        s.extend(&self.wind_end);
-        super::state::push_loads_and_motion(&mut s, &self.loads, &self.u, &self.v, &self.a);
-        s
+    /// Over the deck nodes, relative to the ground (compare with the EN 1990 Annex A2 limit of
+    /// 3.5 m/s² for ballasted track).
+    fn max_deck_acceleration(&self) -> Option<f64> {
+        self.core.max_deck_az
     }
 
-    /// Restore a vector from [`save_state`](Self::save_state) of a bridge built from the same file.
-    pub fn restore_state(&mut self, state: &[f64]) -> Result<(), StructureError> {
-        super::state::check(state, self.state_len())?;
-        self.time = state[0];
-        self.ground = GroundAcceleration {
-            ay: state[1],
-            az: state[2],
+    /// Time, ground acceleration, the running maximum deck acceleration, the wind held for `t` and
+    /// set for `t + h`, the wheelset inputs held for `t`, and `u`, `v`, `a` (modal coordinates when
+    /// the bridge steps in modes).
+    fn save_state(&self) -> StructureState {
+        self.core.save_state()
+    }
+
+    fn restore_state(&mut self, state: &StructureState) -> Result<(), StructureError> {
+        self.core.restore_state(state)
+    }
+
+    /// Full-order single-step bridges give the columns from their factorised effective matrix
+    /// ([`FeBridge::end_load_influence`]); modal or sub-stepped ones probe whole steps.
+    fn end_step_response(
+        &mut self,
+        h: f64,
+        ground_end: GroundAcceleration,
+        positions: &[f64],
+        components: &[LoadComponent],
+    ) -> Result<EndStepResponse, StructureError> {
+        let free = free_end_step_response(self, h, ground_end, positions)?;
+        let comps: Vec<(f64, Side, usize)> = components.iter().map(|&(k, side, q)| (positions[k], side, q)).collect();
+        let mut cache = std::mem::take(&mut self.influence);
+        let fast = self.end_load_influence(h, positions, &comps, &mut cache);
+        self.influence = cache;
+        let columns = match fast? {
+            Some(columns) => columns,
+            None => probe_columns(self, h, ground_end, positions, components, &free)?,
         };
-        self.max_deck_az = state[3];
-        let mut p = 4;
-        let nw = self.wind.len();
-        self.wind.copy_from_slice(&state[p..p + nw]);
-        p += nw;
-        self.wind_end.copy_from_slice(&state[p..p + nw]);
-        p += nw;
-        super::state::read_loads_and_motion(&state[p..], &mut self.loads, &mut self.u, &mut self.v, &mut self.a);
-        Ok(())
+        Ok(EndStepResponse { free, columns })
     }
-}
-
-fn check_inputs(
-    loads: &[WheelsetLoad],
-    ground: GroundAcceleration,
-    wind: &[f64],
-) -> Result<(), StructureError> {
-    let bad = |variable: String, value: f64| {
-        if value.is_finite() {
-            Ok(())
-        } else {
-            Err(StructureError::NonFiniteInput { variable, value })
-        }
-    };
-    bad("ground.ay".into(), ground.ay)?;
-    bad("ground.az".into(), ground.az)?;
-    for (j, &u) in wind.iter().enumerate() {
-        bad(format!("span[{}].wind.u", j + 1), u)?;
-    }
-    for (i, l) in loads.iter().enumerate() {
-        let k = i + 1;
-        bad(names::wheelset_x(k), l.x)?;
-        for side in Side::BOTH {
-            let r = l.rails[side.index()];
-            for (q, v) in names::FORCE_QUANTITIES.iter().zip([r.fx, r.fy, r.fz, r.mx]) {
-                bad(names::wheelset_side(k, side, q), v)?;
-            }
-        }
-    }
-    Ok(())
 }

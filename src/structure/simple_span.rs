@@ -19,13 +19,16 @@
 //! - Ground motion: every mass is loaded with `−M·r·a_g` (`r` the unit rigid translation in `y` or `z`);
 //!   all displacements, velocities and accelerations are relative to the ground frame.
 
+use super::stepping::{check_stepping, failed_equation, LoadMap, SteppingCore};
+use super::model::{StructuralModel, StructureState};
 use super::StructureError;
-use crate::interface::{names, GroundAcceleration, RailMotion, Side, WheelsetLoad};
 use crate::fem::banded::BandCholesky;
 use crate::fem::beam::{self, BeamProperties};
 use crate::fem::modal;
 use crate::fem::newmark::{rayleigh_coefficients, HhtIntegrator, HhtParameters, LinearDynamics};
+use crate::fem::solver::SpdFactor;
 use crate::fem::sparse::Triplets;
+use crate::interface::{GroundAcceleration, RailMotion, Side, WheelsetLoad};
 
 /// Height of the rail reference point above the deck's beam axis, m. Zero in this version: the rails
 /// are taken at the axis level, so a lateral wheel force produces no torque on the deck. (A real
@@ -144,21 +147,7 @@ impl SimpleSpanParams {
                 expected: "a finite value >= 0",
             });
         }
-        if !(1..=100_000).contains(&self.substeps) {
-            return Err(StructureError::InvalidParameter {
-                name: "substeps",
-                value: self.substeps as f64,
-                expected: "an integer in [1, 100000]",
-            });
-        }
-        if !(self.hht_alpha.is_finite() && (-1.0 / 3.0..=0.0).contains(&self.hht_alpha)) {
-            return Err(StructureError::InvalidParameter {
-                name: "hht_alpha",
-                value: self.hht_alpha,
-                expected: "a value in [-1/3, 0]",
-            });
-        }
-        Ok(())
+        check_stepping(self.substeps, self.hht_alpha)
     }
 }
 
@@ -180,38 +169,28 @@ pub struct MidspanResponse {
 
 const DOF_NAMES: [&str; 6] = ["ux", "uy", "uz", "rx", "ry", "rz"];
 
-/// The span model with its state. See the module documentation for the physics.
+/// Where the span's loads go and its motion is read: the parameters, the element length and the
+/// equation numbers, apart from the stepping core so that both can be borrowed at once.
 #[derive(Debug, Clone)]
-pub struct SimpleSpanBridge {
+struct SpanLayout {
     params: SimpleSpanParams,
-    n_wheelsets: usize,
     le: f64,
     /// Equation number of each global dof (`6·node + dof`), `None` where supported.
     eq: Vec<Option<usize>>,
-    sys: LinearDynamics,
-    integ: HhtIntegrator,
-    mass_factor: BandCholesky,
     /// `M·r` for a unit ground acceleration in y and in z.
     mr_y: Vec<f64>,
     mr_z: Vec<f64>,
+}
+
+/// The span model with its state. See the module documentation for the physics.
+#[derive(Debug, Clone)]
+pub struct SimpleSpanBridge {
+    layout: SpanLayout,
+    core: SteppingCore,
     rayleigh: (f64, f64),
     freqs: Vec<f64>,
     vertical_freqs: Vec<f64>,
-    // state
-    time: f64,
-    u: Vec<f64>,
-    v: Vec<f64>,
-    a: Vec<f64>,
-    loads: Vec<WheelsetLoad>,
-    ground: GroundAcceleration,
-    // scratch
-    f_n: Vec<f64>,
-    f_n1: Vec<f64>,
-    lerp_loads: Vec<WheelsetLoad>,
 }
-
-/// Per-rail interface values in the order of the state vector.
-const LOAD_VALUES: usize = 9;
 
 impl SimpleSpanBridge {
     /// Build the model for `n_wheelsets` wheelsets, at rest at `t = 0` with zero inputs.
@@ -271,12 +250,8 @@ impl SimpleSpanBridge {
         }
         let k = kt.to_csr();
         let m = mt.to_csr();
-        let dof_name = |equation: usize| {
-            let g = eq.iter().position(|&q| q == Some(equation)).unwrap_or(0);
-            format!("node {} {}", g / 6, DOF_NAMES[g % 6])
-        };
         let mass_factor = BandCholesky::factor(&m).map_err(|source| StructureError::Singular {
-            dof: equation_of(&source).map_or_else(String::new, dof_name),
+            dof: failed_equation(&source).map_or_else(String::new, |i| dof_label(&eq, i)),
             source,
         })?;
 
@@ -303,49 +278,31 @@ impl SimpleSpanBridge {
         };
         let c = crate::fem::sparse::CsrMatrix::linear_combination(rayleigh.0, &m, rayleigh.1, &k);
 
+        let sys = LinearDynamics { m, c, k };
+        let integ = HhtIntegrator::new(HhtParameters::hht(p.hht_alpha), n);
+        let core = SteppingCore::new(sys, integ, SpdFactor::Band(mass_factor), n_wheelsets, 0, p.substeps, false);
         Ok(Self {
-            params: p,
-            n_wheelsets,
-            le,
-            eq,
-            sys: LinearDynamics { m, c, k },
-            integ: HhtIntegrator::new(HhtParameters::hht(p.hht_alpha), n),
-            mass_factor,
-            mr_y,
-            mr_z,
+            layout: SpanLayout { params: p, le, eq, mr_y, mr_z },
+            core,
             rayleigh,
             freqs,
             vertical_freqs,
-            time: 0.0,
-            u: vec![0.0; n],
-            v: vec![0.0; n],
-            a: vec![0.0; n],
-            loads: vec![WheelsetLoad::default(); n_wheelsets],
-            ground: GroundAcceleration::default(),
-            f_n: vec![0.0; n],
-            f_n1: vec![0.0; n],
-            lerp_loads: vec![WheelsetLoad::default(); n_wheelsets],
         })
     }
 
     /// The parameters the model was built with.
     pub fn params(&self) -> &SimpleSpanParams {
-        &self.params
-    }
-
-    /// Number of wheelsets the model takes loads from.
-    pub fn n_wheelsets(&self) -> usize {
-        self.n_wheelsets
+        &self.layout.params
     }
 
     /// Number of free degrees of freedom (equations).
     pub fn dof_count(&self) -> usize {
-        self.u.len()
+        self.core.u.len()
     }
 
     /// Current time, s.
     pub fn time(&self) -> f64 {
-        self.time
+        self.core.time
     }
 
     /// Rayleigh coefficients `(a0, a1)` of `C = a0·M + a1·K` (1/s, s).
@@ -353,114 +310,22 @@ impl SimpleSpanBridge {
         self.rayleigh
     }
 
-    /// Set the input values at the current time without stepping (used during initialization).
-    /// Missing wheelsets (a shorter slice) read as unloaded; extra ones are ignored. The acceleration
-    /// is made consistent with the new loads, `a = M⁻¹(f − C·v − K·u)`, when they are all finite; a
-    /// non-finite value is kept and reported by the next [`step`](Self::step).
-    pub fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
-        for (k, slot) in self.loads.iter_mut().enumerate() {
-            *slot = loads.get(k).copied().unwrap_or_default();
-        }
-        self.ground = ground;
-        if check_inputs(&self.loads, ground).is_ok() {
-            let mut f = std::mem::take(&mut self.f_n);
-            self.load_vector(&self.loads, ground, &mut f);
-            let cv = self.sys.c.mul_vec(&self.v);
-            let ku = self.sys.k.mul_vec(&self.u);
-            for i in 0..f.len() {
-                f[i] -= cv[i] + ku[i];
-            }
-            self.mass_factor.solve_in_place(&mut f);
-            self.a.copy_from_slice(&f);
-            self.f_n = f;
-        }
+    /// Midspan lateral/vertical displacement (m) and acceleration (m/s²) of the deck, on its centre
+    /// line, relative to the ground.
+    pub fn midspan(&self) -> MidspanResponse {
+        let x = 0.5 * self.layout.params.length;
+        let d = self.layout.axis_values(&self.core.u, x);
+        let a = self.layout.axis_values(&self.core.a, x);
+        MidspanResponse { uy: d[1], uz: d[2], ay: a[1], az: a[2] }
     }
 
-    /// Advance by `h` (s). `loads_end`/`ground_end` are the input values at `t + h`; over the step the
-    /// model interpolates linearly from the values it holds for `t`.
-    pub fn step(
-        &mut self,
-        h: f64,
-        loads_end: &[WheelsetLoad],
-        ground_end: GroundAcceleration,
-    ) -> Result<(), StructureError> {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(StructureError::InvalidStep { h });
-        }
-        if loads_end.len() != self.n_wheelsets {
-            return Err(StructureError::WheelsetCount {
-                expected: self.n_wheelsets,
-                got: loads_end.len(),
-            });
-        }
-        check_inputs(&self.loads, self.ground)?;
-        check_inputs(loads_end, ground_end)?;
-        let ns = self.params.substeps;
-        let hs = h / ns as f64;
-        let mut f_n = std::mem::take(&mut self.f_n);
-        let mut f_n1 = std::mem::take(&mut self.f_n1);
-        let mut lerp = std::mem::take(&mut self.lerp_loads);
-        let start = self.loads.clone();
-        let interp = |tau: f64, out: &mut Vec<WheelsetLoad>| -> GroundAcceleration {
-            for ((o, a), b) in out.iter_mut().zip(&start).zip(loads_end) {
-                *o = lerp_load(a, b, tau);
-            }
-            GroundAcceleration {
-                ay: lerp_f(self.ground.ay, ground_end.ay, tau),
-                az: lerp_f(self.ground.az, ground_end.az, tau),
-            }
-        };
-        let g0 = interp(0.0, &mut lerp);
-        self.load_vector(&lerp, g0, &mut f_n);
-        let mut result = Ok(());
-        for s in 0..ns {
-            let tau = (s + 1) as f64 / ns as f64;
-            let g1 = interp(tau, &mut lerp);
-            self.load_vector(&lerp, g1, &mut f_n1);
-            if let Err(source) = self.integ.step(
-                &self.sys,
-                hs,
-                &mut self.u,
-                &mut self.v,
-                &mut self.a,
-                &f_n,
-                &f_n1,
-            ) {
-                result = Err(self.singular(source));
-                break;
-            }
-            std::mem::swap(&mut f_n, &mut f_n1);
-        }
-        self.f_n = f_n;
-        self.f_n1 = f_n1;
-        self.lerp_loads = lerp;
-        result?;
-        if self
-            .u
-            .iter()
-            .chain(&self.v)
-            .chain(&self.a)
-            .any(|x| !x.is_finite())
-        {
-            return Err(StructureError::NonFiniteSolution {
-                time: self.time + h,
-            });
-        }
-        self.time += h;
-        self.loads.copy_from_slice(loads_end);
-        self.ground = ground_end;
-        Ok(())
+    /// Natural frequencies (Hz) of the vertical bending modes only, lowest first.
+    pub fn vertical_frequencies(&self, n: usize) -> Vec<f64> {
+        self.vertical_freqs.iter().take(n).copied().collect()
     }
+}
 
-    fn singular(&self, source: crate::fem::FemError) -> StructureError {
-        let dof = equation_of(&source)
-            .and_then(|e| self.eq.iter().position(|&q| q == Some(e)))
-            .map_or_else(String::new, |g| {
-                format!("node {} {}", g / 6, DOF_NAMES[g % 6])
-            });
-        StructureError::Singular { dof, source }
-    }
-
+impl SpanLayout {
     /// Element index, local coordinate and weights at `x`, or `None` off the span.
     fn locate(&self, x: f64) -> Option<(usize, [[f64; 12]; 4])> {
         if !(0.0..=self.params.length).contains(&x) {
@@ -487,9 +352,11 @@ impl SimpleSpanBridge {
         }
         out
     }
+}
 
-    /// Consistent nodal loads of the wheel forces plus the ground-motion inertia loads.
-    fn load_vector(&self, loads: &[WheelsetLoad], ground: GroundAcceleration, f: &mut [f64]) {
+impl LoadMap for SpanLayout {
+    /// Consistent nodal loads of the wheel forces plus the ground-motion inertia loads (no wind).
+    fn load_vector(&self, loads: &[WheelsetLoad], ground: GroundAcceleration, _wind: &[f64], f: &mut [f64]) {
         for i in 0..f.len() {
             f[i] = -self.mr_y[i] * ground.ay - self.mr_z[i] * ground.az;
         }
@@ -516,19 +383,41 @@ impl SimpleSpanBridge {
         }
     }
 
-    /// Rail motion at wheelset `k` (0-based) at its current `x`; zeros off the span or for `k` out of
-    /// range.
-    pub fn rail_motion(&self, k: usize, side: Side) -> RailMotion {
-        let Some(load) = self.loads.get(k) else {
+    fn equation_label(&self, i: usize) -> String {
+        dof_label(&self.eq, i)
+    }
+}
+
+/// `node N dof` of equation `i`.
+fn dof_label(eq: &[Option<usize>], i: usize) -> String {
+    eq.iter().position(|&q| q == Some(i)).map_or_else(String::new, |g| format!("node {} {}", g / 6, DOF_NAMES[g % 6]))
+}
+
+impl StructuralModel for SimpleSpanBridge {
+    fn n_wheelsets(&self) -> usize {
+        self.core.n_wheelsets
+    }
+
+    fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
+        self.core.set_current_inputs(&self.layout, loads, ground)
+    }
+
+    /// Over the step the wheelset inputs and the ground acceleration are interpolated linearly.
+    fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
+        self.core.step(&self.layout, h, loads_end, ground_end)
+    }
+
+    fn rail_motion(&self, k: usize, side: Side) -> RailMotion {
+        let Some(load) = self.core.loads.get(k) else {
             return RailMotion::default();
         };
         let x = load.x;
-        if self.locate(x).is_none() {
+        if self.layout.locate(x).is_none() {
             return RailMotion::default();
         }
-        let d = self.axis_values(&self.u, x);
-        let v = self.axis_values(&self.v, x);
-        let y_rail = side.sign() * self.params.rail_half_distance;
+        let d = self.layout.axis_values(&self.core.u, x);
+        let v = self.layout.axis_values(&self.core.v, x);
+        let y_rail = side.sign() * self.layout.params.rail_half_distance;
         let z_rail = RAIL_REFERENCE_HEIGHT;
         RailMotion {
             uy: d[1] - z_rail * d[3],
@@ -540,107 +429,35 @@ impl SimpleSpanBridge {
         }
     }
 
-    /// Midspan lateral/vertical displacement (m) and acceleration (m/s²) of the deck, on its centre
-    /// line, relative to the ground.
-    pub fn midspan(&self) -> MidspanResponse {
-        let x = 0.5 * self.params.length;
-        let d = self.axis_values(&self.u, x);
-        let a = self.axis_values(&self.a, x);
-        MidspanResponse {
-            uy: d[1],
-            uz: d[2],
-            ay: a[1],
-            az: a[2],
+    fn carries(&self, x: f64) -> bool {
+        (0.0..=self.layout.params.length).contains(&x)
+    }
+
+    fn span_count(&self) -> usize {
+        1
+    }
+
+    fn span_midspan(&self, j: usize) -> MidspanResponse {
+        if j == 0 {
+            self.midspan()
+        } else {
+            MidspanResponse::default()
         }
     }
 
-    /// Natural frequencies (Hz), lowest first, of the FE model (all mode families); at most the
-    /// number of free dofs.
-    pub fn frequencies(&self, n: usize) -> Vec<f64> {
+    /// All mode families of the FE model; at most the number of free dofs.
+    fn frequencies(&self, n: usize) -> Vec<f64> {
         self.freqs.iter().take(n).copied().collect()
     }
 
-    /// Natural frequencies (Hz) of the vertical bending modes only, lowest first.
-    pub fn vertical_frequencies(&self, n: usize) -> Vec<f64> {
-        self.vertical_freqs.iter().take(n).copied().collect()
+    /// Time, ground acceleration, the wheelset inputs held for `t` and `u`, `v`, `a` (no wind).
+    fn save_state(&self) -> StructureState {
+        self.core.save_state()
     }
 
-    /// Length of the vector [`save_state`](Self::save_state) returns.
-    pub fn state_len(&self) -> usize {
-        3 + LOAD_VALUES * self.n_wheelsets + 3 * self.u.len()
+    fn restore_state(&mut self, state: &StructureState) -> Result<(), StructureError> {
+        self.core.restore_state(state)
     }
-
-    /// Everything that evolves, as f64 values: time, ground acceleration, the wheelset inputs held for
-    /// `t`, then displacements, velocities and accelerations. Restoring it and stepping with the same
-    /// inputs gives bit-identical results.
-    pub fn save_state(&self) -> Vec<f64> {
-        let mut s = Vec::with_capacity(self.state_len());
-        s.extend([self.time, self.ground.ay, self.ground.az]);
-        super::state::push_loads_and_motion(&mut s, &self.loads, &self.u, &self.v, &self.a);
-        s
-    }
-
-    /// Restore a vector from [`save_state`](Self::save_state) of a model with the same parameters.
-    pub fn restore_state(&mut self, state: &[f64]) -> Result<(), StructureError> {
-        super::state::check(state, self.state_len())?;
-        self.time = state[0];
-        self.ground = GroundAcceleration {
-            ay: state[1],
-            az: state[2],
-        };
-        super::state::read_loads_and_motion(&state[3..], &mut self.loads, &mut self.u, &mut self.v, &mut self.a);
-        Ok(())
-    }
-}
-
-fn equation_of(e: &crate::fem::FemError) -> Option<usize> {
-    match e {
-        crate::fem::FemError::NotPositiveDefinite { equation, .. } => Some(*equation),
-        _ => None,
-    }
-}
-
-fn lerp_f(a: f64, b: f64, tau: f64) -> f64 {
-    // exact at both ends: tau = 0 gives a, tau = 1 gives b
-    (1.0 - tau) * a + tau * b
-}
-
-fn lerp_load(a: &WheelsetLoad, b: &WheelsetLoad, tau: f64) -> WheelsetLoad {
-    let mut out = WheelsetLoad {
-        x: lerp_f(a.x, b.x, tau),
-        ..Default::default()
-    };
-    for s in 0..2 {
-        let (ra, rb) = (a.rails[s], b.rails[s]);
-        out.rails[s].fx = lerp_f(ra.fx, rb.fx, tau);
-        out.rails[s].fy = lerp_f(ra.fy, rb.fy, tau);
-        out.rails[s].fz = lerp_f(ra.fz, rb.fz, tau);
-        out.rails[s].mx = lerp_f(ra.mx, rb.mx, tau);
-    }
-    out
-}
-
-fn check_inputs(loads: &[WheelsetLoad], ground: GroundAcceleration) -> Result<(), StructureError> {
-    let bad = |variable: String, value: f64| {
-        if value.is_finite() {
-            Ok(())
-        } else {
-            Err(StructureError::NonFiniteInput { variable, value })
-        }
-    };
-    bad("ground.ay".into(), ground.ay)?;
-    bad("ground.az".into(), ground.az)?;
-    for (i, l) in loads.iter().enumerate() {
-        let k = i + 1;
-        bad(names::wheelset_x(k), l.x)?;
-        for side in Side::BOTH {
-            let r = l.rails[side.index()];
-            for (q, v) in names::FORCE_QUANTITIES.iter().zip([r.fx, r.fy, r.fz, r.mx]) {
-                bad(names::wheelset_side(k, side, q), v)?;
-            }
-        }
-    }
-    Ok(())
 }
 
 #[cfg(test)]
