@@ -146,6 +146,7 @@ fn a_suddenly_applied_load_on_the_spring_deck_follows_the_damped_closed_form() {
         let exact = f / k * (1.0 - (-zeta * omega * t).exp() * ((wd * t).cos() + zeta / (1.0 - zeta * zeta).sqrt() * (wd * t).sin()));
         worst = worst.max((deck.rail_motion(0, Side::Left).uz - exact).abs());
     }
+    eprintln!("spring deck, sudden load: largest deviation {:.3e} of the static deflection", worst / (f / k).abs());
     assert!(worst < 1e-3 * (f / k).abs(), "largest deviation {worst} m of a static {} m", f / k);
     assert_eq!(deck.rail_motion(1, Side::Right), RailMotion::default(), "off the deck");
     // its state goes through the unit's flat envelope and back, and a bad one is refused by name
@@ -199,6 +200,7 @@ fn the_monolithic_reference_solves_a_train_on_the_spring_deck_like_the_two_mass_
         worst = worst.max((z - ze).abs());
         peak = peak.max(ze.abs());
     }
+    eprintln!("spring deck under the sprung mass, monolithic: largest deviation {:.3e} of the peak {peak:.4e} m", worst / peak);
     assert!(peak > 1.5 * zs.abs(), "the sudden load overshoots the static deflection: peak {peak}, static {zs}");
     assert!(worst < 5e-3 * peak, "deck deflection deviates by {worst} m from the closed form (peak {peak} m)");
 }

@@ -22,7 +22,7 @@
 
 use super::bridge_file::{Bearing, BridgeDefinition, Section};
 use super::stepping::{check_inputs, check_stepping, failed_equation, LoadMap, SteppingCore};
-use super::model::{free_end_step_response, probe_columns, EndStepResponse, LoadComponent, StructuralModel, StructureState};
+use super::model::{free_end_step_response, probe_columns, rigid_rail_motion, EndStepResponse, LoadComponent, StructuralModel, StructureState};
 use super::simple_span::MidspanResponse;
 use super::StructureError;
 use crate::interface::{GroundAcceleration, RailMotion, Side, WheelsetLoad};
@@ -719,16 +719,6 @@ impl FeBridge {
         self.core.u.len()
     }
 
-    /// Current time, s.
-    pub fn time(&self) -> f64 {
-        self.core.time
-    }
-
-    /// Rayleigh coefficients `(a0, a1)`.
-    pub fn rayleigh_coefficients(&self) -> (f64, f64) {
-        self.rayleigh
-    }
-
     /// Current displacement of the free dofs (for checks).
     pub fn displacements(&self) -> Vec<f64> {
         (0..self.layout.asm.order())
@@ -739,6 +729,11 @@ impl FeBridge {
     /// Number of factorisations of the effective matrix so far.
     pub fn factorisations(&self) -> usize {
         self.core.integ.factorisations()
+    }
+
+    /// Rayleigh coefficients `(a0, a1)`.
+    pub fn rayleigh_coefficients(&self) -> (f64, f64) {
+        self.rayleigh
     }
 
     /// The lowest modes computed at construction.
@@ -1171,16 +1166,7 @@ impl StructuralModel for FeBridge {
                 ) else {
                     return RailMotion::default();
                 };
-                let y = side.sign() * d.rail_half_distance;
-                let z = d.rail_height;
-                RailMotion {
-                    uy: u[1] - z * u[3],
-                    uz: u[2] + y * u[3],
-                    rx: u[3],
-                    vy: v[1] - z * v[3],
-                    vz: v[2] + y * v[3],
-                    wx: v[3],
-                }
+                rigid_rail_motion(u, v, side.sign() * d.rail_half_distance, d.rail_height)
             }
         }
     }
@@ -1241,21 +1227,15 @@ impl StructuralModel for FeBridge {
 
     /// Full-order single-step bridges give the columns from their factorised effective matrix
     /// ([`FeBridge::end_load_influence`]); modal or sub-stepped ones probe whole steps.
-    fn end_step_response(
-        &mut self,
-        h: f64,
-        ground_end: GroundAcceleration,
-        positions: &[f64],
-        components: &[LoadComponent],
-    ) -> Result<EndStepResponse, StructureError> {
-        let free = free_end_step_response(self, h, ground_end, positions)?;
+    fn end_step_response(&mut self, h: f64, g: GroundAcceleration, positions: &[f64], components: &[LoadComponent]) -> Result<EndStepResponse, StructureError> {
+        let free = free_end_step_response(self, h, g, positions)?;
         let comps: Vec<(f64, Side, usize)> = components.iter().map(|&(k, side, q)| (positions[k], side, q)).collect();
         let mut cache = std::mem::take(&mut self.influence);
         let fast = self.end_load_influence(h, positions, &comps, &mut cache);
         self.influence = cache;
         let columns = match fast? {
             Some(columns) => columns,
-            None => probe_columns(self, h, ground_end, positions, components, &free)?,
+            None => probe_columns(self, h, g, positions, components, &free)?,
         };
         Ok(EndStepResponse { free, columns })
     }

@@ -249,6 +249,13 @@ fn probe_loads(slots: usize, positions: &[f64], component: Option<LoadComponent>
     loads
 }
 
+/// The motion of a rail rigidly attached to a beam axis at `(y, z)` from the axis' `[ux, uy, uz, rx]`
+/// displacements `u` and velocities `v`: `uy − z·rx`, `uz + y·rx`, `rx`, and likewise for the
+/// velocities.
+pub fn rigid_rail_motion(u: [f64; 4], v: [f64; 4], y: f64, z: f64) -> RailMotion {
+    RailMotion { uy: u[1] - z * u[3], uz: u[2] + y * u[3], rx: u[3], vy: v[1] - z * v[3], vz: v[2] + y * v[3], wx: v[3] }
+}
+
 /// The rail motion at wheelsets `0..n`, per wheelset left then right, `[uy, uz, rx, vy, vz, wx]` each.
 pub fn rail_motion_vector<S: StructuralModel + ?Sized>(s: &S, n: usize) -> Vec<f64> {
     (0..n)

@@ -20,7 +20,7 @@
 //!   all displacements, velocities and accelerations are relative to the ground frame.
 
 use super::stepping::{check_stepping, failed_equation, LoadMap, SteppingCore};
-use super::model::{StructuralModel, StructureState};
+use super::model::{rigid_rail_motion, StructuralModel, StructureState};
 use super::StructureError;
 use crate::fem::banded::BandCholesky;
 use crate::fem::beam::{self, BeamProperties};
@@ -109,23 +109,17 @@ impl Default for SimpleSpanParams {
 impl SimpleSpanParams {
     /// Check every parameter's range.
     pub fn validate(&self) -> Result<(), StructureError> {
-        let positive = |name: &'static str, value: f64| {
-            if value.is_finite() && value > 0.0 {
-                Ok(())
-            } else {
-                Err(StructureError::InvalidParameter {
-                    name,
-                    value,
-                    expected: "a finite value > 0",
-                })
-            }
-        };
-        positive("span.L", self.length)?;
-        positive("span.EIy", self.ei_y)?;
-        positive("span.EIz", self.ei_z)?;
-        positive("span.GJ", self.gj)?;
-        positive("span.m", self.mass)?;
-        positive("span.Im", self.im)?;
+        let positive = [
+            ("span.L", self.length),
+            ("span.EIy", self.ei_y),
+            ("span.EIz", self.ei_z),
+            ("span.GJ", self.gj),
+            ("span.m", self.mass),
+            ("span.Im", self.im),
+        ];
+        if let Some(&(name, value)) = positive.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+            return Err(StructureError::InvalidParameter { name, value, expected: "a finite value > 0" });
+        }
         if !(self.zeta.is_finite() && (0.0..1.0).contains(&self.zeta)) {
             return Err(StructureError::InvalidParameter {
                 name: "span.zeta",
@@ -300,11 +294,6 @@ impl SimpleSpanBridge {
         self.core.u.len()
     }
 
-    /// Current time, s.
-    pub fn time(&self) -> f64 {
-        self.core.time
-    }
-
     /// Rayleigh coefficients `(a0, a1)` of `C = a0·M + a1·K` (1/s, s).
     pub fn rayleigh_coefficients(&self) -> (f64, f64) {
         self.rayleigh
@@ -417,16 +406,7 @@ impl StructuralModel for SimpleSpanBridge {
         }
         let d = self.layout.axis_values(&self.core.u, x);
         let v = self.layout.axis_values(&self.core.v, x);
-        let y_rail = side.sign() * self.layout.params.rail_half_distance;
-        let z_rail = RAIL_REFERENCE_HEIGHT;
-        RailMotion {
-            uy: d[1] - z_rail * d[3],
-            uz: d[2] + y_rail * d[3],
-            rx: d[3],
-            vy: v[1] - z_rail * v[3],
-            vz: v[2] + y_rail * v[3],
-            wx: v[3],
-        }
+        rigid_rail_motion(d, v, side.sign() * self.layout.params.rail_half_distance, RAIL_REFERENCE_HEIGHT)
     }
 
     fn carries(&self, x: f64) -> bool {
