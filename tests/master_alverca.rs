@@ -6,13 +6,14 @@
 //! Both must converge at every step of the whole crossing (they are run with continue-on-divergence so
 //! that a failure is counted and reported rather than stopping the run), and every step is compared:
 //! contact forces against 0.1 % of the static wheel load Q0, rail displacements and rotations against
-//! 0.1 % of their peaks. IQN-ILS must average at most 4 iterations per step. The test writes
-//! docs/master_alverca.svg.
+//! 0.1 % of their peaks. IQN-ILS must average at most 4 iterations per step. With RAILBRIDGE_BLESS set,
+//! the test writes docs/master_alverca.svg (the figure of the crossing).
 
 use railbridge::monolithic::MonolithicOptions;
 use railbridge::run::monolithic::{run_monolithic, MonolithicConfig};
 use railbridge::master::coupling::CouplingOptions;
-use railbridge::master::system::{run, RunConfig};
+use railbridge::run::cosim::{run, RunConfig};
+use railbridge::run::DriveConfig;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -94,15 +95,8 @@ fn crossing(peak: f64, tag: &str) -> Crossing {
     let mo = dir.join("mono.csv");
     let mcfg = MonolithicConfig {
         resources: Path::new(env!("CARGO_MANIFEST_DIR")).join("resources"),
-        set,
-        inputs: vec![],
         options: MonolithicOptions { continue_on_divergence: true, ..Default::default() },
-        step: 0.001,
-        stop: STOP,
-        record,
-        output_interval: 0.0,
-        out: mo.clone(),
-        progress: None,
+        run: DriveConfig { set, inputs: vec![], step: 0.001, stop: STOP, record, output_interval: 0.0, out: mo.clone(), progress: None },
     };
     let ms = run_monolithic(&mcfg).map_err(|(e, _)| e.to_string()).unwrap();
     let (head, cosim) = read_csv(&co);
@@ -216,10 +210,8 @@ fn cosimulation_reproduces_the_monolithic_crossing_of_alverca() {
         c.cosim_iterations,
         c.mono_iterations
     );
-    let svg = plot(&c);
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/master_alverca.svg");
-    if std::fs::read_to_string(path).ok().as_deref() != Some(svg.as_str()) {
-        std::fs::write(path, svg).unwrap();
+    if std::env::var_os("RAILBRIDGE_BLESS").is_some() {
+        std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/docs/master_alverca.svg"), plot(&c)).unwrap();
     }
     assert_eq!(c.unconverged, (0, 0), "steps without convergence (co-simulation, monolithic); the first at t = {} s", c.first_unconverged);
     assert!(df <= 1e-3, "contact forces differ by {df:e} of Q0");

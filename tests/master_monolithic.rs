@@ -5,7 +5,7 @@
 use railbridge::monolithic::{Monolithic, MonolithicOptions};
 use railbridge::fmus::train::{TrainUnit, TrainUnitParams};
 use railbridge::master::coupling::{Algorithm, CouplingOptions};
-use railbridge::master::system::{run, RunConfig};
+use railbridge::run::cosim::{run, RunConfig};
 use railbridge::structure::{FeBridge, SolveOptions};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -147,46 +147,82 @@ fn fe_influence_columns_equal_probed_steps() {
 fn monolithic_run_refuses_bad_settings_clearly() {
     use railbridge::monolithic::MonolithicOptions;
     use railbridge::run::monolithic::{run_monolithic, MonolithicConfig};
+    use railbridge::run::DriveConfig;
     let dir = std::env::temp_dir().join(format!("railbridge-mono-bad-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let base = MonolithicConfig {
         resources: Path::new(env!("CARGO_MANIFEST_DIR")).join("resources"),
-        set: vec![("train.file".into(), "sprung_mass".into()), ("contact.model".into(), "conical".into())],
-        inputs: vec![],
         options: MonolithicOptions::default(),
-        step: 0.001,
-        stop: 0.002,
-        record: vec![],
-        output_interval: 0.0,
-        out: dir.join("r.csv"),
-        progress: None,
+        run: DriveConfig {
+            set: vec![("train.file".into(), "sprung_mass".into()), ("contact.model".into(), "conical".into())],
+            inputs: vec![],
+            step: 0.001,
+            stop: 0.002,
+            record: vec![],
+            output_interval: 0.0,
+            out: dir.join("r.csv"),
+            progress: None,
+        },
     };
     let err = |cfg: &MonolithicConfig| run_monolithic(cfg).err().map(|(e, _)| e.to_string()).unwrap_or_default();
     // The base case runs.
     assert!(run_monolithic(&base).is_ok(), "{}", err(&base));
     let mut c = base.clone();
-    c.set.push(("nonsense".into(), "1".into()));
+    c.run.set.push(("nonsense".into(), "1".into()));
     assert_eq!(err(&c), "--set nonsense=1: neither unit has a parameter named nonsense");
     let mut c = base.clone();
-    c.set.push(("speed".into(), "fast".into()));
+    c.run.set.push(("speed".into(), "fast".into()));
     assert!(err(&c).contains("--set speed=fast: expected a number") && err(&c).contains("train variable speed"), "{}", err(&c));
     let mut c = base.clone();
-    c.set.push(("speed".into(), "500".into()));
+    c.run.set.push(("speed".into(), "500".into()));
     assert!(err(&c).contains("expected a number in [0, 200]"), "{}", err(&c));
     let mut c = base.clone();
-    c.set.push(("ground.ay".into(), "1".into()));
+    c.run.set.push(("ground.ay".into(), "1".into()));
     assert_eq!(err(&c), "--set ground.ay=1: expected a parameter, but train variable ground.ay is an input (inputs come from --input signals)");
     let mut c = base.clone();
-    c.record = vec!["train.nothing".into()];
+    c.run.record = vec!["train.nothing".into()];
     assert_eq!(err(&c), "--record train.nothing: no Float64 variable of that name in either unit");
     let csv = dir.join("sig.csv");
     std::fs::write(&csv, "time,span[1].wind.x\n0,0\n1,1\n").unwrap();
     let mut c = base.clone();
-    c.inputs = vec![csv.clone()];
+    c.run.inputs = vec![csv.clone()];
     assert!(err(&c).contains("column span[1].wind.x: expected ground.ay, ground.az, car[1..1].wind.u or span[1..1].wind.u"), "{}", err(&c));
     std::fs::write(&csv, "time,ground.ay\n0,0.5\n1,1\n").unwrap();
     assert!(err(&c).contains("must start from zero at t = 0"), "{}", err(&c));
+    // A column given twice is refused, with both column numbers.
+    std::fs::write(&csv, "time,ground.ay,ground.ay\n0,0,0\n1,1,2\n").unwrap();
+    assert_eq!(err(&c), format!("{}:1: expected each column once but ground.ay is both column 2 and column 3", csv.display()));
     let mut c = base.clone();
-    c.out = dir.join("no/such/dir/r.csv");
+    c.run.out = dir.join("no/such/dir/r.csv");
     assert!(err(&c).contains("cannot write results"), "{}", err(&c));
+}
+
+#[test]
+fn connection_file_errors_name_the_file_line_and_problem() {
+    let dir = std::env::temp_dir().join(format!("railbridge-conn-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let conn = dir.join("connections.toml");
+    let cfg = RunConfig {
+        train: dist("train.fmu"),
+        bridge: dist("bridge.fmu"),
+        set: vec![],
+        inputs: vec![],
+        connections: Some(conn.clone()),
+        coupling: CouplingOptions::default(),
+        step: 0.001,
+        stop: 0.002,
+        record: vec![],
+        output_interval: 0.0,
+        out: dir.join("r.csv"),
+        log: Arc::new(|_, _, _, _| {}),
+        progress: None,
+    };
+    let err = || run(&cfg).err().map(|(e, _)| e.to_string()).unwrap_or_default();
+    let file = conn.display().to_string();
+    // An unknown variable: the line of the end at fault.
+    std::fs::write(&conn, "[[connection]]\nfrom = \"train.wheelset[1].left.Fz\"\nto = \"bridge.wheelset[1].left.Fz\"\n\n[[connection]]\nfrom = \"bridge.wheelset[1].left.uy\"\nto = \"train.wheelset[1].left.uyy\"\n").unwrap();
+    assert_eq!(err(), format!("{file}:7: connection bridge.wheelset[1].left.uy -> train.wheelset[1].left.uyy: train has no variable wheelset[1].left.uyy"));
+    // An input wired to an input.
+    std::fs::write(&conn, "[[connection]]\nfrom = \"train.ground.ay\"\nto = \"bridge.ground.ay\"\n").unwrap();
+    assert_eq!(err(), format!("{file}:2: connection train.ground.ay -> bridge.ground.ay: expected train.ground.ay to be a Float64 output but it is a Float64 input"));
 }

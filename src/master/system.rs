@@ -1,31 +1,30 @@
-//! A coupled run of two FMUs: connections by name or from a file, start values, input signals from
-//! CSV files, streamed recording, and the run summary.
+//! The FMU side of a co-simulation: a loaded unit with its connected variables ([`FmuUnit`]), its start
+//! values, and the connections between two units, by identical names or from a connection file. The
+//! run itself (signals, recording, the time loop) is the driver's: `crate::run::cosim`.
 
-use super::coupling::{CouplingError, CouplingOptions, CouplingUnit, Coupler, StepReport, UnitError};
+use super::coupling::{CouplingUnit, UnitError};
 use super::description::{Causality, VarType};
 use super::loader::{Fmu, Instance, LoadError, LogSink, SavedState};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-/// Errors of setting up or running a coupled simulation.
+// The co-simulation run moved to the drivers (`crate::run::cosim`); its entry points stay reachable
+// here for callers of the former path until they import them from there.
+#[doc(hidden)]
+pub use crate::run::cosim::{run, RunConfig};
+#[doc(hidden)]
+pub use crate::run::{RunError, RunSummary};
+#[doc(hidden)]
+pub use crate::run::signal::{parse_set, Signal};
+
+/// Errors of loading and connecting two units.
 #[derive(Debug, thiserror::Error)]
-pub enum RunError {
+pub enum SetupError {
     /// Loading or calling a unit failed.
     #[error(transparent)]
     Load(#[from] LoadError),
-    /// The coupling failed.
-    #[error(transparent)]
-    Coupling(#[from] CouplingError),
     /// A problem with the user's settings or files.
     #[error("{0}")]
-    Setup(String),
-    /// Writing results failed.
-    #[error("{path}: cannot write results: {source}")]
-    Io {
-        /// The output file.
-        path: String,
-        /// The cause.
-        source: std::io::Error,
-    },
+    Invalid(String),
 }
 
 /// A unit of the run, with its connected inputs and outputs.
@@ -87,404 +86,179 @@ impl Drop for FmuUnit {
     }
 }
 
+impl FmuUnit {
+    /// Load the FMU at `path` and instantiate it as `label`, its log messages going to `log`.
+    pub fn load(label: &str, path: &Path, log: &LogSink) -> Result<Self, LoadError> {
+        let fmu = Fmu::load(path)?;
+        let instance = fmu.instantiate(label, false, log.clone())?;
+        Ok(Self { label: label.into(), fmu, instance, inputs: vec![], outputs: vec![], saved: None, step_time: 0.0 })
+    }
+
+    /// Set the start value of variable `name` from its text; `Ok(false)` when the unit has no such
+    /// variable.
+    pub fn set_start(&mut self, name: &str, value: &str) -> Result<bool, SetupError> {
+        let Some(v) = self.fmu.description.variable(name).cloned() else { return Ok(false) };
+        let label = &self.label;
+        let bad = |what: &str| SetupError::Invalid(format!("--set {name}={value}: expected {what} for {label} variable {name} of {label} but got \"{value}\""));
+        let inst = &mut self.instance;
+        match v.ty {
+            VarType::Float64 => inst.set_f64(&[v.vr], &[value.parse().map_err(|_| bad("a number"))?])?,
+            VarType::Int32 => inst.set_i32(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
+            VarType::Int64 => inst.set_i64(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
+            VarType::Boolean => inst.set_bool(&[v.vr], &[value.parse().map_err(|_| bad("true or false"))?])?,
+            VarType::String => inst.set_string(v.vr, value)?,
+            _ => return Err(SetupError::Invalid(format!("--set {name}: variables of type {:?} cannot be set from the command line", v.ty))),
+        }
+        Ok(true)
+    }
+
+    /// Value reference of the Float64 variable `name`.
+    pub fn float64(&self, name: &str) -> Option<u32> {
+        self.fmu.description.variable(name).filter(|v| v.ty == VarType::Float64).map(|v| v.vr)
+    }
+
+    /// Value reference of the Float64 input `name`.
+    pub fn float64_input(&self, name: &str) -> Option<u32> {
+        self.fmu.description.variable(name).filter(|v| v.causality == Causality::Input && v.ty == VarType::Float64).map(|v| v.vr)
+    }
+
+    /// Every Float64 output as (value reference, name), in declaration order.
+    pub fn outputs(&self) -> Vec<(u32, String)> {
+        self.fmu.description.variables.iter().filter(|v| v.causality == Causality::Output && v.ty == VarType::Float64).map(|v| (v.vr, v.name.clone())).collect()
+    }
+
+    /// Every input's name, in declaration order.
+    pub fn input_names(&self) -> impl Iterator<Item = &str> {
+        self.fmu.description.variables.iter().filter(|v| v.causality == Causality::Input).map(|v| v.name.as_str())
+    }
+
+    /// Send the connected outputs of `self` to the connected inputs of `to` once (the initial exchange).
+    pub fn send_outputs(&mut self, to: &mut FmuUnit) -> Result<(), LoadError> {
+        let mut v = vec![0.0; self.outputs.len()];
+        self.instance.get_f64(&self.outputs, &mut v)?;
+        to.instance.set_f64(&to.inputs, &v)
+    }
+}
+
 /// One connection: output `from` of one unit feeds input `to` of the other.
-#[derive(Debug, Clone, serde::Deserialize)]
-#[serde(deny_unknown_fields)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Connection {
-    /// `unit.variable`, e.g. `train.wheelset[1].left.Fz`.
-    pub from: String,
-    /// `unit.variable`, e.g. `bridge.wheelset[1].left.Fz`.
-    pub to: String,
+    /// Unit index (0 train, 1 bridge) and variable name of the output.
+    pub from: (usize, String),
+    /// Unit index and variable name of the input.
+    pub to: (usize, String),
+    /// The connection file, for messages; empty for a connection by identical names.
+    pub file: String,
+    /// Lines of `from` and `to` in the file (1-based; 0 for a connection by identical names).
+    pub lines: [usize; 2],
+}
+
+impl Connection {
+    /// Where end `end` (0 `from`, 1 `to`) was given, as a message prefix (`file:line: `), empty for a
+    /// connection by identical names.
+    fn at(&self, end: usize) -> String {
+        if self.file.is_empty() {
+            String::new()
+        } else {
+            format!("{}:{}: ", self.file, self.lines[end])
+        }
+    }
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawConnection {
+    from: toml::Spanned<String>,
+    to: toml::Spanned<String>,
 }
 
 #[derive(serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ConnectionFile {
-    connection: Vec<Connection>,
+    connection: Vec<RawConnection>,
 }
 
-/// A time series for inputs, read from CSV: header `time,<name>,...`, time increasing, SI units.
-#[derive(Debug, Clone)]
-pub struct Signal {
-    /// Where it came from.
-    pub file: String,
-    /// Times, s.
-    pub time: Vec<f64>,
-    /// Columns: (variable name, values).
-    pub columns: Vec<(String, Vec<f64>)>,
+/// `unit.name` split at a unit's label: (unit index, name).
+fn split_unit<'a>(s: &'a str, labels: &[&str]) -> Option<(usize, &'a str)> {
+    labels.iter().position(|l| s.starts_with(l) && s[l.len()..].starts_with('.')).map(|i| (i, &s[labels[i].len() + 1..]))
 }
 
-impl Signal {
-    /// Read a CSV time series.
-    pub fn read(path: &Path) -> Result<Self, RunError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| RunError::Setup(format!("{file}: cannot read the signal file: {e}")))?;
-        Self::parse(&text, &file)
-    }
-
-    /// Parse CSV text; `file` labels the errors.
-    pub fn parse(text: &str, file: &str) -> Result<Self, RunError> {
-        let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
-        let (_, header) = lines.next().ok_or_else(|| RunError::Setup(format!("{file}: empty: expected a header line time,<variable>,...")))?;
-        let names: Vec<String> = header.split(',').map(|s| s.trim().to_string()).collect();
-        if names.first().map(String::as_str) != Some("time") || names.len() < 2 {
-            return Err(RunError::Setup(format!("{file}:1: expected a header time,<variable>,... but found \"{header}\"")));
+/// Read a connection file (TOML, `[[connection]] from = "train.X", to = "bridge.X"`); every connection
+/// remembers its line.
+pub fn read_connections(path: &Path, labels: [&str; 2]) -> Result<Vec<Connection>, SetupError> {
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|e| SetupError::Invalid(format!("{file}: cannot read: {e}")))?;
+    let f: ConnectionFile = toml::from_str(&text).map_err(|e| SetupError::Invalid(format!("{file}: {e}")))?;
+    let mut v = Vec::new();
+    for c in f.connection {
+        let line = |s: &toml::Spanned<String>| text[..s.span().start.min(text.len())].matches('\n').count() + 1;
+        let lines = [line(&c.from), line(&c.to)];
+        let end = |s: &str, what: &str, line: usize| {
+            split_unit(s, &labels)
+                .map(|(u, n)| (u, n.to_string()))
+                .ok_or_else(|| SetupError::Invalid(format!("{file}:{line}: connection {what} \"{s}\": expected train.<name> or bridge.<name>")))
+        };
+        let (from, to) = (end(c.from.get_ref(), "from", lines[0])?, end(c.to.get_ref(), "to", lines[1])?);
+        if from.0 == to.0 {
+            return Err(SetupError::Invalid(format!("{file}:{}: connection {} -> {} stays inside one unit", lines[1], c.from.get_ref(), c.to.get_ref())));
         }
-        let mut time = Vec::new();
-        let mut cols = vec![Vec::new(); names.len() - 1];
-        for (i, line) in lines {
-            let fields: Vec<&str> = line.split(',').collect();
-            if fields.len() != names.len() {
-                return Err(RunError::Setup(format!("{file}:{}: expected {} values but found {}", i + 1, names.len(), fields.len())));
-            }
-            for (j, f) in fields.iter().enumerate() {
-                let v: f64 = f.trim().parse().map_err(|_| RunError::Setup(format!("{file}:{}: column {}: expected a number but found \"{}\"", i + 1, names[j], f.trim())))?;
-                if !v.is_finite() {
-                    return Err(RunError::Setup(format!("{file}:{}: column {}: expected a finite number but found {v}", i + 1, names[j])));
-                }
-                if j == 0 {
-                    if let Some(&last) = time.last() {
-                        if v <= last {
-                            return Err(RunError::Setup(format!("{file}:{}: expected time > {last} (increasing) but found {v}", i + 1)));
-                        }
-                    }
-                    time.push(v);
-                } else {
-                    cols[j - 1].push(v);
-                }
+        v.push(Connection { from, to, file: file.clone(), lines });
+    }
+    Ok(v)
+}
+
+/// The connections by identical names: every Float64 output of one unit feeds the other's input of the
+/// same name (train to bridge first).
+pub fn connections_by_name(units: &[FmuUnit; 2]) -> Vec<Connection> {
+    let mut v = Vec::new();
+    for (a, b) in [(0usize, 1usize), (1, 0)] {
+        for (_, name) in units[a].outputs() {
+            if units[b].fmu.description.variable(&name).is_some_and(|t| t.causality == Causality::Input) {
+                v.push(Connection { from: (a, name.clone()), to: (b, name), file: String::new(), lines: [0; 2] });
             }
         }
-        if time.len() < 2 {
-            return Err(RunError::Setup(format!("{file}: expected at least two rows of data but found {}", time.len())));
-        }
-        Ok(Self { file: file.into(), time, columns: names.into_iter().skip(1).zip(cols).collect() })
     }
-
-    /// Value of column `c` at time `t`, linearly interpolated; held constant outside the series.
-    pub fn value(&self, c: usize, t: f64) -> f64 {
-        let (ts, vs) = (&self.time, &self.columns[c].1);
-        if t <= ts[0] {
-            return vs[0];
-        }
-        if t >= ts[ts.len() - 1] {
-            return vs[vs.len() - 1];
-        }
-        let i = ts.partition_point(|&x| x <= t) - 1;
-        let w = (t - ts[i]) / (ts[i + 1] - ts[i]);
-        vs[i] + w * (vs[i + 1] - vs[i])
-    }
+    v
 }
 
-/// Settings of a coupled run.
-#[derive(Clone)]
-pub struct RunConfig {
-    /// The train unit.
-    pub train: PathBuf,
-    /// The structure unit.
-    pub bridge: PathBuf,
-    /// Start values `name = value`, set on every unit that declares the name.
-    pub set: Vec<(String, String)>,
-    /// Input signals.
-    pub inputs: Vec<PathBuf>,
-    /// Explicit connection file (TOML with `[[connection]] from/to`); by identical names when absent.
-    pub connections: Option<PathBuf>,
-    /// The coupling.
-    pub coupling: CouplingOptions,
-    /// Communication step, s.
-    pub step: f64,
-    /// Stop time, s.
-    pub stop: f64,
-    /// Recorded variables (`unit.name` or a plain name); every output of both units when empty.
-    pub record: Vec<String>,
-    /// Recording interval, s (every step when 0).
-    pub output_interval: f64,
-    /// Results file.
-    pub out: PathBuf,
-    /// Where unit log messages go.
-    pub log: LogSink,
-    /// Called after every step with (t, stop, report), e.g. for a progress bar.
-    pub progress: Option<std::sync::Arc<dyn Fn(f64, f64, &StepReport) + Send + Sync>>,
-}
-
-pub use super::record::Extreme;
-
-/// What a run reports at its end.
-#[derive(Debug, Clone)]
-pub struct RunSummary {
-    /// Steps made.
-    pub steps: usize,
-    /// Mean iterations per step.
-    pub mean_iterations: f64,
-    /// Largest iterations in a step.
-    pub max_iterations: usize,
-    /// Steps that did not converge (continued with a warning).
-    pub unconverged: usize,
-    /// Start times of those steps, s.
-    pub unconverged_times: Vec<f64>,
-    /// Largest Nadal, Prud'homme and unloading factor over the recorded wheels, wheelsets and bogies,
-    /// with the variable and the time (kinds without a recorded output are left out).
-    pub extremes: Vec<Extreme>,
-    /// Wall time: train, bridge, master (s).
-    pub wall: (f64, f64, f64),
-    /// Inputs left unconnected (unit.name).
-    pub unconnected: Vec<String>,
-    /// Simulated time reached, s.
-    pub end_time: f64,
-}
-
-use super::record::{split_unit, Recorder};
-
-fn load_unit(label: &str, path: &Path, log: &LogSink) -> Result<FmuUnit, RunError> {
-    let fmu = Fmu::load(path)?;
-    let instance = fmu.instantiate(label, false, log.clone())?;
-    Ok(FmuUnit { label: label.into(), fmu, instance, inputs: vec![], outputs: vec![], saved: None, step_time: 0.0 })
-}
-
-fn set_start(u: &mut FmuUnit, name: &str, value: &str) -> Result<bool, RunError> {
-    let Some(v) = u.fmu.description.variable(name).cloned() else { return Ok(false) };
-    let bad = |what: &str| RunError::Setup(format!("--set {name}={value}: expected {what} for {} variable {name} of {} but got \"{value}\"", u.label, u.label));
-    match v.ty {
-        VarType::Float64 => u.instance.set_f64(&[v.vr], &[value.parse().map_err(|_| bad("a number"))?])?,
-        VarType::Int32 => u.instance.set_i32(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
-        VarType::Int64 => u.instance.set_i64(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
-        VarType::Boolean => u.instance.set_bool(&[v.vr], &[value.parse().map_err(|_| bad("true or false"))?])?,
-        VarType::String => u.instance.set_string(v.vr, value)?,
-        _ => return Err(RunError::Setup(format!("--set {name}: variables of type {:?} cannot be set from the command line", v.ty))),
-    }
-    Ok(true)
-}
-
-/// Run a coupled simulation to `cfg.stop`, streaming results to `cfg.out`. On failure the results up to
-/// the failure are on disk and the error is returned with the summary so far.
-pub fn run(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary>)> {
-    run_inner(cfg)
-}
-
-fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary>)> {
-    let e0 = |e: RunError| (e, None);
-    if !(cfg.step > 0.0 && cfg.step.is_finite()) || !(cfg.stop > 0.0 && cfg.stop.is_finite()) {
-        return Err(e0(RunError::Setup(format!("expected a positive step and stop time but got step = {} s, stop = {} s", cfg.step, cfg.stop))));
-    }
-    let mut units = [load_unit("train", &cfg.train, &cfg.log).map_err(e0)?, load_unit("bridge", &cfg.bridge, &cfg.log).map_err(e0)?];
-    let labels = ["train", "bridge"];
-    // Connections.
-    let conns: Vec<(usize, String, usize, String)> = match &cfg.connections {
-        Some(p) => {
-            let label = p.display().to_string();
-            let text = std::fs::read_to_string(p).map_err(|e| e0(RunError::Setup(format!("{label}: cannot read: {e}"))))?;
-            let f: ConnectionFile = toml::from_str(&text).map_err(|e| e0(RunError::Setup(format!("{label}: {e}"))))?;
-            let mut v = Vec::new();
-            for c in f.connection {
-                let (fu, fname) = split_unit(&c.from, &labels).ok_or_else(|| e0(RunError::Setup(format!("{label}: connection from \"{}\": expected train.<name> or bridge.<name>", c.from))))?;
-                let (tu, tname) = split_unit(&c.to, &labels).ok_or_else(|| e0(RunError::Setup(format!("{label}: connection to \"{}\": expected train.<name> or bridge.<name>", c.to))))?;
-                if fu == tu {
-                    return Err(e0(RunError::Setup(format!("{label}: connection {} -> {} stays inside one unit", c.from, c.to))));
-                }
-                v.push((fu, fname.to_string(), tu, tname.to_string()));
-            }
-            v
-        }
-        None => {
-            let mut v = Vec::new();
-            for (a, b) in [(0usize, 1usize), (1, 0)] {
-                for var in &units[a].fmu.description.variables {
-                    if var.causality == Causality::Output && var.ty == VarType::Float64 {
-                        if let Some(t) = units[b].fmu.description.variable(&var.name) {
-                            if t.causality == Causality::Input {
-                                v.push((a, var.name.clone(), b, var.name.clone()));
-                            }
-                        }
-                    }
-                }
-            }
-            v
-        }
-    };
-    for (fu, fname, tu, tname) in &conns {
-        for (u, n, want) in [(*fu, fname, Causality::Output), (*tu, tname, Causality::Input)] {
-            let var = units[u].fmu.description.variable(n).ok_or_else(|| e0(RunError::Setup(format!("connection {}.{fname} -> {}.{tname}: {} has no variable {n}", labels[*fu], labels[*tu], labels[u]))))?;
+/// Check `conns` against the units (an output feeds an input, both Float64) and wire them: the train's
+/// outputs feed the bridge's inputs and back. Gives the number of train→bridge connections and the
+/// names of the bridge→train ones (the interface variables `x`, at the train's inputs).
+pub fn connect(units: &mut [FmuUnit; 2], conns: &[Connection]) -> Result<(usize, Vec<String>), SetupError> {
+    for c in conns {
+        for (end, (u, n), want) in [(0, &c.from, Causality::Output), (1, &c.to, Causality::Input)] {
+            let what = format!("{}connection {}.{} -> {}.{}", c.at(end), units[c.from.0].label, c.from.1, units[c.to.0].label, c.to.1);
+            let label = &units[*u].label;
+            let var = units[*u].fmu.description.variable(n).ok_or_else(|| SetupError::Invalid(format!("{what}: {label} has no variable {n}")))?;
             if var.causality != want || var.ty != VarType::Float64 {
-                return Err(e0(RunError::Setup(format!("connection {}.{fname} -> {}.{tname}: expected {}.{n} to be a Float64 {want:?} but it is a {:?} {:?}", labels[*fu], labels[*tu], labels[u], var.ty, var.causality))));
+                let kind = |c: Causality| format!("{c:?}").to_lowercase();
+                return Err(SetupError::Invalid(format!(
+                    "{what}: expected {label}.{n} to be a Float64 {} but it is a {:?} {}",
+                    kind(want),
+                    var.ty,
+                    kind(var.causality)
+                )));
             }
         }
     }
-    let x_conns: Vec<_> = conns.iter().filter(|c| c.0 == 1).collect();
-    let f_conns: Vec<_> = conns.iter().filter(|c| c.0 == 0).collect();
+    let f_conns: Vec<&Connection> = conns.iter().filter(|c| c.from.0 == 0).collect();
+    let x_conns: Vec<&Connection> = conns.iter().filter(|c| c.from.0 == 1).collect();
     if x_conns.is_empty() || f_conns.is_empty() {
-        return Err(e0(RunError::Setup(format!(
+        return Err(SetupError::Invalid(format!(
             "expected connections both ways between train and bridge but found {} train→bridge and {} bridge→train; do the units follow the coupling interface's names?",
             f_conns.len(),
             x_conns.len()
-        ))));
+        )));
     }
-    let vr = |u: &FmuUnit, n: &str| u.fmu.description.variable(n).map(|v| v.vr).expect("checked above");
-    units[0].outputs = f_conns.iter().map(|c| vr(&units[0], &c.1)).collect();
-    units[1].inputs = f_conns.iter().map(|c| vr(&units[1], &c.3)).collect();
-    units[1].outputs = x_conns.iter().map(|c| vr(&units[1], &c.1)).collect();
-    units[0].inputs = x_conns.iter().map(|c| vr(&units[0], &c.3)).collect();
-    let names_x: Vec<String> = x_conns.iter().map(|c| c.3.clone()).collect();
-
-    // Signals.
-    let mut signals: Vec<(Signal, Vec<Vec<(usize, u32)>>)> = Vec::new();
-    for p in &cfg.inputs {
-        let s = Signal::read(p).map_err(e0)?;
-        let mut targets = Vec::new();
-        for (name, _) in &s.columns {
-            let t: Vec<(usize, u32)> = (0..2)
-                .filter_map(|u| units[u].fmu.description.variable(name).filter(|v| v.causality == Causality::Input && v.ty == VarType::Float64).map(|v| (u, v.vr)))
-                .collect();
-            if t.is_empty() {
-                return Err(e0(RunError::Setup(format!("{}: column {name}: neither unit has a Float64 input of that name", s.file))));
-            }
-            targets.push(t);
-        }
-        signals.push((s, targets));
-    }
-    let connected: std::collections::HashSet<(usize, String)> = conns.iter().map(|c| (c.2, c.3.clone())).chain(signals.iter().flat_map(|(s, t)| s.columns.iter().zip(t).flat_map(|((n, _), t)| t.iter().map(move |(u, _)| (*u, n.clone()))))).collect();
-    let unconnected: Vec<String> = (0..2)
-        .flat_map(|u| units[u].fmu.description.variables.iter().filter(|v| v.causality == Causality::Input).map(move |v| (u, v.name.clone())))
-        .filter(|k| !connected.contains(k))
-        .map(|(u, n)| format!("{}.{n}", labels[u]))
-        .collect();
-
-    // Initialization.
-    for u in units.iter_mut() {
-        u.instance.enter_initialization(0.0, Some(cfg.stop), None).map_err(|e| e0(e.into()))?;
-    }
-    for (name, value) in &cfg.set {
-        let mut any = false;
-        for u in units.iter_mut() {
-            any |= set_start(u, name, value).map_err(e0)?;
-        }
-        if !any {
-            return Err(e0(RunError::Setup(format!("--set {name}={value}: neither unit has a variable named {name}"))));
-        }
-    }
-    let apply_signals = |units: &mut [FmuUnit; 2], t: f64| -> Result<(), RunError> {
-        for (s, targets) in &signals {
-            for (c, tg) in targets.iter().enumerate() {
-                let v = s.value(c, t);
-                for &(u, vr) in tg {
-                    units[u].instance.set_f64(&[vr], &[v])?;
-                }
-            }
-        }
-        Ok(())
+    let vrs = |u: &FmuUnit, list: &[&Connection], input: bool| -> Vec<u32> {
+        list.iter().map(|c| u.fmu.description.variable(if input { &c.to.1 } else { &c.from.1 }).map(|v| v.vr).expect("checked above")).collect()
     };
-    apply_signals(&mut units, 0.0).map_err(e0)?;
-    // Exchange the initial interface once: the train's positions and static forces go to the bridge.
-    let mut f0 = vec![0.0; units[0].outputs.len()];
-    units[0].instance.get_f64(&units[0].outputs.clone(), &mut f0).map_err(|e| e0(e.into()))?;
-    units[1].instance.set_f64(&units[1].inputs.clone(), &f0).map_err(|e| e0(e.into()))?;
-    for u in units.iter_mut() {
-        u.instance.exit_initialization().map_err(|e| e0(e.into()))?;
-    }
     let [train, bridge] = units;
-
-    // Recording.
-    let rec = super::record::resolve(
-        &cfg.record,
-        labels,
-        |i, name| [&train, &bridge][i].fmu.description.variable(name).filter(|v| v.ty == VarType::Float64).map(|v| v.vr),
-        |i| {
-            [&train, &bridge][i].fmu.description.variables.iter().filter(|v| v.causality == Causality::Output && v.ty == VarType::Float64).map(|v| (v.vr, v.name.clone())).collect()
-        },
-    )
-    .map_err(|m| e0(RunError::Setup(m)))?;
-    let out_label = cfg.out.display().to_string();
-    let io = |source| RunError::Io { path: out_label.clone(), source };
-    let mut recorder = Recorder::create(&cfg.out, &rec).map_err(|e| e0(io(e)))?;
-
-    let mut coupler = Coupler::new(train, bridge, f_conns.len(), names_x, cfg.coupling.clone()).map_err(|e| e0(e.into()))?;
-    let mut row = vec![0.0; rec.len()];
-    // One Get call per unit and row: the recorded variables grouped by unit, with their columns.
-    let groups: [(Vec<u32>, Vec<usize>); 2] = [0, 1].map(|u| {
-        let cols: Vec<usize> = (0..rec.len()).filter(|&j| rec[j].0 == u).collect();
-        (cols.iter().map(|&j| rec[j].1).collect(), cols)
-    });
-    let mut buf = vec![0.0; rec.len()];
-    let mut record_row = |c: &mut Coupler<FmuUnit, FmuUnit>, t: f64, recorder: &mut Recorder| -> Result<(), RunError> {
-        for (u, (vrs, cols)) in groups.iter().enumerate() {
-            if vrs.is_empty() {
-                continue;
-            }
-            let inst = if u == 0 { &mut c.first.instance } else { &mut c.second.instance };
-            inst.get_f64(vrs, &mut buf[..vrs.len()])?;
-            for (i, &j) in cols.iter().enumerate() {
-                row[j] = buf[i];
-            }
-        }
-        recorder.write_row(t, &row).map_err(io)
-    };
-    let t_wall = std::time::Instant::now();
-    record_row(&mut coupler, 0.0, &mut recorder).map_err(e0)?;
-    let n_steps = (cfg.stop / cfg.step - 1e-9).ceil() as usize;
-    let (mut sum_it, mut max_it, mut unconverged, mut steps) = (0usize, 0usize, 0usize, 0usize);
-    let mut unconverged_times: Vec<f64> = Vec::new();
-    let mut next_out = cfg.output_interval;
-    let mut t = 0.0;
-    let summary = |steps: usize, sum_it: usize, max_it: usize, unconverged: usize, extremes: Vec<Extreme>, c: &Coupler<FmuUnit, FmuUnit>, t: f64, un: &[f64]| RunSummary {
-        steps,
-        unconverged_times: un.to_vec(),
-        mean_iterations: if steps > 0 { sum_it as f64 / steps as f64 } else { 0.0 },
-        max_iterations: max_it,
-        unconverged,
-        extremes,
-        wall: (c.time.first, c.time.second, t_wall.elapsed().as_secs_f64() - c.time.first - c.time.second),
-        unconnected: unconnected.clone(),
-        end_time: t,
-    };
-    for i in 0..n_steps {
-        let h = if i + 1 == n_steps { cfg.stop - t } else { cfg.step };
-        let res = (|| -> Result<StepReport, RunError> {
-            let [a, b] = [&mut coupler.first, &mut coupler.second];
-            for (s, targets) in &signals {
-                for (c, tg) in targets.iter().enumerate() {
-                    let v = s.value(c, t + h);
-                    for &(u, vr) in tg {
-                        let inst = if u == 0 { &mut a.instance } else { &mut b.instance };
-                        inst.set_f64(&[vr], &[v])?;
-                    }
-                }
-            }
-            Ok(coupler.step(t, h)?)
-        })();
-        let rep = match res {
-            Ok(r) => r,
-            Err(e) => {
-                recorder.flush();
-                return Err((e, Some(summary(steps, sum_it, max_it, unconverged, recorder.extremes(), &coupler, t, &unconverged_times))));
-            }
-        };
-        t = if i + 1 == n_steps { cfg.stop } else { (i + 1) as f64 * cfg.step };
-        steps += 1;
-        sum_it += rep.iterations;
-        max_it = max_it.max(rep.iterations);
-        unconverged += usize::from(!rep.converged);
-        if !rep.converged {
-            unconverged_times.push(t - h);
-        }
-        if let Some(p) = &cfg.progress {
-            p(t, cfg.stop, &rep);
-        }
-        if cfg.output_interval <= 0.0 || t >= next_out - 1e-9 * cfg.step || i + 1 == n_steps {
-            if let Err(e) = record_row(&mut coupler, t, &mut recorder) {
-                return Err((e, Some(summary(steps, sum_it, max_it, unconverged, recorder.extremes(), &coupler, t, &unconverged_times))));
-            }
-            while next_out <= t + 1e-9 * cfg.step && cfg.output_interval > 0.0 {
-                next_out += cfg.output_interval;
-            }
-        }
-    }
-    let _ = coupler.first.instance.terminate();
-    let _ = coupler.second.instance.terminate();
-    Ok(summary(steps, sum_it, max_it, unconverged, recorder.extremes(), &coupler, t, &unconverged_times))
-}
-
-/// Parse `NAME=VALUE`.
-pub fn parse_set(s: &str) -> Result<(String, String), String> {
-    let (n, v) = s.split_once('=').ok_or_else(|| format!("expected NAME=VALUE but got \"{s}\""))?;
-    Ok((n.trim().to_string(), v.trim().to_string()))
+    train.outputs = vrs(train, &f_conns, false);
+    bridge.inputs = vrs(bridge, &f_conns, true);
+    bridge.outputs = vrs(bridge, &x_conns, false);
+    train.inputs = vrs(train, &x_conns, true);
+    Ok((f_conns.len(), x_conns.iter().map(|c| c.to.1.clone()).collect()))
 }
 
 #[cfg(test)]
@@ -492,29 +266,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn signal_interpolates_and_holds() {
-        let s = Signal::parse("time,ground.ay\n0,0\n1,2\n2,-2\n", "a.csv").unwrap();
-        assert_eq!(s.value(0, 0.5), 1.0);
-        assert_eq!(s.value(0, 1.5), 0.0);
-        assert_eq!(s.value(0, 5.0), -2.0);
-        assert_eq!(s.value(0, -1.0), 0.0);
-    }
-
-    #[test]
-    fn signal_errors_name_file_line_and_column() {
-        let e = Signal::parse("time,ground.ay\n0,0\n1,x\n", "a.csv").unwrap_err().to_string();
-        assert_eq!(e, "a.csv:3: column ground.ay: expected a number but found \"x\"");
-        let e = Signal::parse("time,ground.ay\n0,0\n0,1\n", "a.csv").unwrap_err().to_string();
-        assert!(e.contains("a.csv:3: expected time > 0"), "{e}");
-        let e = Signal::parse("t,ground.ay\n0,0\n", "a.csv").unwrap_err().to_string();
-        assert!(e.contains("a.csv:1: expected a header time,"), "{e}");
-        let e = Signal::parse("time,a,b\n0,0\n", "a.csv").unwrap_err().to_string();
-        assert!(e.contains("a.csv:2: expected 3 values but found 2"), "{e}");
-    }
-
-    #[test]
-    fn set_parsing() {
-        assert_eq!(parse_set("speed=83.3").unwrap(), ("speed".into(), "83.3".into()));
-        assert!(parse_set("speed").is_err());
+    fn connection_lines_are_found() {
+        let dir = std::env::temp_dir().join(format!("railbridge-conn-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("c.toml");
+        std::fs::write(&p, "# wires\n[[connection]]\nfrom = \"train.a\"\nto = \"bridge.a\"\n\n[[connection]]\nto = \"train.b\"\nfrom = \"bridge.b\"\n").unwrap();
+        let c = read_connections(&p, ["train", "bridge"]).unwrap();
+        let file = p.display().to_string();
+        assert_eq!(c[0], Connection { from: (0, "a".into()), to: (1, "a".into()), file: file.clone(), lines: [3, 4] });
+        assert_eq!(c[1], Connection { from: (1, "b".into()), to: (0, "b".into()), file: file.clone(), lines: [8, 7] });
+        std::fs::write(&p, "[[connection]]\nfrom = \"train.a\"\nto = \"train.b\"\n").unwrap();
+        let e = read_connections(&p, ["train", "bridge"]).unwrap_err().to_string();
+        assert_eq!(e, format!("{file}:3: connection train.a -> train.b stays inside one unit"));
+        std::fs::write(&p, "[[connection]]\nfrom = \"car.a\"\nto = \"train.b\"\n").unwrap();
+        let e = read_connections(&p, ["train", "bridge"]).unwrap_err().to_string();
+        assert_eq!(e, format!("{file}:2: connection from \"car.a\": expected train.<name> or bridge.<name>"));
     }
 }

@@ -1,3 +1,11 @@
-//! Drivers of a coupled run: the in-process monolithic run beside the co-simulation of the master.
+//! Drivers of a coupled run: one driver ([`driver::drive`]) over a [`driver::CoupledSystem`], with two
+//! systems, the co-simulation of two FMUs ([`cosim`]) and the in-process monolithic solve
+//! ([`monolithic`]); recording and input signals are the driver's.
 
+pub mod cosim;
+pub mod driver;
 pub mod monolithic;
+pub mod record;
+pub mod signal;
+
+pub use driver::{drive, CoupledSystem, DriveConfig, Progress, RunError, RunSummary, StepReport};

@@ -3,7 +3,9 @@ use anyhow::Context;
 use clap::Args;
 use railbridge::master::coupling::{Algorithm, CouplingOptions};
 use railbridge::master::loader::stderr_sink;
-use railbridge::master::system::{self, parse_set, RunConfig};
+use railbridge::run::cosim::{self, RunConfig};
+use railbridge::run::signal::parse_set;
+use railbridge::run::{Progress, RunSummary, StepReport};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -121,7 +123,7 @@ pub fn finish<S, E: std::error::Error + Send + Sync + 'static>(
 }
 
 /// Print the largest safety factors of a run, with where and when.
-pub fn print_extremes(extremes: &[railbridge::master::record::Extreme]) {
+pub fn print_extremes(extremes: &[railbridge::run::record::Extreme]) {
     for e in extremes {
         println!("largest {:32} {:8.4} at t = {:.4} s", e.name, e.value, e.time);
     }
@@ -157,21 +159,21 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         out: a.output.out.clone(),
         log: stderr_sink(),
         progress: tty.then(|| {
-            Arc::new(move |t: f64, stop: f64, rep: &railbridge::master::coupling::StepReport| {
+            Arc::new(move |t: f64, stop: f64, rep: &StepReport| {
                 eprint!("\r  t = {t:8.4} s / {stop} s  ({:5.1} %)  iterations {:3}", 100.0 * t / stop, rep.iterations);
-            }) as Arc<dyn Fn(f64, f64, &railbridge::master::coupling::StepReport) + Send + Sync>
+            }) as Progress
         }),
     };
-    let result = system::run(&cfg);
+    let result = cosim::run(&cfg);
     if tty {
         eprintln!();
     }
-    let print = |s: &system::RunSummary| {
+    let print = |s: &RunSummary| {
         if !s.unconnected.is_empty() {
             println!("unconnected inputs (kept at their start values): {}", s.unconnected.join(", "));
         }
         println!("steps {}  iterations per step: mean {:.2}, max {}  unconverged steps {}", s.steps, s.mean_iterations, s.max_iterations, s.unconverged);
-        println!("wall time: train {:.3} s, bridge {:.3} s, master {:.3} s", s.wall.0, s.wall.1, s.wall.2);
+        println!("wall time: train {:.3} s, bridge {:.3} s, master {:.3} s", s.wall.first, s.wall.second, s.wall.master);
         print_extremes(&s.extremes);
     };
     finish(result, print, |s| s.end_time, &a.output.out, || format!("co-simulation of {} with {}", a.train.display(), a.bridge.display()))

@@ -2,8 +2,9 @@
 //! outputs of `cosim` where they apply.
 use clap::Args;
 use railbridge::monolithic::MonolithicOptions;
-use railbridge::run::monolithic::{run_monolithic, MonolithicConfig, MonolithicSummary};
-use railbridge::master::system::parse_set;
+use railbridge::run::monolithic::{run_monolithic, MonolithicConfig};
+use railbridge::run::signal::parse_set;
+use railbridge::run::{DriveConfig, Progress, RunSummary, StepReport};
 use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -50,28 +51,30 @@ pub fn run(a: MonolithicArgs) -> anyhow::Result<()> {
     let tty = std::io::stderr().is_terminal();
     let cfg = MonolithicConfig {
         resources: a.resources.clone(),
-        set: a.set,
-        inputs: a.inputs,
         options: MonolithicOptions { tolerance: a.tolerance, max_iterations: a.max_iterations, reuse_iterations: a.reuse_iterations, continue_on_divergence: a.continue_on_divergence, predictor_lags: a.predictor.predictor_lags, predictor_window: a.predictor.predictor_window, ..Default::default() },
-        step: a.step,
-        stop: a.stop,
-        record: a.output.record,
-        output_interval: a.output.output_interval,
-        out: a.output.out.clone(),
-        progress: tty.then(|| Arc::new(|t: f64, stop: f64| eprint!("\r  t = {t:8.4} s / {stop} s  ({:5.1} %)", 100.0 * t / stop)) as Arc<dyn Fn(f64, f64) + Send + Sync>),
+        run: DriveConfig {
+            set: a.set,
+            inputs: a.inputs,
+            step: a.step,
+            stop: a.stop,
+            record: a.output.record,
+            output_interval: a.output.output_interval,
+            out: a.output.out.clone(),
+            progress: tty.then(|| Arc::new(|t: f64, stop: f64, _: &StepReport| eprint!("\r  t = {t:8.4} s / {stop} s  ({:5.1} %)", 100.0 * t / stop)) as Progress),
+        },
     };
     let result = run_monolithic(&cfg);
     if tty {
         eprintln!();
     }
-    let print = |s: &MonolithicSummary| {
+    let print = |s: &RunSummary| {
         println!("steps {}  Newton iterations per step: mean {:.2}, max {}  Jacobians built {}  unconverged steps {}", s.steps, s.mean_iterations, s.max_iterations, s.jacobians, s.unconverged);
         println!(
             "wall time {:.3} s: train {:.3} s, structure {:.3} s, solver {:.3} s ({:.3} s per simulated second)",
             s.total_wall,
-            s.wall.train,
-            s.wall.structure,
-            s.wall.solver,
+            s.wall.first,
+            s.wall.second,
+            s.wall.master,
             if s.end_time > 0.0 { s.total_wall / s.end_time } else { 0.0 }
         );
         crate::cosim::print_extremes(&s.extremes);

@@ -1,6 +1,7 @@
-//! Recording of a coupled run, shared by the co-simulation and the monolithic reference: which outputs
-//! (`unit.name` or a plain name), the streamed CSV (`time,<unit>.<name>,…`, flushed row by row so that a
-//! failing run keeps everything up to the failure) and the largest safety factors with where and when.
+//! Recording of a coupled run, the one path of every driven system (co-simulation or monolithic): which
+//! outputs (`unit.name` or a plain name), the streamed CSV (`time,<unit>.<name>,…`, flushed row by row so
+//! that a failing run keeps everything up to the failure) and the largest safety factors with where and
+//! when.
 
 use std::io::Write;
 use std::path::Path;
@@ -22,7 +23,8 @@ pub type Recorded = (usize, u32, String);
 /// The recorded variables for `record` (every output when empty). `find(unit, name)` gives the value
 /// reference of a Float64 variable of that unit; `outputs(unit)` every Float64 output as (vr, name).
 /// A name is tried as `unit.name` first, then whole in either unit (a variable may itself start with a
-/// unit's label, as the train's `train.Q0`).
+/// unit's label, as the train's `train.Q0`). Each column is named by [`column`]: one prefix, the unit's
+/// label.
 pub fn resolve(
     record: &[String],
     labels: [&str; 2],
@@ -32,7 +34,7 @@ pub fn resolve(
     let mut rec = Vec::new();
     if record.is_empty() {
         for i in 0..2 {
-            rec.extend(outputs(i).into_iter().map(|(vr, n)| (i, vr, format!("{}.{n}", labels[i]))));
+            rec.extend(outputs(i).into_iter().map(|(vr, n)| (i, vr, column(labels[i], &n))));
         }
         return Ok(rec);
     }
@@ -46,7 +48,7 @@ pub fn resolve(
         for (ui, name) in tries {
             for i in ui {
                 if let Some(vr) = find(i, name) {
-                    rec.push((i, vr, format!("{}.{name}", labels[i])));
+                    rec.push((i, vr, column(labels[i], name)));
                     found = true;
                 }
             }
@@ -59,6 +61,17 @@ pub fn resolve(
         }
     }
     Ok(rec)
+}
+
+/// The recorded column of variable `name` of the unit labelled `label`: `label.name`, or the name
+/// itself when it already starts with `label.` (the train's `train.Q0` is recorded as `train.Q0`, not
+/// `train.train.Q0`).
+pub fn column(label: &str, name: &str) -> String {
+    if split_unit(name, &[label]).is_some() {
+        name.to_string()
+    } else {
+        format!("{label}.{name}")
+    }
 }
 
 /// `unit.name` split at a unit's label: (unit index, name).
@@ -132,5 +145,22 @@ impl Recorder {
     /// Flush what is buffered (after a failure).
     pub fn flush(&mut self) {
         let _ = self.w.flush();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn columns_carry_one_prefix() {
+        let vars = [("train.Q0", 30u32), ("max.nadal", 31), ("wheelset[1].left.Fz", 40)];
+        let find = |u: usize, n: &str| if u == 0 { vars.iter().find(|v| v.0 == n).map(|v| v.1) } else { None };
+        let outputs = |u: usize| if u == 0 { vars.iter().map(|v| (v.1, v.0.to_string())).collect() } else { vec![] };
+        let all = resolve(&[], ["train", "bridge"], find, outputs).unwrap();
+        let names: Vec<&str> = all.iter().map(|r| r.2.as_str()).collect();
+        assert_eq!(names, ["train.Q0", "train.max.nadal", "train.wheelset[1].left.Fz"]);
+        let some = resolve(&["train.Q0".into(), "wheelset[1].left.Fz".into()], ["train", "bridge"], find, outputs).unwrap();
+        assert_eq!(some, vec![(0, 30, "train.Q0".to_string()), (0, 40, "train.wheelset[1].left.Fz".to_string())]);
     }
 }
