@@ -308,3 +308,204 @@ fn sprung_mass_cosimulated_matches_an_independent_modal_solution() {
     eprintln!("monolithic vs co-simulation: wheel load within {:.2e} of Q0, midspan within {:.2e} of its peak", dq / q0, dw / peak_w);
     assert!(dq <= 1e-3 * q0 && dw <= 1e-3 * peak_w);
 }
+
+/// Copy `src`'s modelDescription.xml through `edit` into a new FMU at `dst`; returns the edited text.
+fn edit_description(src: &Path, dst: &Path, edit: impl Fn(&str) -> String) -> String {
+    let text = std::cell::RefCell::new(String::new());
+    rewrite_fmu(
+        src,
+        dst,
+        |name, data| {
+            if name != "modelDescription.xml" {
+                return Some(data);
+            }
+            let t = edit(&String::from_utf8(data).unwrap());
+            *text.borrow_mut() = t.clone();
+            Some(t.into_bytes())
+        },
+        &[],
+    );
+    text.into_inner()
+}
+
+/// 1-based number of the first line of `text` containing `needle`.
+fn line_of(text: &str, needle: &str) -> usize {
+    text.lines().position(|l| l.contains(needle)).unwrap_or_else(|| panic!("{needle} not found")) + 1
+}
+
+#[test]
+fn a_start_value_that_is_not_a_number_is_refused_with_file_line_variable_and_value() {
+    let d = tmpdir("startzero");
+    let bad = d.join("zero.fmu");
+    let text = edit_description(&dist("bridge.fmu"), &bad, |t| {
+        let i = t.find("name=\"span.L\"").unwrap();
+        let j = i + t[i..].find("start=\"21\"").unwrap();
+        format!("{}start=\"zero\"{}", &t[..j], &t[j + "start=\"21\"".len()..])
+    });
+    let line = line_of(&text, "name=\"span.L\"");
+    let e = Fmu::load(&bad).err().expect("refused").to_string();
+    assert_eq!(
+        e,
+        format!(
+            "{}!/modelDescription.xml:{line}: variable \"span.L\": attribute start=\"zero\" is not a valid Float64 (expected a number, e.g. 0, -2.5 or 1e-3)",
+            bad.display()
+        )
+    );
+}
+
+#[test]
+fn a_description_without_instantiation_token_is_refused_by_the_master_naming_the_file() {
+    let d = tmpdir("notoken");
+    let bad = d.join("notoken.fmu");
+    let text = edit_description(&dist("bridge.fmu"), &bad, |t| {
+        let i = t.find(" instantiationToken=\"").unwrap();
+        let j = i + " instantiationToken=\"".len() + t[i + " instantiationToken=\"".len()..].find('"').unwrap();
+        format!("{}{}", &t[..i], &t[j + 1..])
+    });
+    let line = line_of(&text, "<fmiModelDescription");
+    let e = Fmu::load(&bad).err().expect("refused").to_string();
+    assert!(
+        e.starts_with(&format!("{}!/modelDescription.xml:{line}: <fmiModelDescription> lacks the required attribute instantiationToken", bad.display())),
+        "{e}"
+    );
+}
+
+/// Copy `src` entry by entry (compressed data as is) and add `copies` entries of `size` zero bytes.
+fn add_zero_entries(src: &Path, dst: &Path, size: usize, copies: usize) {
+    let mut r = zip::ZipArchive::new(std::fs::File::open(src).unwrap()).unwrap();
+    let mut w = zip::ZipWriter::new(std::fs::File::create(dst).unwrap());
+    for i in 0..r.len() {
+        w.raw_copy_file(r.by_index_raw(i).unwrap()).unwrap();
+    }
+    w.start_file("resources/zeros0.bin", zip::write::SimpleFileOptions::default()).unwrap();
+    let chunk = vec![0u8; 1 << 20];
+    let mut left = size;
+    while left > 0 {
+        let n = left.min(chunk.len());
+        w.write_all(&chunk[..n]).unwrap();
+        left -= n;
+    }
+    w.finish().unwrap();
+    if copies > 1 {
+        // Duplicate the compressed zeros without compressing them again.
+        let tmp = dst.with_extension("tmp");
+        std::fs::rename(dst, &tmp).unwrap();
+        let mut r = zip::ZipArchive::new(std::fs::File::open(&tmp).unwrap()).unwrap();
+        let mut w = zip::ZipWriter::new(std::fs::File::create(dst).unwrap());
+        for i in 0..r.len() {
+            w.raw_copy_file(r.by_index_raw(i).unwrap()).unwrap();
+        }
+        for k in 1..copies {
+            w.raw_copy_file_rename(r.by_name("resources/zeros0.bin").unwrap(), format!("resources/zeros{k}.bin")).unwrap();
+        }
+        w.finish().unwrap();
+        std::fs::remove_file(tmp).unwrap();
+    }
+}
+
+#[test]
+fn zip_bombs_are_refused_on_their_declared_size_before_anything_is_written() {
+    use railbridge::master::archive::{unpack_with, UnpackLimits, DIR_PREFIX};
+    let d = tmpdir("bomb");
+    let nothing_unpacked = |fmu: &Path| {
+        let base = d.join("base");
+        std::fs::create_dir_all(&base).unwrap();
+        assert!(unpack_with(fmu, &base, UnpackLimits::default()).is_err());
+        assert_eq!(std::fs::read_dir(&base).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().starts_with(DIR_PREFIX)).count(), 0);
+    };
+    // 256 MiB of zeros in one entry (about 256 KiB compressed).
+    let one = d.join("one.fmu");
+    add_zero_entries(&dist("bridge.fmu"), &one, 256 << 20, 1);
+    let e = Fmu::load(&one).err().expect("refused").to_string();
+    assert_eq!(
+        e,
+        format!("{}: refused entry \"resources/zeros0.bin\": it declares an unpacked size of 256 MiB, over the limit of 64 MiB (67108864 bytes) per entry", one.display())
+    );
+    nothing_unpacked(&one);
+    // Five entries of 60 MiB: each under the per-entry cap, together over the 256 MiB total.
+    let five = d.join("five.fmu");
+    add_zero_entries(&dist("bridge.fmu"), &five, 60 << 20, 5);
+    let e = Fmu::load(&five).err().expect("refused").to_string();
+    assert!(
+        e.contains("refused entry \"resources/zeros4.bin\": the entries up to it declare an unpacked size of")
+            && e.ends_with("over the limit of 256 MiB (268435456 bytes) for all entries together"),
+        "{e}"
+    );
+    nothing_unpacked(&five);
+    // The shipped units are far below the caps.
+    for name in ["train.fmu", "bridge.fmu"] {
+        let mut r = zip::ZipArchive::new(std::fs::File::open(dist(name)).unwrap()).unwrap();
+        let (total, largest) = (0..r.len()).map(|i| r.by_index_raw(i).unwrap().size()).fold((0, 0), |(t, m), s| (t + s, m.max(s)));
+        eprintln!("{name}: {total} bytes unpacked, largest entry {largest} bytes");
+        assert!(largest * 4 < UnpackLimits::default().per_entry && total * 4 < UnpackLimits::default().total);
+    }
+}
+
+/// Unpack directories of process `pid` under `base`.
+fn dirs_of(base: &Path, pid: u32) -> Vec<PathBuf> {
+    let prefix = format!("{}{pid}-", railbridge::master::archive::DIR_PREFIX);
+    let mut v: Vec<PathBuf> =
+        std::fs::read_dir(base).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().starts_with(&prefix)).map(|e| e.path()).collect();
+    v.sort();
+    v
+}
+
+/// Start a long co-simulation run of the CLI with its temporary directory in `base`, and wait until
+/// it has unpacked both units and started recording.
+fn start_long_run(base: &Path) -> std::process::Child {
+    let out = base.join("r.csv");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_railbridge"))
+        .args(["cosim", "--train"])
+        .arg(dist("train.fmu"))
+        .arg("--bridge")
+        .arg(dist("bridge.fmu"))
+        .args(["--stop", "100000", "--out"])
+        .arg(&out)
+        .env("TMPDIR", base)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // A bound on the wait, not a timing assertion: loading takes well under a second normally.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(300);
+    while !(out.is_file() && dirs_of(base, child.id()).len() == 2) {
+        if let Some(st) = child.try_wait().unwrap() {
+            panic!("the run ended early with {st}");
+        }
+        assert!(std::time::Instant::now() < deadline, "the run did not start within 300 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child
+}
+
+#[test]
+fn a_run_killed_with_sigkill_leaves_its_directories_and_the_next_unpack_removes_them() {
+    use railbridge::master::archive::{unpack_with, UnpackLimits};
+    use std::os::unix::process::ExitStatusExt;
+    let base = tmpdir("sigkill");
+    let mut child = start_long_run(&base);
+    let pid = child.id();
+    child.kill().unwrap();
+    assert_eq!(child.wait().unwrap().signal(), Some(libc::SIGKILL));
+    let left = dirs_of(&base, pid);
+    assert_eq!(left.len(), 2, "a SIGKILL cannot be handled: the two unpack directories stay ({left:?})");
+    let next = unpack_with(&dist("bridge.fmu"), &base, UnpackLimits::default()).unwrap();
+    assert!(left.iter().all(|d| !d.exists()), "stale directories of the dead run remain: {left:?}");
+    assert_eq!(dirs_of(&base, std::process::id()), vec![next.dir().to_path_buf()]);
+    drop(next);
+    assert!(dirs_of(&base, std::process::id()).is_empty());
+}
+
+#[test]
+fn a_run_stopped_with_sigterm_or_sigint_removes_its_directories_and_dies_of_the_signal() {
+    use std::os::unix::process::ExitStatusExt;
+    for sig in [libc::SIGTERM, libc::SIGINT] {
+        let base = tmpdir(&format!("signal{sig}"));
+        let mut child = start_long_run(&base);
+        let pid = child.id();
+        // SAFETY: pid is our child, not yet reaped.
+        assert_eq!(unsafe { libc::kill(pid as i32, sig) }, 0);
+        assert_eq!(child.wait().unwrap().signal(), Some(sig));
+        assert!(dirs_of(&base, pid).is_empty(), "signal {sig}: left {:?}", dirs_of(&base, pid));
+    }
+}

@@ -2,8 +2,8 @@
 //! CSV files, streamed recording, and the run summary.
 
 use super::coupling::{CouplingError, CouplingOptions, CouplingUnit, Coupler, StepReport, UnitError};
-use super::description::{Causality, VarType};
-use super::loader::{Fmu, Instance, LoadError, LogSink, SavedState};
+use super::description::{ImportedCausality, ImportedVarType};
+use super::loader::{Fmu, FmuInstance, LoadError, LogSink, SavedState};
 use std::path::{Path, PathBuf};
 
 /// Errors of setting up or running a coupled simulation.
@@ -35,7 +35,7 @@ pub struct FmuUnit {
     /// The loaded FMU.
     pub fmu: Fmu,
     /// Its instance.
-    pub instance: Instance,
+    pub instance: FmuInstance,
     inputs: Vec<u32>,
     outputs: Vec<u32>,
     saved: Option<SavedState>,
@@ -244,11 +244,11 @@ fn set_start(u: &mut FmuUnit, name: &str, value: &str) -> Result<bool, RunError>
     let Some(v) = u.fmu.description.variable(name).cloned() else { return Ok(false) };
     let bad = |what: &str| RunError::Setup(format!("--set {name}={value}: expected {what} for {} variable {name} of {} but got \"{value}\"", u.label, u.label));
     match v.ty {
-        VarType::Float64 => u.instance.set_f64(&[v.vr], &[value.parse().map_err(|_| bad("a number"))?])?,
-        VarType::Int32 => u.instance.set_i32(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
-        VarType::Int64 => u.instance.set_i64(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
-        VarType::Boolean => u.instance.set_bool(&[v.vr], &[value.parse().map_err(|_| bad("true or false"))?])?,
-        VarType::String => u.instance.set_string(v.vr, value)?,
+        ImportedVarType::Float64 => u.instance.set_f64(&[v.vr], &[value.parse().map_err(|_| bad("a number"))?])?,
+        ImportedVarType::Int32 => u.instance.set_i32(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
+        ImportedVarType::Int64 => u.instance.set_i64(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
+        ImportedVarType::Boolean => u.instance.set_bool(&[v.vr], &[value.parse().map_err(|_| bad("true or false"))?])?,
+        ImportedVarType::String => u.instance.set_string(v.vr, value)?,
         _ => return Err(RunError::Setup(format!("--set {name}: variables of type {:?} cannot be set from the command line", v.ty))),
     }
     Ok(true)
@@ -288,9 +288,9 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
             let mut v = Vec::new();
             for (a, b) in [(0usize, 1usize), (1, 0)] {
                 for var in &units[a].fmu.description.variables {
-                    if var.causality == Causality::Output && var.ty == VarType::Float64 {
+                    if var.causality == ImportedCausality::Output && var.ty == ImportedVarType::Float64 {
                         if let Some(t) = units[b].fmu.description.variable(&var.name) {
-                            if t.causality == Causality::Input {
+                            if t.causality == ImportedCausality::Input {
                                 v.push((a, var.name.clone(), b, var.name.clone()));
                             }
                         }
@@ -301,9 +301,9 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
         }
     };
     for (fu, fname, tu, tname) in &conns {
-        for (u, n, want) in [(*fu, fname, Causality::Output), (*tu, tname, Causality::Input)] {
+        for (u, n, want) in [(*fu, fname, ImportedCausality::Output), (*tu, tname, ImportedCausality::Input)] {
             let var = units[u].fmu.description.variable(n).ok_or_else(|| e0(RunError::Setup(format!("connection {}.{fname} -> {}.{tname}: {} has no variable {n}", labels[*fu], labels[*tu], labels[u]))))?;
-            if var.causality != want || var.ty != VarType::Float64 {
+            if var.causality != want || var.ty != ImportedVarType::Float64 {
                 return Err(e0(RunError::Setup(format!("connection {}.{fname} -> {}.{tname}: expected {}.{n} to be a Float64 {want:?} but it is a {:?} {:?}", labels[*fu], labels[*tu], labels[u], var.ty, var.causality))));
             }
         }
@@ -331,7 +331,7 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
         let mut targets = Vec::new();
         for (name, _) in &s.columns {
             let t: Vec<(usize, u32)> = (0..2)
-                .filter_map(|u| units[u].fmu.description.variable(name).filter(|v| v.causality == Causality::Input && v.ty == VarType::Float64).map(|v| (u, v.vr)))
+                .filter_map(|u| units[u].fmu.description.variable(name).filter(|v| v.causality == ImportedCausality::Input && v.ty == ImportedVarType::Float64).map(|v| (u, v.vr)))
                 .collect();
             if t.is_empty() {
                 return Err(e0(RunError::Setup(format!("{}: column {name}: neither unit has a Float64 input of that name", s.file))));
@@ -342,7 +342,7 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
     }
     let connected: std::collections::HashSet<(usize, String)> = conns.iter().map(|c| (c.2, c.3.clone())).chain(signals.iter().flat_map(|(s, t)| s.columns.iter().zip(t).flat_map(|((n, _), t)| t.iter().map(move |(u, _)| (*u, n.clone()))))).collect();
     let unconnected: Vec<String> = (0..2)
-        .flat_map(|u| units[u].fmu.description.variables.iter().filter(|v| v.causality == Causality::Input).map(move |v| (u, v.name.clone())))
+        .flat_map(|u| units[u].fmu.description.variables.iter().filter(|v| v.causality == ImportedCausality::Input).map(move |v| (u, v.name.clone())))
         .filter(|k| !connected.contains(k))
         .map(|(u, n)| format!("{}.{n}", labels[u]))
         .collect();
@@ -385,9 +385,9 @@ fn run_inner(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary
     let rec = super::record::resolve(
         &cfg.record,
         labels,
-        |i, name| [&train, &bridge][i].fmu.description.variable(name).filter(|v| v.ty == VarType::Float64).map(|v| v.vr),
+        |i, name| [&train, &bridge][i].fmu.description.variable(name).filter(|v| v.ty == ImportedVarType::Float64).map(|v| v.vr),
         |i| {
-            [&train, &bridge][i].fmu.description.variables.iter().filter(|v| v.causality == Causality::Output && v.ty == VarType::Float64).map(|v| (v.vr, v.name.clone())).collect()
+            [&train, &bridge][i].fmu.description.variables.iter().filter(|v| v.causality == ImportedCausality::Output && v.ty == ImportedVarType::Float64).map(|v| (v.vr, v.name.clone())).collect()
         },
     )
     .map_err(|m| e0(RunError::Setup(m)))?;

@@ -37,6 +37,10 @@ enum Command {
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
+    // Unpacked FMUs go with the process on Ctrl-C or a kill (SIGINT, SIGTERM, SIGHUP) too.
+    if let Err(e) = railbridge::master::archive::remove_unpacked_on_signals() {
+        eprintln!("warning: cannot watch for SIGINT/SIGTERM to remove unpacked FMUs on them: {e}");
+    }
     match cli.command {
         Command::Run(a) => run::run(a),
         Command::Cosim(a) => cosim::run(a),

@@ -2,7 +2,7 @@
 //! deflection is compared with Frýba's modal series for a simply supported Euler–Bernoulli beam.
 use anyhow::{bail, Context};
 use clap::Args;
-use railbridge::master::loader::{stderr_sink, Fmu, Instance};
+use railbridge::master::loader::{stderr_sink, Fmu, FmuInstance};
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -63,7 +63,7 @@ pub fn run(a: MovingLoadArgs) -> anyhow::Result<()> {
     let (l, ei, m) = (start_f64(&fmu, "span.L")?, start_f64(&fmu, "span.EIy")?, start_f64(&fmu, "span.m")?);
     let v = a.speed_kmh / 3.6;
     let t_end = l / v;
-    let mut inst: Instance = fmu.instantiate("bridge", false, stderr_sink())?;
+    let mut inst: FmuInstance = fmu.instantiate("bridge", false, stderr_sink())?;
     inst.enter_initialization(0.0, Some(t_end + a.step), None)?;
     inst.set_f64(&[vr(&fmu, "span.zeta")?], &[a.zeta])?;
     // Every wheelset but the first stays far behind the span (off the structure: no load, zero output).
