@@ -31,10 +31,10 @@ const MIB: u64 = 1 << 20;
 
 /// Caps on what an archive may unpack to.
 ///
-/// The defaults are 64 MiB per entry and 256 MiB in total. The project's own units unpack to about
-/// 9 MB each (the shared library, about 8 MB, is the largest entry; the model description and the
-/// resources are small), so the caps leave room for a unit seven times larger while a run of two units
-/// can never put more than half a gigabyte into the temporary directory.
+/// The defaults are 64 MiB per entry and 256 MiB in total. The project's own units unpack to 8.6 MB
+/// each (train 8 638 055 bytes, bridge 8 610 193; the largest entry is the shared library, 7.06 MB), so
+/// the caps leave room for a binary nine times larger and a unit thirty times larger, while a run of two
+/// units can never put more than half a gigabyte into the temporary directory.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct UnpackLimits {
     /// Largest unpacked size of one entry, in bytes.
