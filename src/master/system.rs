@@ -3,8 +3,8 @@
 //! run itself (signals, recording, the time loop) is the driver's: `crate::run::cosim`.
 
 use super::coupling::{CouplingUnit, UnitError};
-use super::description::{Causality, VarType};
-use super::loader::{Fmu, Instance, LoadError, LogSink, SavedState};
+use super::description::{ImportedCausality, ImportedVarType};
+use super::loader::{Fmu, FmuInstance, LoadError, LogSink, SavedState};
 use std::path::Path;
 
 // The co-simulation run moved to the drivers (`crate::run::cosim`); its entry points stay reachable
@@ -34,7 +34,7 @@ pub struct FmuUnit {
     /// The loaded FMU.
     pub fmu: Fmu,
     /// Its instance.
-    pub instance: Instance,
+    pub instance: FmuInstance,
     inputs: Vec<u32>,
     outputs: Vec<u32>,
     saved: Option<SavedState>,
@@ -102,11 +102,11 @@ impl FmuUnit {
         let bad = |what: &str| SetupError::Invalid(format!("--set {name}={value}: expected {what} for {label} variable {name} of {label} but got \"{value}\""));
         let inst = &mut self.instance;
         match v.ty {
-            VarType::Float64 => inst.set_f64(&[v.vr], &[value.parse().map_err(|_| bad("a number"))?])?,
-            VarType::Int32 => inst.set_i32(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
-            VarType::Int64 => inst.set_i64(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
-            VarType::Boolean => inst.set_bool(&[v.vr], &[value.parse().map_err(|_| bad("true or false"))?])?,
-            VarType::String => inst.set_string(v.vr, value)?,
+            ImportedVarType::Float64 => inst.set_f64(&[v.vr], &[value.parse().map_err(|_| bad("a number"))?])?,
+            ImportedVarType::Int32 => inst.set_i32(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
+            ImportedVarType::Int64 => inst.set_i64(&[v.vr], &[value.parse().map_err(|_| bad("an integer"))?])?,
+            ImportedVarType::Boolean => inst.set_bool(&[v.vr], &[value.parse().map_err(|_| bad("true or false"))?])?,
+            ImportedVarType::String => inst.set_string(v.vr, value)?,
             _ => return Err(SetupError::Invalid(format!("--set {name}: variables of type {:?} cannot be set from the command line", v.ty))),
         }
         Ok(true)
@@ -114,22 +114,22 @@ impl FmuUnit {
 
     /// Value reference of the Float64 variable `name`.
     pub fn float64(&self, name: &str) -> Option<u32> {
-        self.fmu.description.variable(name).filter(|v| v.ty == VarType::Float64).map(|v| v.vr)
+        self.fmu.description.variable(name).filter(|v| v.ty == ImportedVarType::Float64).map(|v| v.vr)
     }
 
     /// Value reference of the Float64 input `name`.
     pub fn float64_input(&self, name: &str) -> Option<u32> {
-        self.fmu.description.variable(name).filter(|v| v.causality == Causality::Input && v.ty == VarType::Float64).map(|v| v.vr)
+        self.fmu.description.variable(name).filter(|v| v.causality == ImportedCausality::Input && v.ty == ImportedVarType::Float64).map(|v| v.vr)
     }
 
     /// Every Float64 output as (value reference, name), in declaration order.
     pub fn outputs(&self) -> Vec<(u32, String)> {
-        self.fmu.description.variables.iter().filter(|v| v.causality == Causality::Output && v.ty == VarType::Float64).map(|v| (v.vr, v.name.clone())).collect()
+        self.fmu.description.variables.iter().filter(|v| v.causality == ImportedCausality::Output && v.ty == ImportedVarType::Float64).map(|v| (v.vr, v.name.clone())).collect()
     }
 
     /// Every input's name, in declaration order.
     pub fn input_names(&self) -> impl Iterator<Item = &str> {
-        self.fmu.description.variables.iter().filter(|v| v.causality == Causality::Input).map(|v| v.name.as_str())
+        self.fmu.description.variables.iter().filter(|v| v.causality == ImportedCausality::Input).map(|v| v.name.as_str())
     }
 
     /// Send the connected outputs of `self` to the connected inputs of `to` once (the initial exchange).
@@ -213,7 +213,7 @@ pub fn connections_by_name(units: &[FmuUnit; 2]) -> Vec<Connection> {
     let mut v = Vec::new();
     for (a, b) in [(0usize, 1usize), (1, 0)] {
         for (_, name) in units[a].outputs() {
-            if units[b].fmu.description.variable(&name).is_some_and(|t| t.causality == Causality::Input) {
+            if units[b].fmu.description.variable(&name).is_some_and(|t| t.causality == ImportedCausality::Input) {
                 v.push(Connection { from: (a, name.clone()), to: (b, name), file: String::new(), lines: [0; 2] });
             }
         }
@@ -226,12 +226,12 @@ pub fn connections_by_name(units: &[FmuUnit; 2]) -> Vec<Connection> {
 /// names of the bridge→train ones (the interface variables `x`, at the train's inputs).
 pub fn connect(units: &mut [FmuUnit; 2], conns: &[Connection]) -> Result<(usize, Vec<String>), SetupError> {
     for c in conns {
-        for (end, (u, n), want) in [(0, &c.from, Causality::Output), (1, &c.to, Causality::Input)] {
+        for (end, (u, n), want) in [(0, &c.from, ImportedCausality::Output), (1, &c.to, ImportedCausality::Input)] {
             let what = format!("{}connection {}.{} -> {}.{}", c.at(end), units[c.from.0].label, c.from.1, units[c.to.0].label, c.to.1);
             let label = &units[*u].label;
             let var = units[*u].fmu.description.variable(n).ok_or_else(|| SetupError::Invalid(format!("{what}: {label} has no variable {n}")))?;
-            if var.causality != want || var.ty != VarType::Float64 {
-                let kind = |c: Causality| format!("{c:?}").to_lowercase();
+            if var.causality != want || var.ty != ImportedVarType::Float64 {
+                let kind = |c: ImportedCausality| format!("{c:?}").to_lowercase();
                 return Err(SetupError::Invalid(format!(
                     "{what}: expected {label}.{n} to be a Float64 {} but it is a {:?} {}",
                     kind(want),
