@@ -179,7 +179,7 @@ struct ConnectionFile {
 }
 
 /// `unit.name` split at a unit's label: (unit index, name).
-fn split_unit<'a>(s: &'a str, labels: &[&str]) -> Option<(usize, &'a str)> {
+pub fn split_unit<'a>(s: &'a str, labels: &[&str]) -> Option<(usize, &'a str)> {
     labels.iter().position(|l| s.starts_with(l) && s[l.len()..].starts_with('.')).map(|i| (i, &s[labels[i].len() + 1..]))
 }
 

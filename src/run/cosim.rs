@@ -143,10 +143,6 @@ impl CoSimulation {
 }
 
 impl CoupledSystem for CoSimulation {
-    fn labels(&self) -> [&str; 2] {
-        ["train", "bridge"]
-    }
-
     fn float64(&self, unit: usize, name: &str) -> Option<u32> {
         self.units()[unit].float64(name)
     }

@@ -50,8 +50,10 @@ pub type Progress = Arc<dyn Fn(f64, f64, &StepReport) + Send + Sync>;
 /// What a coupled system offers the driver. Units are numbered 0 (the train) and 1 (the structure);
 /// value references are those of the unit's own variables.
 pub trait CoupledSystem {
-    /// The units' labels, which start the recorded column names (`train`, `bridge`).
-    fn labels(&self) -> [&str; 2];
+    /// The units' labels, which start the recorded column names.
+    fn labels(&self) -> [&str; 2] {
+        ["train", "bridge"]
+    }
     /// Value reference of the Float64 variable `name` of unit `unit`.
     fn float64(&self, unit: usize, name: &str) -> Option<u32>;
     /// Every Float64 output of unit `unit` as (value reference, name), in declaration order.

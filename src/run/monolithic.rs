@@ -138,10 +138,6 @@ impl MonolithicSystem {
 }
 
 impl CoupledSystem for MonolithicSystem {
-    fn labels(&self) -> [&str; 2] {
-        ["train", "bridge"]
-    }
-
     fn float64(&self, unit: usize, name: &str) -> Option<u32> {
         self.mds[unit].variables.iter().find(|v| v.name == name && var_type(v) == VarType::Float64).map(|v| v.vr)
     }

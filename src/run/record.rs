@@ -3,6 +3,7 @@
 //! that a failing run keeps everything up to the failure) and the largest safety factors with where and
 //! when.
 
+pub use crate::master::system::split_unit;
 use std::io::Write;
 use std::path::Path;
 
@@ -74,10 +75,6 @@ pub fn column(label: &str, name: &str) -> String {
     }
 }
 
-/// `unit.name` split at a unit's label: (unit index, name).
-pub fn split_unit<'a>(s: &'a str, labels: &[&str]) -> Option<(usize, &'a str)> {
-    labels.iter().position(|l| s.starts_with(l) && s[l.len()..].starts_with('.')).map(|i| (i, &s[labels[i].len() + 1..]))
-}
 
 /// The results file being written, and the running maxima of the safety factors.
 pub struct Recorder {
