@@ -112,16 +112,17 @@ impl CoSimulation {
         Ok(Self { stage: Stage::Setup(units), coupling, n_f, names_x, connections: conns, signal_inputs: Vec::new(), groups: Default::default(), buf: Vec::new() })
     }
 
-    fn units(&self) -> [&FmuUnit; 2] {
+    /// The units; none after a failed start (the coupling took them and failed).
+    fn units(&self) -> Option<[&FmuUnit; 2]> {
         match &self.stage {
-            Stage::Setup([a, b]) => [a, b],
-            Stage::Coupled(c) => [&c.first, &c.second],
-            Stage::Taken => unreachable!("the units are only taken while the coupling is built"),
+            Stage::Setup([a, b]) => Some([a, b]),
+            Stage::Coupled(c) => Some([&c.first, &c.second]),
+            Stage::Taken => None,
         }
     }
 
-    fn unit_mut(&mut self, u: usize) -> &mut FmuUnit {
-        match &mut self.stage {
+    fn unit_mut(&mut self, u: usize) -> Result<&mut FmuUnit, RunError> {
+        Ok(match &mut self.stage {
             Stage::Setup(units) => &mut units[u],
             Stage::Coupled(c) => {
                 if u == 0 {
@@ -130,8 +131,8 @@ impl CoSimulation {
                     &mut c.second
                 }
             }
-            Stage::Taken => unreachable!("the units are only taken while the coupling is built"),
-        }
+            Stage::Taken => return Err(RunError::Setup("the co-simulation's units were lost in a failed start".into())),
+        })
     }
 
     fn coupler(&mut self) -> Result<&mut Coupler<FmuUnit, FmuUnit>, RunError> {
@@ -144,11 +145,11 @@ impl CoSimulation {
 
 impl CoupledSystem for CoSimulation {
     fn float64(&self, unit: usize, name: &str) -> Option<u32> {
-        self.units()[unit].float64(name)
+        self.units()?[unit].float64(name)
     }
 
     fn outputs(&self, unit: usize) -> Vec<(u32, String)> {
-        self.units()[unit].outputs()
+        self.units().map_or_else(Vec::new, |u| u[unit].outputs())
     }
 
     fn settable(&self) -> &'static str {
@@ -156,7 +157,7 @@ impl CoupledSystem for CoSimulation {
     }
 
     fn set_start(&mut self, unit: usize, name: &str, value: &str) -> Result<bool, RunError> {
-        Ok(self.unit_mut(unit).set_start(name, value)?)
+        Ok(self.unit_mut(unit)?.set_start(name, value)?)
     }
 
     fn initialize(&mut self) -> Result<(), RunError> {
@@ -164,7 +165,8 @@ impl CoupledSystem for CoSimulation {
     }
 
     fn input(&mut self, name: &str) -> Result<usize, String> {
-        let targets: Vec<(usize, u32)> = (0..2).filter_map(|u| self.units()[u].float64_input(name).map(|vr| (u, vr))).collect();
+        let units = self.units().ok_or("the co-simulation's units were lost in a failed start")?;
+        let targets: Vec<(usize, u32)> = (0..2).filter_map(|u| units[u].float64_input(name).map(|vr| (u, vr))).collect();
         if targets.is_empty() {
             return Err("neither unit has a Float64 input of that name".into());
         }
@@ -175,7 +177,7 @@ impl CoupledSystem for CoSimulation {
     fn set_input(&mut self, id: usize, value: f64) -> Result<(), RunError> {
         for k in 0..self.signal_inputs[id].0.len() {
             let (u, vr) = self.signal_inputs[id].0[k];
-            self.unit_mut(u).instance.set_f64(&[vr], &[value])?;
+            self.unit_mut(u)?.instance.set_f64(&[vr], &[value])?;
         }
         Ok(())
     }
@@ -209,7 +211,7 @@ impl CoupledSystem for CoSimulation {
             if vrs.is_empty() {
                 continue;
             }
-            res = self.unit_mut(u).instance.get_f64(vrs, &mut buf[..vrs.len()]);
+            res = self.unit_mut(u).and_then(|unit| Ok(unit.instance.get_f64(vrs, &mut buf[..vrs.len()])?));
             if res.is_err() {
                 break;
             }
@@ -218,7 +220,7 @@ impl CoupledSystem for CoSimulation {
             }
         }
         (self.groups, self.buf) = (groups, buf);
-        Ok(res?)
+        res
     }
 
     fn step(&mut self, t: f64, h: f64) -> Result<StepReport, RunError> {
@@ -234,7 +236,7 @@ impl CoupledSystem for CoSimulation {
 
     fn unconnected(&self) -> Vec<String> {
         let connected = |u: usize, n: &str| self.connections.iter().any(|c| c.to.0 == u && c.to.1 == n) || self.signal_inputs.iter().any(|(t, name)| name == n && t.iter().any(|&(v, _)| v == u));
-        let units = self.units();
+        let Some(units) = self.units() else { return Vec::new() };
         (0..2).flat_map(|u| units[u].input_names().filter(move |n| !connected(u, n)).map(move |n| format!("{}.{n}", units[u].label))).collect()
     }
 
