@@ -1,7 +1,8 @@
 //! The packager: builds the railbridge cdylib in release and writes one `dist/<id>.fmu` per unit of
 //! `railbridge::fmus::UNITS`, each holding `modelDescription.xml` (generated from the unit's variable
-//! table), `binaries/x86_64-linux/<id>.so` (the one library serving every unit) and `resources/` (a
-//! copy of the top-level `resources/` directory, if present).
+//! table), `binaries/x86_64-linux/<id>.so` (the one library serving every unit), `resources/` (a
+//! copy of the top-level `resources/` directory, if present) and `resources/instantiationToken.txt`
+//! (the archive's own token, which the library then requires at instantiation).
 //!
 //! ```text
 //! cargo run --release -p fmu-build                                  # build and pack dist/*.fmu
@@ -14,6 +15,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use anyhow::{bail, Context, Result};
+use railbridge::fmi::instance::TOKEN_FILE;
 use railbridge::fmi::xml::model_description_xml;
 use railbridge::fmus::UNITS;
 
@@ -93,6 +95,8 @@ fn pack(root: &Path, lib: &Path, unit: &railbridge::fmi::Unit) -> Result<PathBuf
             entries.push((arch, fs::read(&path).with_context(|| format!("reading {}", path.display()))?));
         }
     }
+    // The archive's own token: the shared library serves every unit, an archive only its own.
+    entries.push((format!("resources/{TOKEN_FILE}"), format!("{}\n", unit.instantiation_token).into_bytes()));
     let file = fs::File::create(&fmu).with_context(|| format!("creating {}", fmu.display()))?;
     let mut zip = zip::ZipWriter::new(file);
     let opts = zip::write::SimpleFileOptions::default()

@@ -153,6 +153,10 @@ impl Instance {
                 known.join(", ")
             ));
         };
+        let resources = args.resource_path.filter(|p| !p.is_empty()).map(PathBuf::from);
+        if let Err(msg) = check_archive_token(resources.as_deref(), units, unit) {
+            return fail(&mut logger, format!("instance {name:?}: {msg}"));
+        }
         if args.event_mode_used {
             return fail(&mut logger, format!(
                 "instance {name:?}: expected eventModeUsed = false (unit {} declares hasEventMode=\"false\") but was true",
@@ -165,7 +169,6 @@ impl Instance {
                 args.n_required_intermediate
             ));
         }
-        let resources = args.resource_path.filter(|p| !p.is_empty()).map(PathBuf::from);
         let model = match catch_unwind(AssertUnwindSafe(|| (unit.create)(resources.as_deref()))) {
             Ok(Ok(m)) => m,
             Ok(Err(e)) => return fail(&mut logger, format!("instance {name:?}: the model could not be created: {e}")),
@@ -436,18 +439,7 @@ impl Instance {
             };
             return Err(format!("{} is {what}, but the instance is in state {}", v.label(), self.state));
         }
-        if let Some(x) = value.as_number() {
-            if !x.is_finite() {
-                return Err(format!("expected a finite value but was {x} for {}", v.label()));
-            }
-            if let Some(min) = v.min.filter(|&m| x < m) {
-                return Err(format!("expected a value >= {min} but was {x} for {}", v.label()));
-            }
-            if let Some(max) = v.max.filter(|&m| x > m) {
-                return Err(format!("expected a value <= {max} but was {x} for {}", v.label()));
-            }
-        }
-        Ok(())
+        v.check_value(value)
     }
 
     const SET_STATES: [MachineState; 3] =
@@ -566,6 +558,35 @@ impl Instance {
     pub fn model_identifier(&self) -> &'static str {
         self.unit.model_identifier
     }
+}
+
+/// File in an archive's `resources/` naming the one instantiationToken its binary serves (written by
+/// `fmu-build`: the library in each archive serves every unit, the archive only its own).
+pub const TOKEN_FILE: &str = "instantiationToken.txt";
+
+/// Refuse `unit` when the importer's `resources` folder belongs to an archive of another unit (its
+/// [`TOKEN_FILE`] names another token). Without a resources folder or without that file (the library
+/// linked outside an archive, as by the tests), every registered unit is served.
+fn check_archive_token(resources: Option<&std::path::Path>, units: &[Unit], unit: &Unit) -> Result<(), String> {
+    let Some(file) = resources.map(|r| r.join(TOKEN_FILE)).filter(|f| f.is_file()) else {
+        return Ok(());
+    };
+    let text = std::fs::read_to_string(&file).map_err(|e| format!("cannot read {}: {e}", file.display()))?;
+    let declared = text.trim();
+    if declared == unit.instantiation_token {
+        return Ok(());
+    }
+    let owner = units
+        .iter()
+        .find(|u| u.instantiation_token == declared)
+        .map_or_else(|| "an unknown unit".to_string(), |u| format!("unit {}", u.model_identifier));
+    Err(format!(
+        "expected instantiationToken = {declared} ({owner}, the token of this archive's modelDescription.xml, from {}) but was {} (unit {}): load {}.fmu for that unit",
+        file.display(),
+        unit.instantiation_token,
+        unit.model_identifier,
+        unit.model_identifier
+    ))
 }
 
 fn panic_text(p: &(dyn std::any::Any + Send)) -> String {

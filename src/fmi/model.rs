@@ -71,8 +71,9 @@ impl fmt::Display for VarType {
     }
 }
 
-/// A variable's value, of one of the types the layer can carry to a model.
-#[derive(Debug, Clone, PartialEq)]
+/// A variable's value, of one of the types the layer can carry to a model (serde-derived: the units
+/// save their parameters and inputs as values in their FMU states).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Value {
     /// A `Float64` value.
     Float64(f64),
@@ -269,6 +270,39 @@ impl Variable {
     pub fn describe(mut self, text: impl Into<String>) -> Self {
         self.description = text.into();
         self
+    }
+
+    /// Check `value` as every `fmi3Set*` does and as every restored FMU state is checked: the
+    /// variable's type, a finite number, and the bounds `min`/`max` (inclusive). The message names the
+    /// variable, what was expected and what came.
+    pub fn check_value(&self, value: &Value) -> Result<(), String> {
+        if value.var_type() != self.var_type {
+            return Err(format!("expected a value of type {} but was a {} ({value}) for {}", self.var_type, value.var_type(), self.label()));
+        }
+        if let Some(x) = value.as_number() {
+            if !x.is_finite() {
+                return Err(format!("expected a finite value but was {x} for {}", self.label()));
+            }
+            if let Some(min) = self.min.filter(|&m| x < m) {
+                return Err(format!("expected a value >= {min} but was {x} for {}{}", self.label(), self.range_text()));
+            }
+            if let Some(max) = self.max.filter(|&m| x > m) {
+                return Err(format!("expected a value <= {max} but was {x} for {}{}", self.label(), self.range_text()));
+            }
+        }
+        Ok(())
+    }
+
+    /// ` (bounds [min, max])`, or nothing without bounds.
+    fn range_text(&self) -> String {
+        match (self.min, self.max) {
+            (None, None) => String::new(),
+            (min, max) => format!(
+                " (bounds [{}, {}])",
+                min.map_or("-inf".to_string(), |m| m.to_string()),
+                max.map_or("inf".to_string(), |m| m.to_string())
+            ),
+        }
     }
 
     /// `name (vr N)`, the way every message names a variable.

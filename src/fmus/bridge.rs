@@ -23,12 +23,15 @@
 //! | 100·k + 10..15, 20..25 | outputs `wheelset[k].{left,right}.{uy,uz,rx,vy,vz,wx}` |
 
 use std::path::Path;
+use std::sync::OnceLock;
 
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+use super::layout::{self, WheelsetVar};
+use super::table::{self, float, int, string, Param};
 use crate::interface::{names, GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad};
-use crate::fmi::{
-    ByteReader, ByteWriter, DefaultExperiment, FmuModel, ModelDescription, ModelError, StateError, Unit, UnitDefinition,
-    Value, Variability, Variable,
-};
+use crate::fmi::{DefaultExperiment, FmuModel, ModelDescription, ModelError, Unit, UnitDefinition, Value, Variable};
 use crate::structure::{BridgeModel as Structure, SimpleSpanParams, SolveOptions, StructureError};
 
 /// Number of wheelsets K the packaged unit has: 16, four cars of two bogies with two wheelsets each.
@@ -67,26 +70,7 @@ const VR_SPAN_MID: u32 = 2000;
 const VR_GROUND_AY: u32 = 20;
 const VR_GROUND_AZ: u32 = 21;
 const VR_MID: u32 = 30;
-const VR_WHEELSET: u32 = 100;
-const OFF_FORCE: [u32; 2] = [1, 5];
-const OFF_MOTION: [u32; 2] = [10, 20];
-
-/// Value reference of `wheelset[k].x` (k from 1).
-pub fn vr_wheelset_x(k: usize) -> u32 {
-    VR_WHEELSET * k as u32
-}
-
-/// Value reference of `wheelset[k].<side>.<Fx|Fy|Fz|Mx>` (`q` the index in
-/// [`names::FORCE_QUANTITIES`]).
-pub fn vr_force(k: usize, side: Side, q: usize) -> u32 {
-    vr_wheelset_x(k) + OFF_FORCE[side.index()] + q as u32
-}
-
-/// Value reference of `wheelset[k].<side>.<uy|uz|rx|vy|vz|wx>` (`q` the index in
-/// [`names::MOTION_QUANTITIES`]).
-pub fn vr_motion(k: usize, side: Side, q: usize) -> u32 {
-    vr_wheelset_x(k) + OFF_MOTION[side.index()] + q as u32
-}
+pub use layout::{vr_force, vr_motion, vr_wheelset_x};
 
 /// Value reference of `span[1].mid.<uy|uz|ay|az>` (`q` = 0..4 in that order).
 pub fn vr_mid(q: usize) -> u32 {
@@ -137,39 +121,105 @@ const MOTION_WORDS: [&str; 6] = [
     "rotation rate d(rx)/dt at fixed x",
 ];
 
-fn float_param(name: &str, vr: u32, start: f64, unit: Option<&'static str>, min: Option<f64>, max: Option<f64>, text: &str) -> Variable {
-    let mut v = Variable::parameter(name, vr, Value::Float64(start), Variability::Fixed).bounds(min, max).describe(text);
-    v.unit = unit;
-    v
+/// The bridge unit's parameters: the v1 span's and the bridge file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BridgeParams {
+    /// The `span.*` and `track.railHalfDistance` parameters.
+    pub span: SimpleSpanParams,
+    /// `bridge.file`: empty for the v1 span.
+    pub file: String,
 }
 
-/// The bridge unit's model description: every variable with its vr, causality, unit, start value
-/// (from [`SimpleSpanParams::default`]) and description.
+impl Default for BridgeParams {
+    fn default() -> Self {
+        BridgeParams { span: SimpleSpanParams::default(), file: String::new() }
+    }
+}
+
+macro_rules! float_row {
+    ($name:literal, $vr:expr, $field:ident, $unit:expr, $min:expr, $max:expr, $text:literal) => {
+        Param {
+            name: $name,
+            vr: $vr,
+            unit: $unit,
+            min: $min,
+            max: $max,
+            text: $text,
+            get: |p| Value::Float64(p.span.$field),
+            set: |p, v| {
+                p.span.$field = float(v)?;
+                Ok(())
+            },
+        }
+    };
+}
+
+macro_rules! count_row {
+    ($name:literal, $vr:expr, $field:ident, $min:expr, $max:expr, $text:literal) => {
+        Param {
+            name: $name,
+            vr: $vr,
+            unit: None,
+            min: $min,
+            max: $max,
+            text: $text,
+            get: |p| Value::Int32(p.span.$field as i32),
+            set: |p, v| {
+                p.span.$field = count(v)?;
+                Ok(())
+            },
+        }
+    };
+}
+
+/// The parameters: the one table the model description, `set`, `get` and the state check read.
+const PARAMS: [Param<BridgeParams>; 12] = [
+    float_row!("span.L", VR_L, length, Some("m"), Some(0.0), None, "Span length between the supports, m (default: 21 m precast box girder)"),
+    float_row!("span.EIy", VR_EIY, ei_y, Some("N.m2"), Some(0.0), None, "Vertical bending stiffness, N.m2 (default: E = 36 GPa, Iy = 1.2 m4)"),
+    float_row!("span.EIz", VR_EIZ, ei_z, Some("N.m2"), Some(0.0), None, "Lateral bending stiffness, N.m2 (default: E = 36 GPa, Iz = 9.6 m4)"),
+    float_row!("span.GJ", VR_GJ, gj, Some("N.m2"), Some(0.0), None, "Torsional stiffness, N.m2 (default: G = 15 GPa, Bredt J = 2.26 m4)"),
+    float_row!("span.m", VR_M, mass, Some("kg/m"), Some(0.0), None, "Mass per unit length incl. track and ballast, kg/m (default 14 t/m)"),
+    float_row!("span.Im", VR_IM, im, Some("kg.m2/m"), Some(0.0), None, "Torsional mass moment of inertia per unit length, kg.m2/m (default 55 t.m2/m)"),
+    float_row!("span.zeta", VR_ZETA, zeta, None, Some(0.0), Some(0.99), "Rayleigh damping ratio of the first two vertical modes, 1 (default 1 %, EN 1991-2 Table 6.6)"),
+    count_row!("span.elements", VR_ELEMENTS, elements, Some(2.0), Some(200.0), "Number of beam elements along the span (default 20: node at midspan, first three vertical frequencies within 0.01 %)"),
+    count_row!("span.substeps", VR_SUBSTEPS, substeps, Some(1.0), Some(100000.0), "Newmark/HHT sub-steps per communication step (inputs interpolated linearly across them)"),
+    float_row!("span.hhtAlpha", VR_HHT, hht_alpha, None, Some(-1.0 / 3.0), Some(0.0), "HHT-alpha parameter in [-1/3, 0]; 0 = Newmark average acceleration"),
+    float_row!("track.railHalfDistance", VR_RAIL_Y, rail_half_distance, Some("m"), Some(0.0), None, "Distance of each rail's centre line from the track centre line, m (0.7535 m: standard gauge)"),
+    Param {
+        name: "bridge.file",
+        vr: VR_FILE,
+        unit: None,
+        min: None,
+        max: None,
+        text: "Bridge file: empty = the v1 simply supported span of the span.* parameters; otherwise a name in the unit's resources/bridges (alverca, volga, simple_span) or a path to a bridge TOML file, which then defines the structure (span.substeps and span.hhtAlpha still apply; the other span.* parameters are ignored)",
+        get: |p| Value::String(p.file.clone()),
+        set: |p, v| {
+            p.file = string(v)?.trim().to_string();
+            Ok(())
+        },
+    },
+];
+
+/// The bridge unit's model description (a copy of the table built once): every variable with its
+/// vr, causality, unit, start value (from [`SimpleSpanParams::default`]) and description.
 pub fn description() -> ModelDescription {
-    let p = SimpleSpanParams::default();
-    let mut vars = vec![
-        Variable::time(0),
-        float_param("span.L", VR_L, p.length, Some("m"), Some(0.0), None, "Span length between the supports, m (default: 21 m precast box girder)"),
-        float_param("span.EIy", VR_EIY, p.ei_y, Some("N.m2"), Some(0.0), None, "Vertical bending stiffness, N.m2 (default: E = 36 GPa, Iy = 1.2 m4)"),
-        float_param("span.EIz", VR_EIZ, p.ei_z, Some("N.m2"), Some(0.0), None, "Lateral bending stiffness, N.m2 (default: E = 36 GPa, Iz = 9.6 m4)"),
-        float_param("span.GJ", VR_GJ, p.gj, Some("N.m2"), Some(0.0), None, "Torsional stiffness, N.m2 (default: G = 15 GPa, Bredt J = 2.26 m4)"),
-        float_param("span.m", VR_M, p.mass, Some("kg/m"), Some(0.0), None, "Mass per unit length incl. track and ballast, kg/m (default 14 t/m)"),
-        float_param("span.Im", VR_IM, p.im, Some("kg.m2/m"), Some(0.0), None, "Torsional mass moment of inertia per unit length, kg.m2/m (default 55 t.m2/m)"),
-        float_param("span.zeta", VR_ZETA, p.zeta, None, Some(0.0), Some(0.99), "Rayleigh damping ratio of the first two vertical modes, 1 (default 1 %, EN 1991-2 Table 6.6)"),
-        Variable::parameter("span.elements", VR_ELEMENTS, Value::Int32(p.elements as i32), Variability::Fixed)
-            .bounds(Some(2.0), Some(200.0))
-            .describe("Number of beam elements along the span (default 20: node at midspan, first three vertical frequencies within 0.01 %)"),
-        Variable::parameter("span.substeps", VR_SUBSTEPS, Value::Int32(p.substeps as i32), Variability::Fixed)
-            .bounds(Some(1.0), Some(100000.0))
-            .describe("Newmark/HHT sub-steps per communication step (inputs interpolated linearly across them)"),
-        float_param("span.hhtAlpha", VR_HHT, p.hht_alpha, None, Some(-1.0 / 3.0), Some(0.0), "HHT-alpha parameter in [-1/3, 0]; 0 = Newmark average acceleration"),
-        float_param("track.railHalfDistance", VR_RAIL_Y, p.rail_half_distance, Some("m"), Some(0.0), None, "Distance of each rail's centre line from the track centre line, m (0.7535 m: standard gauge)"),
-        Variable::parameter("bridge.file", VR_FILE, Value::String(String::new()), Variability::Fixed).describe(
-            "Bridge file: empty = the v1 simply supported span of the span.* parameters; otherwise a name in the unit's resources/bridges (alverca, volga, simple_span) or a path to a bridge TOML file, which then defines the structure (span.substeps and span.hhtAlpha still apply; the other span.* parameters are ignored)",
-        ),
+    table().clone()
+}
+
+/// The variable table, built once per process.
+fn table() -> &'static ModelDescription {
+    static TABLE: OnceLock<ModelDescription> = OnceLock::new();
+    TABLE.get_or_init(build_description)
+}
+
+fn build_description() -> ModelDescription {
+    let p = BridgeParams::default();
+    let mut vars = vec![Variable::time(0)];
+    vars.extend(PARAMS.iter().map(|row| row.variable(&p)));
+    vars.extend([
         Variable::input("ground.ay", VR_GROUND_AY, 0.0).unit("m/s2").describe("Lateral ground acceleration (uniform seismic excitation), m/s2"),
         Variable::input("ground.az", VR_GROUND_AZ, 0.0).unit("m/s2").describe("Vertical ground acceleration (uniform seismic excitation), m/s2"),
-    ];
+    ]);
     let mid = [("uy", "m", "Lateral displacement"), ("uz", "m", "Vertical displacement"), ("ay", "m/s2", "Lateral acceleration"), ("az", "m/s2", "Vertical acceleration")];
     for (q, (n, u, w)) in mid.iter().enumerate() {
         vars.push(
@@ -270,22 +320,26 @@ fn units() -> Vec<UnitDefinition> {
     ]
 }
 
+/// The inputs of the bridge unit.
+#[derive(Debug, Clone, PartialEq)]
+struct BridgeInputs {
+    loads: Vec<WheelsetLoad>,
+    ground: GroundAcceleration,
+    wind: [f64; SPANS],
+}
+
 /// The bridge unit's model: parameters, the inputs last set, and the structure once built.
 pub struct BridgeModel {
-    params: SimpleSpanParams,
-    /// `bridge.file`: empty for the v1 span.
-    file: String,
+    params: BridgeParams,
     /// The FMU's `resources/` folder, where bridge names are looked up.
     resources: Option<std::path::PathBuf>,
     /// Inputs as last set: before initialization the values at the start time, afterwards the values
     /// at the end of the next step.
-    loads: Vec<WheelsetLoad>,
-    ground: GroundAcceleration,
-    wind: [f64; SPANS],
+    inputs: BridgeInputs,
     /// Built lazily from the parameters (for outputs in Initialization Mode) and at initialization.
     span: Option<Structure>,
-    /// The parameters and file the structure was built from.
-    built_from: Option<(SimpleSpanParams, String)>,
+    /// The parameters the structure was built from.
+    built_from: Option<BridgeParams>,
     /// The lowest [`MODES`] frequencies of the built structure (Hz), 0 where it has fewer.
     freqs: [f64; MODES],
     /// Running maximum |midspan az| of the v1 span (the FE bridge tracks its own over the deck).
@@ -297,17 +351,34 @@ pub struct BridgeModel {
     motion_cache: Vec<Option<RailMotion>>,
 }
 
+/// The bridge unit's FMU-state payload; `S` is whatever the structure's `save_state` returns (the
+/// structure owns its state type). Adding a field here is all a new piece of state needs; the
+/// parameters and inputs follow the variable table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct BridgeUnitState<S> {
+    /// Every parameter and input, in table order ([`table::settable`]).
+    settable: Vec<Value>,
+    /// Running maximum |midspan az| of the v1 span, m/s².
+    max_az_v1: f64,
+    /// `initialize` has run.
+    initialized: bool,
+    /// The structure's own state, when it is built and current.
+    structure: Option<S>,
+}
+
+/// Decode a payload whose structure state has the type `save` returns.
+fn decode_state<S: DeserializeOwned>(bytes: &[u8], _save: fn(&Structure) -> S) -> Result<BridgeUnitState<S>, ModelError> {
+    table::decode("bridge", bytes)
+}
+
 impl BridgeModel {
     /// A model with the default parameters, the v1 span and zero inputs; `resources` is the FMU's
     /// resources folder (bridge names are looked up in its `bridges/`).
     pub fn new(resources: Option<&Path>) -> Self {
         BridgeModel {
-            params: SimpleSpanParams::default(),
-            file: String::new(),
+            params: BridgeParams::default(),
             resources: resources.map(Path::to_path_buf),
-            loads: vec![WheelsetLoad::default(); WHEELSETS],
-            ground: GroundAcceleration::default(),
-            wind: [0.0; SPANS],
+            inputs: BridgeInputs { loads: vec![WheelsetLoad::default(); WHEELSETS], ground: GroundAcceleration::default(), wind: [0.0; SPANS] },
             span: None,
             built_from: None,
             freqs: [0.0; MODES],
@@ -320,7 +391,7 @@ impl BridgeModel {
     fn structure_error(e: StructureError) -> ModelError {
         // Name the parameter's value reference too, when the error is about one.
         if let StructureError::InvalidParameter { name, .. } = &e {
-            if let Some(v) = description().variables.iter().find(|v| v.name == *name) {
+            if let Some(v) = table().variables.iter().find(|v| v.name == *name) {
                 return ModelError::new(format!("{e} (vr {})", v.vr));
             }
         }
@@ -329,40 +400,40 @@ impl BridgeModel {
 
     fn stale(&self) -> bool {
         match &self.built_from {
-            Some((p, f)) => self.span.is_none() || p != &self.params || f != &self.file,
+            Some(p) => self.span.is_none() || p != &self.params,
             None => true,
         }
     }
 
-    /// A new structure from the current parameters and file.
-    fn build(&self) -> Result<Structure, ModelError> {
-        if self.file.is_empty() {
-            Structure::simple_span(&self.params, WHEELSETS).map_err(Self::structure_error)
+    /// A new structure from the parameters `p`.
+    fn build_from(&self, p: &BridgeParams) -> Result<Structure, ModelError> {
+        if p.file.is_empty() {
+            Structure::simple_span(&p.span, WHEELSETS).map_err(Self::structure_error)
         } else {
-            if self.params.substeps < 1 {
+            if p.span.substeps < 1 {
                 return Err(ModelError::new(format!("span.substeps (vr {VR_SUBSTEPS}): expected at least 1 but got 0")));
             }
-            if !(-1.0 / 3.0..=0.0).contains(&self.params.hht_alpha) {
+            if !(-1.0 / 3.0..=0.0).contains(&p.span.hht_alpha) {
                 return Err(ModelError::new(format!(
                     "span.hhtAlpha (vr {VR_HHT}): expected a value in [-1/3, 0] but got {}",
-                    self.params.hht_alpha
+                    p.span.hht_alpha
                 )));
             }
-            let options = SolveOptions { substeps: self.params.substeps, hht_alpha: self.params.hht_alpha, ..SolveOptions::default() };
-            Structure::from_bridge_file(&self.file, self.resources.as_deref(), WHEELSETS, options)
-                .map_err(|e| ModelError::new(format!("bridge.file (vr {VR_FILE}) `{}`: {e}", self.file)))
+            let options = SolveOptions { substeps: p.span.substeps, hht_alpha: p.span.hht_alpha, ..SolveOptions::default() };
+            Structure::from_bridge_file(&p.file, self.resources.as_deref(), WHEELSETS, options)
+                .map_err(|e| ModelError::new(format!("bridge.file (vr {VR_FILE}) `{}`: {e}", p.file)))
         }
     }
 
     /// The structure, built from the current parameters if needed, holding the current inputs.
     fn built(&mut self) -> Result<&mut Structure, ModelError> {
         if self.stale() {
-            let mut s = self.build()?;
-            s.set_current_wind(&self.wind);
-            s.set_current_inputs(&self.loads, self.ground);
+            let mut s = self.build_from(&self.params)?;
+            s.set_current_wind(&self.inputs.wind);
+            s.set_current_inputs(&self.inputs.loads, self.inputs.ground);
             self.freqs = lowest(s.frequencies(MODES));
             self.span = Some(s);
-            self.built_from = Some((self.params.clone(), self.file.clone()));
+            self.built_from = Some(self.params.clone());
             self.moved();
         }
         Ok(self.span.as_mut().expect("built above"))
@@ -391,38 +462,6 @@ impl BridgeModel {
     fn moved(&mut self) {
         self.motion_cache.iter_mut().for_each(|m| *m = None);
     }
-
-    fn params_to_f64(p: &SimpleSpanParams) -> [f64; 11] {
-        [
-            p.length,
-            p.ei_y,
-            p.ei_z,
-            p.gj,
-            p.mass,
-            p.im,
-            p.zeta,
-            p.elements as f64,
-            p.substeps as f64,
-            p.hht_alpha,
-            p.rail_half_distance,
-        ]
-    }
-
-    fn params_from_f64(a: &[f64]) -> SimpleSpanParams {
-        SimpleSpanParams {
-            length: a[0],
-            ei_y: a[1],
-            ei_z: a[2],
-            gj: a[3],
-            mass: a[4],
-            im: a[5],
-            zeta: a[6],
-            elements: a[7] as usize,
-            substeps: a[8] as usize,
-            hht_alpha: a[9],
-            rail_half_distance: a[10],
-        }
-    }
 }
 
 impl Default for BridgeModel {
@@ -435,27 +474,14 @@ fn create(resources: Option<&Path>) -> Result<Box<dyn FmuModel>, ModelError> {
     Ok(Box::new(BridgeModel::new(resources)))
 }
 
-/// Decode a wheelset value reference into (k, offset).
-fn wheelset_of(vr: u32) -> Option<(usize, u32)> {
-    let k = (vr / VR_WHEELSET) as usize;
-    (1..=WHEELSETS).contains(&k).then_some((k, vr % VR_WHEELSET))
-}
-
-fn float(v: &Value) -> Result<f64, ModelError> {
-    match v {
-        Value::Float64(x) => Ok(*x),
-        other => Err(ModelError::new(format!("expected a Float64 but got {other}"))),
-    }
-}
-
 fn count(v: &Value) -> Result<usize, ModelError> {
-    match v {
-        Value::Int32(n) if *n >= 0 => Ok(*n as usize),
-        other => Err(ModelError::new(format!("expected a non-negative Int32 but got {other}"))),
+    match int(v)? {
+        n if n >= 0 => Ok(n as usize),
+        n => Err(ModelError::new(format!("expected a non-negative Int32 but got {n}"))),
     }
 }
 
-fn rail_field(r: &mut RailLoad, q: u32) -> &mut f64 {
+fn rail_field(r: &mut RailLoad, q: usize) -> &mut f64 {
     match q {
         0 => &mut r.fx,
         1 => &mut r.fy,
@@ -463,19 +489,6 @@ fn rail_field(r: &mut RailLoad, q: u32) -> &mut f64 {
         _ => &mut r.mx,
     }
 }
-
-fn rail_value(r: &RailLoad, q: u32) -> f64 {
-    [r.fx, r.fy, r.fz, r.mx][q as usize]
-}
-
-fn string(v: &Value) -> Result<String, ModelError> {
-    match v {
-        Value::String(s) => Ok(s.clone()),
-        other => Err(ModelError::new(format!("expected a String but got {other}"))),
-    }
-}
-
-const N_INPUTS: usize = 2 + 9 * WHEELSETS + SPANS;
 
 fn lowest(freqs: Vec<f64>) -> [f64; MODES] {
     let mut out = [0.0; MODES];
@@ -485,65 +498,55 @@ fn lowest(freqs: Vec<f64>) -> [f64; MODES] {
     out
 }
 
+/// The value of a parameter or input `vr` (None for any other reference).
+fn settable_value(p: &BridgeParams, inputs: &BridgeInputs, vr: u32) -> Option<Value> {
+    if let Some(row) = table::find(&PARAMS, vr) {
+        return Some((row.get)(p));
+    }
+    let f = |x: f64| Some(Value::Float64(x));
+    match vr {
+        VR_GROUND_AY => f(inputs.ground.ay),
+        VR_GROUND_AZ => f(inputs.ground.az),
+        v if (vr_wind(1)..=vr_wind(SPANS)).contains(&v) => f(inputs.wind[(v - vr_wind(1)) as usize]),
+        _ => match layout::decode(vr, WHEELSETS)? {
+            (k, WheelsetVar::X) => f(inputs.loads[k - 1].x),
+            (k, WheelsetVar::Force(side, q)) => {
+                let r = &inputs.loads[k - 1].rails[side.index()];
+                f([r.fx, r.fy, r.fz, r.mx][q])
+            }
+            _ => None,
+        },
+    }
+}
+
+/// Store the parameter or input `vr`; `Ok(true)` for a parameter, `Ok(false)` for an input.
+fn apply_settable(p: &mut BridgeParams, inputs: &mut BridgeInputs, vr: u32, value: &Value) -> Result<bool, ModelError> {
+    if let Some(row) = table::find(&PARAMS, vr) {
+        (row.set)(p, value)?;
+        return Ok(true);
+    }
+    let slot = match vr {
+        VR_GROUND_AY => &mut inputs.ground.ay,
+        VR_GROUND_AZ => &mut inputs.ground.az,
+        v if (vr_wind(1)..=vr_wind(SPANS)).contains(&v) => &mut inputs.wind[(v - vr_wind(1)) as usize],
+        _ => match layout::decode(vr, WHEELSETS) {
+            Some((k, WheelsetVar::X)) => &mut inputs.loads[k - 1].x,
+            Some((k, WheelsetVar::Force(side, q))) => rail_field(&mut inputs.loads[k - 1].rails[side.index()], q),
+            _ => return Err(ModelError::new(format!("vr {vr} is not settable"))),
+        },
+    };
+    *slot = float(value)?;
+    Ok(false)
+}
+
 impl FmuModel for BridgeModel {
     fn set(&mut self, vr: u32, value: &Value) -> Result<(), ModelError> {
-        let p = &mut self.params;
-        let param = |slot: &mut f64| -> Result<bool, ModelError> {
-            *slot = float(value)?;
-            Ok(true)
-        };
-        let is_param = match vr {
-            VR_L => param(&mut p.length)?,
-            VR_EIY => param(&mut p.ei_y)?,
-            VR_EIZ => param(&mut p.ei_z)?,
-            VR_GJ => param(&mut p.gj)?,
-            VR_M => param(&mut p.mass)?,
-            VR_IM => param(&mut p.im)?,
-            VR_ZETA => param(&mut p.zeta)?,
-            VR_HHT => param(&mut p.hht_alpha)?,
-            VR_RAIL_Y => param(&mut p.rail_half_distance)?,
-            VR_ELEMENTS => {
-                p.elements = count(value)?;
-                true
-            }
-            VR_SUBSTEPS => {
-                p.substeps = count(value)?;
-                true
-            }
-            VR_FILE => {
-                self.file = string(value)?.trim().to_string();
-                true
-            }
-            VR_GROUND_AY => {
-                self.ground.ay = float(value)?;
-                false
-            }
-            VR_GROUND_AZ => {
-                self.ground.az = float(value)?;
-                false
-            }
-            v if (vr_wind(1)..=vr_wind(SPANS)).contains(&v) => {
-                self.wind[(v - vr_wind(1)) as usize] = float(value)?;
-                false
-            }
-            _ => {
-                let (k, off) = wheelset_of(vr).ok_or_else(|| ModelError::new(format!("vr {vr} is not settable")))?;
-                let x = float(value)?;
-                let load = &mut self.loads[k - 1];
-                match off {
-                    0 => load.x = x,
-                    1..=4 => *rail_field(&mut load.rails[0], off - 1) = x,
-                    5..=8 => *rail_field(&mut load.rails[1], off - 5) = x,
-                    _ => return Err(ModelError::new(format!("vr {vr} is not settable"))),
-                }
-                false
-            }
-        };
+        let is_param = apply_settable(&mut self.params, &mut self.inputs, vr, value)?;
         if !is_param && !self.initialized && !self.stale() {
             // Before initialization an input is the value at the start time.
             if let Some(s) = self.span.as_mut() {
-                s.set_current_wind(&self.wind);
-                s.set_current_inputs(&self.loads, self.ground);
+                s.set_current_wind(&self.inputs.wind);
+                s.set_current_inputs(&self.inputs.loads, self.inputs.ground);
                 self.moved();
             }
         }
@@ -551,29 +554,16 @@ impl FmuModel for BridgeModel {
     }
 
     fn get(&mut self, vr: u32) -> Result<Value, ModelError> {
-        let p = &self.params;
+        if let Some(v) = settable_value(&self.params, &self.inputs, vr) {
+            return Ok(v);
+        }
         let f = |x: f64| Ok(Value::Float64(x));
         match vr {
-            VR_L => f(p.length),
-            VR_EIY => f(p.ei_y),
-            VR_EIZ => f(p.ei_z),
-            VR_GJ => f(p.gj),
-            VR_M => f(p.mass),
-            VR_IM => f(p.im),
-            VR_ZETA => f(p.zeta),
-            VR_HHT => f(p.hht_alpha),
-            VR_RAIL_Y => f(p.rail_half_distance),
-            VR_ELEMENTS => Ok(Value::Int32(p.elements as i32)),
-            VR_SUBSTEPS => Ok(Value::Int32(p.substeps as i32)),
-            VR_FILE => Ok(Value::String(self.file.clone())),
-            VR_GROUND_AY => f(self.ground.ay),
-            VR_GROUND_AZ => f(self.ground.az),
             VR_MAX_AZ => {
                 let v1 = self.max_az_v1;
                 let s = self.built()?;
                 f(s.max_deck_acceleration().unwrap_or(v1))
             }
-            v if (vr_wind(1)..=vr_wind(SPANS)).contains(&v) => f(self.wind[(v - vr_wind(1)) as usize]),
             v if (vr_mode(1)..=vr_mode(MODES)).contains(&v) => {
                 self.built()?;
                 f(self.freqs[(v - vr_mode(1)) as usize])
@@ -583,29 +573,21 @@ impl FmuModel for BridgeModel {
                 let m = self.built()?.span_midspan(j - 1);
                 f([m.uy, m.uz, m.ay, m.az][q])
             }
-            _ => {
-                let (k, off) = wheelset_of(vr).ok_or_else(|| ModelError::new(format!("vr {vr} is unknown")))?;
-                let load = &self.loads[k - 1];
-                match off {
-                    0 => f(load.x),
-                    1..=4 => f(rail_value(&load.rails[0], off - 1)),
-                    5..=8 => f(rail_value(&load.rails[1], off - 5)),
-                    10..=15 | 20..=25 => {
-                        let side = if off < 20 { Side::Left } else { Side::Right };
-                        let m = self.motion(k, side)?;
-                        f([m.uy, m.uz, m.rx, m.vy, m.vz, m.wx][(off % 10) as usize])
-                    }
-                    _ => Err(ModelError::new(format!("vr {vr} is unknown"))),
+            _ => match layout::decode(vr, WHEELSETS) {
+                Some((k, WheelsetVar::Motion(side, q))) => {
+                    let m = self.motion(k, side)?;
+                    f([m.uy, m.uz, m.rx, m.vy, m.vz, m.wx][q])
                 }
-            }
+                _ => Err(ModelError::new(format!("vr {vr} is unknown"))),
+            },
         }
     }
 
     fn initialize(&mut self, _start_time: f64) -> Result<(), ModelError> {
-        if self.file.is_empty() {
-            self.params.validate().map_err(Self::structure_error)?;
+        if self.params.file.is_empty() {
+            self.params.span.validate().map_err(Self::structure_error)?;
         }
-        let (loads, ground, wind) = (self.loads.clone(), self.ground, self.wind);
+        let (loads, ground, wind) = (self.inputs.loads.clone(), self.inputs.ground, self.inputs.wind);
         let s = self.built()?;
         s.set_current_wind(&wind);
         s.set_current_inputs(&loads, ground);
@@ -617,8 +599,8 @@ impl FmuModel for BridgeModel {
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
         let span = self.span.as_mut().ok_or_else(|| ModelError::new("internal: stepping before initialization"))?;
-        span.set_wind(&self.wind);
-        let result = span.step(h, &self.loads, self.ground).map_err(Self::structure_error);
+        span.set_wind(&self.inputs.wind);
+        let result = span.step(h, &self.inputs.loads, self.inputs.ground).map_err(Self::structure_error);
         if span.max_deck_acceleration().is_none() {
             let az = span.span_midspan(0).az.abs();
             if az > self.max_az_v1 {
@@ -630,78 +612,37 @@ impl FmuModel for BridgeModel {
     }
 
     fn save_state(&self) -> Vec<u8> {
-        let mut w = ByteWriter::default();
-        w.f64s(&Self::params_to_f64(&self.params));
-        w.u64(self.file.len() as u64);
-        w.bytes(self.file.as_bytes());
-        let mut inputs = vec![self.ground.ay, self.ground.az];
-        for l in &self.loads {
-            inputs.push(l.x);
-            for r in &l.rails {
-                inputs.extend([r.fx, r.fy, r.fz, r.mx]);
-            }
-        }
-        inputs.extend(self.wind);
-        w.f64s(&inputs);
-        w.f64(self.max_az_v1);
-        w.bool(self.initialized);
+        let settable = table::settable(table())
+            .map(|v| settable_value(&self.params, &self.inputs, v.vr).expect("every settable variable has a value"))
+            .collect();
         // The structure's own state only when it is current (a stale one is rebuilt on demand anyway).
-        match (&self.span, self.stale()) {
-            (Some(s), false) => {
-                w.bool(true);
-                w.f64s(&s.save_state());
-            }
-            _ => w.bool(false),
-        }
-        w.buf
+        let structure = match (&self.span, self.stale()) {
+            (Some(s), false) => Some(s.save_state()),
+            _ => None,
+        };
+        table::encode(&BridgeUnitState { settable, max_az_v1: self.max_az_v1, initialized: self.initialized, structure })
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
-        let e = |e: StateError| ModelError::new(format!("bridge state: {e}"));
-        let mut r = ByteReader::new(bytes);
-        let p = r.f64s().map_err(e)?;
-        let n = r.u64().map_err(e)? as usize;
-        let file = String::from_utf8(r.take(n).map_err(e)?.to_vec())
-            .map_err(|_| ModelError::new("bridge state: bridge.file is not UTF-8"))?;
-        let inputs = r.f64s().map_err(e)?;
-        let max_az_v1 = r.f64().map_err(e)?;
-        let initialized = r.bool().map_err(e)?;
-        let has_span = r.bool().map_err(e)?;
-        let span_state = if has_span { Some(r.f64s().map_err(e)?) } else { None };
-        r.finish().map_err(e)?;
-        if p.len() != 11 || inputs.len() != N_INPUTS {
-            return Err(ModelError::new(format!(
-                "bridge state: expected 11 parameters and {N_INPUTS} inputs but got {} and {}",
-                p.len(),
-                inputs.len()
-            )));
+        let st = decode_state(bytes, Structure::save_state)?;
+        // Every value is checked as fmi3Set* checks it before anything is built from it.
+        table::check_settable("bridge", table(), &st.settable)?;
+        if !st.max_az_v1.is_finite() || st.max_az_v1 < 0.0 {
+            return Err(ModelError::new(format!("bridge state: expected a finite deck.max_az >= 0, found {}", st.max_az_v1)));
         }
-        if let Some(bad) = p.iter().chain(&inputs).chain([&max_az_v1]).find(|x| !x.is_finite()) {
-            return Err(ModelError::new(format!("bridge state: expected finite values but found {bad}")));
+        let mut params = BridgeParams::default();
+        let mut inputs = self.inputs.clone();
+        for (v, x) in table::settable(table()).zip(&st.settable) {
+            apply_settable(&mut params, &mut inputs, v.vr, x).map_err(|e| ModelError::new(format!("bridge state: {}: {e}", v.label())))?;
         }
-        let params = Self::params_from_f64(&p);
-        let mut loads = vec![WheelsetLoad::default(); WHEELSETS];
-        for (k, l) in loads.iter_mut().enumerate() {
-            let c = &inputs[2 + 9 * k..2 + 9 * (k + 1)];
-            l.x = c[0];
-            for s in 0..2 {
-                l.rails[s] = RailLoad { fx: c[1 + 4 * s], fy: c[2 + 4 * s], fz: c[3 + 4 * s], mx: c[4 + 4 * s] };
-            }
-        }
-        let mut wind = [0.0; SPANS];
-        wind.copy_from_slice(&inputs[2 + 9 * WHEELSETS..]);
-        let wanted = (params, file);
         // Reuse the built structure when it matches (no re-assembly on every restore of the same unit).
-        let reusable = !self.stale() && self.built_from.as_ref() == Some(&wanted);
-        let span = match span_state {
+        let reusable = !self.stale() && self.built_from.as_ref() == Some(&params);
+        let span = match st.structure {
             Some(state) => {
                 let mut s = if reusable {
                     self.span.take().ok_or_else(|| ModelError::new("internal: no structure"))?
                 } else {
-                    let mut probe = BridgeModel::new(self.resources.as_deref());
-                    probe.params = wanted.0;
-                    probe.file = wanted.1.clone();
-                    probe.build()?
+                    self.build_from(&params)?
                 };
                 if let Err(err) = s.restore_state(&state) {
                     if reusable {
@@ -716,15 +657,12 @@ impl FmuModel for BridgeModel {
         if let Some(s) = &span {
             self.freqs = lowest(s.frequencies(MODES));
         }
-        self.params = wanted.0;
-        self.file = wanted.1.clone();
-        self.ground = GroundAcceleration { ay: inputs[0], az: inputs[1] };
-        self.loads = loads;
-        self.wind = wind;
-        self.max_az_v1 = max_az_v1;
-        self.built_from = span.as_ref().map(|_| wanted);
+        self.built_from = span.as_ref().map(|_| params.clone());
+        self.params = params;
+        self.inputs = inputs;
+        self.max_az_v1 = st.max_az_v1;
         self.span = span;
-        self.initialized = initialized;
+        self.initialized = st.initialized;
         self.moved();
         Ok(())
     }

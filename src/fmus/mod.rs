@@ -8,6 +8,8 @@
 //! `cargo run -p fmu-build -- --write-model-descriptions`).
 
 pub mod bridge;
+pub mod layout;
+pub mod table;
 pub mod train;
 
 use crate::fmi::Unit;

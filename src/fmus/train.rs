@@ -21,16 +21,18 @@
 //! leaves the rest absent: at `x = ` [`ABSENT_X`] (off every structure) with zero forces.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
+use serde::{Deserialize, Serialize};
+
+use super::layout::{self, WheelsetVar};
+use super::table::{self, float, int, string, Param};
 use crate::interface::{names, RailMotion, Side};
-use crate::fmi::{
-    ByteReader, ByteWriter, DefaultExperiment, FmuModel, ModelDescription, ModelError, StateError, Unit, UnitDefinition,
-    Value, Variability, Variable,
-};
+use crate::fmi::{DefaultExperiment, FmuModel, ModelDescription, ModelError, Unit, UnitDefinition, Value, Variable};
 use crate::track::{GermanPsd, Irregularity, IrregularitySettings};
 use crate::vehicle::aero::{resolve_aero_table, AeroTable, CarAero};
 use crate::vehicle::definition::{resolve_train_file, Car, TrainDefinition};
+use crate::vehicle::train::TrainState;
 use crate::vehicle::{ConicalContact, ContactLaw, TrainInputs, TrainModel, TrainSettings};
 
 /// Number of wheelsets K of the packaged unit: 16 (four cars of two bogies with two wheelsets), the
@@ -70,25 +72,18 @@ const VR_MAX_PRUDHOMME: u32 = 32;
 const VR_MAX_UNLOADING: u32 = 33;
 const VR_WIND: u32 = 40;
 const VR_UNLOADING: u32 = 60;
-const VR_WHEELSET: u32 = 100;
-const OFF_FORCE: [u32; 2] = [1, 5];
-const OFF_MOTION: [u32; 2] = [10, 20];
+/// Offsets of `wheelset[k].<side>.Q` (by [`Side::index`]) in the wheelset block; `Y`, `nadal`, `dy`,
+/// `dz` follow.
 const OFF_WHEEL: [u32; 2] = [30, 40];
 const OFF_PRUDHOMME: u32 = 50;
 const WHEEL_QUANTITIES: [&str; 5] = ["Q", "Y", "nadal", "dy", "dz"];
 
-/// Value reference of `wheelset[k].x` (k from 1).
-pub fn vr_wheelset_x(k: usize) -> u32 {
-    VR_WHEELSET * k as u32
-}
-/// Value reference of `wheelset[k].<side>.<Fx|Fy|Fz|Mx>`.
-pub fn vr_force(k: usize, side: Side, q: usize) -> u32 {
-    vr_wheelset_x(k) + OFF_FORCE[side.index()] + q as u32
-}
-/// Value reference of `wheelset[k].<side>.<uy|uz|rx|vy|vz|wx>`.
-pub fn vr_motion(k: usize, side: Side, q: usize) -> u32 {
-    vr_wheelset_x(k) + OFF_MOTION[side.index()] + q as u32
-}
+/// Largest number of internal sub-steps one `fmi3DoStep` may take (communication step / `time_step`):
+/// a step asking for more is refused with an error instead of running unboundedly long.
+pub const MAX_SUBSTEPS: f64 = 100_000.0;
+
+pub use layout::{vr_force, vr_motion, vr_wheelset_x};
+
 /// Value reference of `wheelset[k].<side>.<Q|Y|nadal|dy|dz>` (`q` index in that list).
 pub fn vr_wheel(k: usize, side: Side, q: usize) -> u32 {
     vr_wheelset_x(k) + OFF_WHEEL[side.index()] + q as u32
@@ -155,45 +150,96 @@ impl Default for TrainUnitParams {
     }
 }
 
-fn float_param(name: &str, vr: u32, start: f64, unit: Option<&'static str>, min: Option<f64>, max: Option<f64>, text: &str) -> Variable {
-    let mut v = Variable::parameter(name, vr, Value::Float64(start), Variability::Fixed).bounds(min, max).describe(text);
-    v.unit = unit;
-    v
+macro_rules! float_row {
+    ($name:literal, $vr:expr, $field:ident, $unit:expr, $min:expr, $max:expr, $text:literal) => {
+        Param {
+            name: $name,
+            vr: $vr,
+            unit: $unit,
+            min: $min,
+            max: $max,
+            text: $text,
+            get: |p| Value::Float64(p.$field),
+            set: |p, v| {
+                p.$field = float(v)?;
+                Ok(())
+            },
+        }
+    };
 }
 
-fn string_param(name: &str, vr: u32, start: &str, text: &str) -> Variable {
-    Variable::parameter(name, vr, Value::String(start.into()), Variability::Fixed).describe(text)
+macro_rules! string_row {
+    ($name:literal, $vr:expr, $field:ident, $text:literal) => {
+        Param {
+            name: $name,
+            vr: $vr,
+            unit: None,
+            min: None,
+            max: None,
+            text: $text,
+            get: |p| Value::String(p.$field.clone()),
+            set: |p, v| {
+                p.$field = string(v)?;
+                Ok(())
+            },
+        }
+    };
 }
+
+/// The parameters: the one table the model description, `set`, `get` and the state check read.
+const PARAMS: [Param<TrainUnitParams>; 12] = [
+    float_row!("speed", VR_SPEED, speed, Some("m/s"), Some(0.0), Some(200.0), "Running speed (constant), m/s (default 350 km/h, seed paper)"),
+    float_row!("x_start", VR_X_START, x_start, Some("m"), None, None, "Position of wheelset 1 at t = 0 in the track frame, m"),
+    string_row!("train.file", VR_TRAIN_FILE, train_file, "Train definition: a name in resources/trains (shinkansen, shinkansen_4car, sprung_mass, moving_force) or a path to a TOML file"),
+    Param {
+        name: "irregularity.seed",
+        vr: VR_SEED,
+        unit: None,
+        min: Some(0.0),
+        max: None,
+        text: "Seed of the irregularity phases (SplitMix64)",
+        get: |p| Value::Int32(p.seed),
+        set: |p, v| {
+            p.seed = int(v)?;
+            Ok(())
+        },
+    },
+    float_row!("irregularity.peak", VR_PEAK, peak, Some("m"), Some(0.0), Some(0.05), "Peak of each synthesised irregularity, m; 0 = perfect track (2.5 mm regular operation limit, 4.5 mm EN 13848-5 alert limit)"),
+    string_row!("irregularity.file", VR_IRR_FILE, irregularity_file, "CSV file x,vertical,alignment,cross_level,gauge (m) used instead of the synthesis; empty = synthesise"),
+    string_row!("irregularity.level", VR_IRR_LEVEL, level, "German high-speed spectrum: low or high disturbance (DATA.md 7)"),
+    float_row!("friction", VR_FRICTION, friction, None, Some(-1.0), Some(1.0), "Wheel-rail friction coefficient, 1; negative = the train file's value (0.3)"),
+    float_row!("time_step", VR_TIME_STEP, time_step, Some("s"), Some(1e-6), Some(0.1), "Largest internal time step, s (default 1 ms); a communication step is split into equal sub-steps no longer than this"),
+    float_row!("hht_alpha", VR_HHT, hht_alpha, None, Some(-1.0 / 3.0), Some(0.0), "HHT-alpha parameter in [-1/3, 0]; 0 = Newmark average acceleration (default -0.05)"),
+    string_row!("contact.model", VR_CONTACT_MODEL, contact_model, "profiles: real wheel and rail profiles with tread and flange contact (contact library); conical: linearised conical wheelset"),
+    float_row!("contact.conicity", VR_CONICITY, conicity, None, Some(0.0), Some(1.0), "Conicity of the conical contact model, 1 (unused with profiles)"),
+];
 
 const FORCE_UNITS: [&str; 4] = ["N", "N", "N", "N.m"];
 const MOTION_UNITS: [&str; 6] = ["m", "m", "rad", "m/s", "m/s", "rad/s"];
 
-/// The train unit's model description.
+/// The train unit's model description (a copy of the table built once).
 pub fn description() -> ModelDescription {
+    table().clone()
+}
+
+/// The variable table, built once per process.
+fn table() -> &'static ModelDescription {
+    static TABLE: OnceLock<ModelDescription> = OnceLock::new();
+    TABLE.get_or_init(build_description)
+}
+
+fn build_description() -> ModelDescription {
     let p = TrainUnitParams::default();
-    let mut vars = vec![
-        Variable::time(0),
-        float_param("speed", VR_SPEED, p.speed, Some("m/s"), Some(0.0), Some(200.0), "Running speed (constant), m/s (default 350 km/h, seed paper)"),
-        float_param("x_start", VR_X_START, p.x_start, Some("m"), None, None, "Position of wheelset 1 at t = 0 in the track frame, m"),
-        string_param("train.file", VR_TRAIN_FILE, &p.train_file, "Train definition: a name in resources/trains (shinkansen, shinkansen_4car, sprung_mass, moving_force) or a path to a TOML file"),
-        Variable::parameter("irregularity.seed", VR_SEED, Value::Int32(p.seed), Variability::Fixed)
-            .bounds(Some(0.0), None)
-            .describe("Seed of the irregularity phases (SplitMix64)"),
-        float_param("irregularity.peak", VR_PEAK, p.peak, Some("m"), Some(0.0), Some(0.05), "Peak of each synthesised irregularity, m; 0 = perfect track (2.5 mm regular operation limit, 4.5 mm EN 13848-5 alert limit)"),
-        string_param("irregularity.file", VR_IRR_FILE, &p.irregularity_file, "CSV file x,vertical,alignment,cross_level,gauge (m) used instead of the synthesis; empty = synthesise"),
-        string_param("irregularity.level", VR_IRR_LEVEL, &p.level, "German high-speed spectrum: low or high disturbance (DATA.md 7)"),
-        float_param("friction", VR_FRICTION, p.friction, None, Some(-1.0), Some(1.0), "Wheel-rail friction coefficient, 1; negative = the train file's value (0.3)"),
-        float_param("time_step", VR_TIME_STEP, p.time_step, Some("s"), Some(1e-6), Some(0.1), "Largest internal time step, s (default 1 ms); a communication step is split into equal sub-steps no longer than this"),
-        float_param("hht_alpha", VR_HHT, p.hht_alpha, None, Some(-1.0 / 3.0), Some(0.0), "HHT-alpha parameter in [-1/3, 0]; 0 = Newmark average acceleration (default -0.05)"),
-        string_param("contact.model", VR_CONTACT_MODEL, &p.contact_model, "profiles: real wheel and rail profiles with tread and flange contact (contact library); conical: linearised conical wheelset"),
-        float_param("contact.conicity", VR_CONICITY, p.conicity, None, Some(0.0), Some(1.0), "Conicity of the conical contact model, 1 (unused with profiles)"),
+    let mut vars = vec![Variable::time(0)];
+    vars.extend(PARAMS.iter().map(|row| row.variable(&p)));
+    vars.extend([
         Variable::input("ground.ay", VR_GROUND_AY, 0.0).unit("m/s2").describe("Lateral ground acceleration (uniform seismic excitation), m/s2"),
         Variable::input("ground.az", VR_GROUND_AZ, 0.0).unit("m/s2").describe("Vertical ground acceleration (uniform seismic excitation), m/s2"),
         Variable::output("train.Q0", VR_Q0).unit("N").describe("Static wheel load of car 1, N"),
         Variable::output("max.nadal", VR_MAX_NADAL).describe("Largest Nadal factor of any wheel since t = 0, 1"),
         Variable::output("max.prudhomme", VR_MAX_PRUDHOMME).describe("Largest Prud'homme factor of any wheelset since t = 0, 1"),
         Variable::output("max.unloading", VR_MAX_UNLOADING).describe("Largest unloading factor of any bogie since t = 0, 1"),
-    ];
+    ]);
     for c in 1..=CARS {
         vars.push(
             Variable::input(format!("car[{c}].wind.u"), vr_wind(c), 0.0)
@@ -314,20 +360,6 @@ pub struct TrainUnit {
 
 fn create(resources: Option<&Path>) -> Result<Box<dyn FmuModel>, ModelError> {
     Ok(Box::new(TrainUnit::new(resources)))
-}
-
-fn float(v: &Value) -> Result<f64, ModelError> {
-    match v {
-        Value::Float64(x) => Ok(*x),
-        other => Err(ModelError::new(format!("expected a Float64 but got {other}"))),
-    }
-}
-
-fn string(v: &Value) -> Result<String, ModelError> {
-    match v {
-        Value::String(s) => Ok(s.clone()),
-        other => Err(ModelError::new(format!("expected a String but got {other}"))),
-    }
 }
 
 impl TrainUnit {
@@ -459,46 +491,59 @@ impl TrainUnit {
         Ok(self.model.as_ref().expect("built above"))
     }
 
-    fn write_params(&self, w: &mut ByteWriter) {
-        let p = &self.params;
-        for s in [&p.train_file, &p.irregularity_file, &p.level, &p.contact_model] {
-            w.u64(s.len() as u64);
-            w.bytes(s.as_bytes());
+    /// Sub-steps a communication step `h` takes: refused beyond [`MAX_SUBSTEPS`].
+    fn check_substeps(&self, h: f64) -> Result<(), ModelError> {
+        let n = (h / self.params.time_step).ceil();
+        if !(n <= MAX_SUBSTEPS) {
+            return Err(ModelError::new(format!(
+                "time_step (vr {VR_TIME_STEP}) = {} s splits the communication step of {h} s into {n} sub-steps, more than the {MAX_SUBSTEPS} allowed: raise time_step or shorten the communication step",
+                self.params.time_step
+            )));
         }
-        w.f64s(&[p.speed, p.x_start, p.seed as f64, p.peak, p.friction, p.time_step, p.hht_alpha, p.conicity]);
-    }
-
-    fn read_params(r: &mut ByteReader) -> Result<TrainUnitParams, StateError> {
-        let mut strings = Vec::new();
-        for _ in 0..4 {
-            let n = r.u64()? as usize;
-            let b = r.take(n)?;
-            strings.push(
-                String::from_utf8(b.to_vec()).map_err(|_| StateError::Field { field: "train parameter string", detail: "not UTF-8".into() })?,
-            );
-        }
-        let f = r.f64s()?;
-        if f.len() != 8 {
-            return Err(StateError::Field { field: "train parameters", detail: format!("expected 8 values, found {}", f.len()) });
-        }
-        Ok(TrainUnitParams {
-            train_file: strings[0].clone(),
-            irregularity_file: strings[1].clone(),
-            level: strings[2].clone(),
-            contact_model: strings[3].clone(),
-            speed: f[0],
-            x_start: f[1],
-            seed: f[2] as i32,
-            peak: f[3],
-            friction: f[4],
-            time_step: f[5],
-            hht_alpha: f[6],
-            conicity: f[7],
-        })
+        Ok(())
     }
 }
 
-fn motion_field(m: &mut RailMotion, q: u32) -> &mut f64 {
+/// The value of a parameter or input `vr` (None for any other reference).
+fn settable_value(p: &TrainUnitParams, inputs: &TrainInputs, vr: u32) -> Option<Value> {
+    if let Some(row) = table::find(&PARAMS, vr) {
+        return Some((row.get)(p));
+    }
+    let f = |x: f64| Some(Value::Float64(x));
+    match vr {
+        VR_GROUND_AY => f(inputs.ground.ay),
+        VR_GROUND_AZ => f(inputs.ground.az),
+        v if (vr_wind(1)..=vr_wind(CARS)).contains(&v) => f(inputs.wind[(v - vr_wind(1)) as usize]),
+        _ => match layout::decode(vr, WHEELSETS)? {
+            (k, WheelsetVar::Motion(side, q)) => {
+                let m = &inputs.rails[k - 1][side.index()];
+                f([m.uy, m.uz, m.rx, m.vy, m.vz, m.wx][q])
+            }
+            _ => None,
+        },
+    }
+}
+
+/// Store the parameter or input `vr`; `Ok(true)` for a parameter, `Ok(false)` for an input.
+fn apply_settable(p: &mut TrainUnitParams, inputs: &mut TrainInputs, vr: u32, value: &Value) -> Result<bool, ModelError> {
+    if let Some(row) = table::find(&PARAMS, vr) {
+        (row.set)(p, value)?;
+        return Ok(true);
+    }
+    let slot = match vr {
+        VR_GROUND_AY => &mut inputs.ground.ay,
+        VR_GROUND_AZ => &mut inputs.ground.az,
+        v if (vr_wind(1)..=vr_wind(CARS)).contains(&v) => &mut inputs.wind[(v - vr_wind(1)) as usize],
+        _ => match layout::decode(vr, WHEELSETS) {
+            Some((k, WheelsetVar::Motion(side, q))) => motion_field(&mut inputs.rails[k - 1][side.index()], q),
+            _ => return Err(ModelError::new(format!("vr {vr} is not settable"))),
+        },
+    };
+    *slot = float(value)?;
+    Ok(false)
+}
+
+fn motion_field(m: &mut RailMotion, q: usize) -> &mut f64 {
     match q {
         0 => &mut m.uy,
         1 => &mut m.uz,
@@ -509,121 +554,36 @@ fn motion_field(m: &mut RailMotion, q: u32) -> &mut f64 {
     }
 }
 
+/// The train unit's FMU-state payload. Adding a field here is all a new piece of state needs; the
+/// parameters and inputs follow the variable table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct TrainUnitState {
+    /// Every parameter and input, in table order ([`table::settable`]).
+    settable: Vec<Value>,
+    /// `initialize` has run.
+    initialized: bool,
+    /// Start time given at initialization, s.
+    start_time: f64,
+    /// The train model's own state, when the model is built and current.
+    model: Option<TrainState>,
+}
+
 impl FmuModel for TrainUnit {
     fn set(&mut self, vr: u32, value: &Value) -> Result<(), ModelError> {
-        let p = &mut self.params;
-        let is_param = match vr {
-            VR_SPEED => {
-                p.speed = float(value)?;
-                true
-            }
-            VR_X_START => {
-                p.x_start = float(value)?;
-                true
-            }
-            VR_TRAIN_FILE => {
-                p.train_file = string(value)?;
-                true
-            }
-            VR_SEED => {
-                p.seed = match value {
-                    Value::Int32(n) => *n,
-                    other => return Err(ModelError::new(format!("irregularity.seed (vr {VR_SEED}): expected an Int32 but got {other}"))),
-                };
-                true
-            }
-            VR_PEAK => {
-                p.peak = float(value)?;
-                true
-            }
-            VR_IRR_FILE => {
-                p.irregularity_file = string(value)?;
-                true
-            }
-            VR_IRR_LEVEL => {
-                p.level = string(value)?;
-                true
-            }
-            VR_FRICTION => {
-                p.friction = float(value)?;
-                true
-            }
-            VR_TIME_STEP => {
-                p.time_step = float(value)?;
-                true
-            }
-            VR_HHT => {
-                p.hht_alpha = float(value)?;
-                true
-            }
-            VR_CONTACT_MODEL => {
-                p.contact_model = string(value)?;
-                true
-            }
-            VR_CONICITY => {
-                p.conicity = float(value)?;
-                true
-            }
-            VR_GROUND_AY => {
-                self.inputs.ground.ay = float(value)?;
-                false
-            }
-            VR_GROUND_AZ => {
-                self.inputs.ground.az = float(value)?;
-                false
-            }
-            v if (vr_wind(1)..=vr_wind(CARS)).contains(&v) => {
-                self.inputs.wind[(v - VR_WIND - 1) as usize] = float(value)?;
-                false
-            }
-            _ => {
-                let k = (vr / VR_WHEELSET) as usize;
-                let off = vr % VR_WHEELSET;
-                if !(1..=WHEELSETS).contains(&k) || !(10..=15).contains(&off) && !(20..=25).contains(&off) {
-                    return Err(ModelError::new(format!("vr {vr} is not settable")));
-                }
-                let side = if off < 20 { 0 } else { 1 };
-                *motion_field(&mut self.inputs.rails[k - 1][side], off % 10) = float(value)?;
-                false
-            }
-        };
-        if is_param {
-            self.stale = true;
-        } else if !self.initialized {
-            // Before initialization an input is the value at the start time: the static equilibrium
-            // is found for it.
+        let is_param = apply_settable(&mut self.params, &mut self.inputs, vr, value)?;
+        if is_param || !self.initialized {
+            // A parameter rebuilds the model. Before initialization an input is the value at the start
+            // time: the static equilibrium is found for it.
             self.stale = true;
         }
         Ok(())
     }
 
     fn get(&mut self, vr: u32) -> Result<Value, ModelError> {
-        let p = &self.params;
+        if let Some(v) = settable_value(&self.params, &self.inputs, vr) {
+            return Ok(v);
+        }
         let f = |x: f64| Ok(Value::Float64(x));
-        match vr {
-            VR_SPEED => return f(p.speed),
-            VR_X_START => return f(p.x_start),
-            VR_TRAIN_FILE => return Ok(Value::String(p.train_file.clone())),
-            VR_SEED => return Ok(Value::Int32(p.seed)),
-            VR_PEAK => return f(p.peak),
-            VR_IRR_FILE => return Ok(Value::String(p.irregularity_file.clone())),
-            VR_IRR_LEVEL => return Ok(Value::String(p.level.clone())),
-            VR_FRICTION => return f(p.friction),
-            VR_TIME_STEP => return f(p.time_step),
-            VR_HHT => return f(p.hht_alpha),
-            VR_CONTACT_MODEL => return Ok(Value::String(p.contact_model.clone())),
-            VR_CONICITY => return f(p.conicity),
-            VR_GROUND_AY => return f(self.inputs.ground.ay),
-            VR_GROUND_AZ => return f(self.inputs.ground.az),
-            v if (vr_wind(1)..=vr_wind(CARS)).contains(&v) => return f(self.inputs.wind[(v - VR_WIND - 1) as usize]),
-            _ => {}
-        }
-        let k = (vr / VR_WHEELSET) as usize;
-        let off = vr % VR_WHEELSET;
-        if (1..=WHEELSETS).contains(&k) && ((10..=15).contains(&off) || (20..=25).contains(&off)) {
-            let m = &self.inputs.rails[k - 1][if off < 20 { 0 } else { 1 }];
-            return f([m.uy, m.uz, m.rx, m.vy, m.vz, m.wx][(off % 10) as usize]);
-        }
         let model = self.built()?;
         match vr {
             VR_Q0 => return f(model.q0(0)),
@@ -631,35 +591,42 @@ impl FmuModel for TrainUnit {
             VR_MAX_PRUDHOMME => return f(model.maxima().prudhomme),
             VR_MAX_UNLOADING => return f(model.maxima().unloading),
             v if (vr_unloading(1)..=vr_unloading(BOGIES)).contains(&v) => {
-                let b = (v - VR_UNLOADING - 1) as usize;
+                let b = (v - vr_unloading(1)) as usize;
                 return f(model.unloading().get(b).copied().unwrap_or(0.0));
             }
             _ => {}
         }
-        if !(1..=WHEELSETS).contains(&k) {
-            return Err(ModelError::new(format!("vr {vr} is unknown")));
-        }
+        let unknown = || Err(ModelError::new(format!("vr {vr} is unknown")));
+        let Some((k, what)) = layout::decode(vr, WHEELSETS) else { return unknown() };
+        // The train's own wheel outputs: (side, quantity) of an offset in the block.
+        let wheel = |off: u32| Side::BOTH.into_iter().find_map(|s| {
+            let start = OFF_WHEEL[s.index()];
+            (start..start + WHEEL_QUANTITIES.len() as u32).contains(&off).then(|| (s, (off - start) as usize))
+        });
         let Some(w) = model.wheelsets().get(k - 1) else {
             // A wheelset the train file does not have.
-            return match off {
-                0 => f(ABSENT_X),
-                1..=8 | 30..=34 | 40..=44 | 50 => f(0.0),
-                _ => Err(ModelError::new(format!("vr {vr} is unknown"))),
+            return match what {
+                WheelsetVar::X => f(ABSENT_X),
+                WheelsetVar::Force(..) => f(0.0),
+                WheelsetVar::Other(off) if off == OFF_PRUDHOMME || wheel(off).is_some() => f(0.0),
+                _ => unknown(),
             };
         };
-        match off {
-            0 => f(w.x),
-            1..=8 => {
-                let s = if off <= 4 { 0 } else { 1 };
-                let r = &w.rails[s];
-                f([r.fx, r.fy, r.fz, r.mx][((off - 1) % 4) as usize])
+        match what {
+            WheelsetVar::X => f(w.x),
+            WheelsetVar::Force(side, q) => {
+                let r = &w.rails[side.index()];
+                f([r.fx, r.fy, r.fz, r.mx][q])
             }
-            30..=34 | 40..=44 => {
-                let s = if off < 40 { 0 } else { 1 };
-                f([w.q[s], w.y[s], w.nadal[s], w.dy[s], w.dz[s]][(off % 10) as usize])
-            }
-            50 => f(w.prudhomme),
-            _ => Err(ModelError::new(format!("vr {vr} is unknown"))),
+            WheelsetVar::Other(OFF_PRUDHOMME) => f(w.prudhomme),
+            WheelsetVar::Other(off) => match wheel(off) {
+                Some((side, q)) => {
+                    let s = side.index();
+                    f([w.q[s], w.y[s], w.nadal[s], w.dy[s], w.dz[s]][q])
+                }
+                None => unknown(),
+            },
+            WheelsetVar::Motion(..) => unknown(),
         }
     }
 
@@ -674,6 +641,7 @@ impl FmuModel for TrainUnit {
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
+        self.check_substeps(h)?;
         let model = self.model.as_mut().ok_or_else(|| ModelError::new("the train model was not built"))?;
         let inputs = TrainInputs {
             rails: self.inputs.rails[..model.wheelset_count()].to_vec(),
@@ -684,66 +652,41 @@ impl FmuModel for TrainUnit {
     }
 
     fn save_state(&self) -> Vec<u8> {
-        let mut w = ByteWriter::default();
-        self.write_params(&mut w);
-        let mut flat = Vec::new();
-        for r in &self.inputs.rails {
-            for m in r {
-                flat.extend([m.uy, m.uz, m.rx, m.vy, m.vz, m.wx]);
-            }
-        }
-        flat.extend([self.inputs.ground.ay, self.inputs.ground.az]);
-        flat.extend(self.inputs.wind.iter());
-        w.f64s(&flat);
-        w.bool(self.initialized);
-        w.f64(self.start_time);
-        match (&self.model, self.stale) {
-            (Some(m), false) => {
-                w.bool(true);
-                w.f64s(&m.save_state());
-            }
-            _ => w.bool(false),
-        }
-        w.buf
+        let settable = table::settable(table())
+            .map(|v| settable_value(&self.params, &self.inputs, v.vr).expect("every settable variable has a value"))
+            .collect();
+        let model = match (&self.model, self.stale) {
+            (Some(m), false) => Some(m.save_state()),
+            _ => None,
+        };
+        table::encode(&TrainUnitState { settable, initialized: self.initialized, start_time: self.start_time, model })
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
-        let err = |e: StateError| ModelError::new(format!("train state: {e}"));
-        let mut r = ByteReader::new(bytes);
-        let params = Self::read_params(&mut r).map_err(err)?;
-        let flat = r.f64s().map_err(err)?;
-        if flat.len() != 12 * WHEELSETS + 2 + CARS {
-            return Err(ModelError::new(format!("train state: expected {} input values, found {}", 12 * WHEELSETS + 2 + CARS, flat.len())));
+        let st: TrainUnitState = table::decode("train", bytes)?;
+        // Every value is checked as fmi3Set* checks it before anything is built from it.
+        table::check_settable("train", table(), &st.settable)?;
+        if !st.start_time.is_finite() {
+            return Err(ModelError::new(format!("train state: expected a finite start time, found {}", st.start_time)));
         }
-        let initialized = r.bool().map_err(err)?;
-        let start_time = r.f64().map_err(err)?;
-        let has_model = r.bool().map_err(err)?;
-        let model_state = if has_model { Some(r.f64s().map_err(err)?) } else { None };
-        r.finish().map_err(err)?;
-        let rebuild = params != self.params || start_time != self.start_time || self.model.is_none();
+        let (mut params, mut inputs) = (TrainUnitParams::default(), TrainInputs::zeros(WHEELSETS, CARS));
+        for (v, x) in table::settable(table()).zip(&st.settable) {
+            apply_settable(&mut params, &mut inputs, v.vr, x).map_err(|e| ModelError::new(format!("train state: {}: {e}", v.label())))?;
+        }
+        let rebuild = params != self.params || st.start_time != self.start_time || self.model.is_none();
         self.params = params;
-        self.start_time = start_time;
-        let mut i = 0;
-        for rail in self.inputs.rails.iter_mut() {
-            for m in rail.iter_mut() {
-                *m = RailMotion { uy: flat[i], uz: flat[i + 1], rx: flat[i + 2], vy: flat[i + 3], vz: flat[i + 4], wx: flat[i + 5] };
-                i += 6;
-            }
-        }
-        self.inputs.ground.ay = flat[i];
-        self.inputs.ground.az = flat[i + 1];
-        i += 2;
-        for c in 0..CARS {
-            self.inputs.wind[c] = flat[i + c];
-        }
-        self.initialized = initialized;
-        match model_state {
+        self.start_time = st.start_time;
+        self.inputs = inputs;
+        self.initialized = st.initialized;
+        match st.model {
             Some(s) => {
                 if rebuild || self.stale {
+                    // Not yet current: if the build or the restore fails, the next use rebuilds.
+                    self.stale = true;
                     self.model = Some(self.build()?);
                 }
-                self.stale = false;
                 self.model.as_mut().expect("built").restore_state(&s).map_err(|e| ModelError::new(format!("train state: {e}")))?;
+                self.stale = false;
             }
             None => self.stale = true,
         }

@@ -61,7 +61,7 @@ pub struct RailLoad {
 }
 
 /// Motion of the rail reference point at a wheelset's position, relative to the ground frame.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct RailMotion {
     /// Lateral displacement, m.
     pub uy: f64,
@@ -87,7 +87,7 @@ pub struct WheelsetLoad {
 }
 
 /// Uniform seismic ground acceleration, m/s².
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct GroundAcceleration {
     /// Lateral component, m/s².
     pub ay: f64,

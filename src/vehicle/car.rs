@@ -793,21 +793,28 @@ impl FullCarSystem {
         self.tangent = None;
     }
 
-    /// Everything that evolves, as f64 values (q, v, a, g).
-    pub fn save_state(&self, out: &mut Vec<f64>) {
-        for vec in [&self.q, &self.v, &self.a, &self.g] {
-            out.extend(vec.iter());
-        }
+    /// Everything that evolves (q, v, a, g).
+    pub fn save_state(&self) -> FullCarState {
+        FullCarState { q: self.q.as_slice().to_vec(), v: self.v.as_slice().to_vec(), a: self.a.as_slice().to_vec(), g: self.g.as_slice().to_vec() }
     }
 
-    /// Restore from [`Self::save_state`]'s values; returns the number consumed. The contact results
-    /// must be recomputed by the caller.
-    pub fn restore_state(&mut self, data: &[f64]) -> usize {
-        let n = DOFS;
-        for (k, vec) in [&mut self.q, &mut self.v, &mut self.a, &mut self.g].into_iter().enumerate() {
-            vec.copy_from_slice(&data[k * n..(k + 1) * n]);
+    /// Restore from [`Self::save_state`]: every vector must have the car's DOF count and finite values,
+    /// otherwise nothing changes and the error names the vector. The contact results must be
+    /// recomputed by the caller.
+    pub fn restore_state(&mut self, s: &FullCarState) -> Result<(), String> {
+        let parts = [("q", &s.q), ("v", &s.v), ("a", &s.a), ("g", &s.g)];
+        for (name, vec) in parts {
+            if vec.len() != DOFS {
+                return Err(format!("car vector {name}: expected {DOFS} values, found {}", vec.len()));
+            }
+            if let Some((i, x)) = vec.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+                return Err(format!("car vector {name}[{i}]: expected a finite value, found {x}"));
+            }
         }
-        4 * n
+        for (dst, (_, src)) in [&mut self.q, &mut self.v, &mut self.a, &mut self.g].into_iter().zip(parts) {
+            dst.copy_from_slice(src);
+        }
+        Ok(())
     }
 
     /// Re-evaluate the contact at the current state (after a restore).
@@ -816,8 +823,18 @@ impl FullCarSystem {
         Ok(())
     }
 
-    /// Number of f64 values of the saved state.
-    pub fn state_len() -> usize {
-        4 * DOFS
-    }
+}
+
+/// The evolving state of one full car (what [`FullCarSystem::save_state`] returns): displacements,
+/// velocities, accelerations and `g = K q + C v − F`, one value per DOF each.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct FullCarState {
+    /// Displacements, m / rad.
+    pub q: Vec<f64>,
+    /// Velocities.
+    pub v: Vec<f64>,
+    /// Accelerations.
+    pub a: Vec<f64>,
+    /// `K q + C v − F`.
+    pub g: Vec<f64>,
 }

@@ -8,7 +8,7 @@
 //! `V·dr/dx` on top of the structure's material velocity. Cars are not coupled to each other.
 
 use super::aero::CarAero;
-use super::car::{CarLoads, CarStepError, FullCarSystem, NewtonSettings, GRAVITY};
+use super::car::{CarLoads, CarStepError, FullCarState, FullCarSystem, NewtonSettings, GRAVITY};
 use super::contact_law::{ContactLaw, RailInput, WheelsetState};
 use super::definition::{Car, MovingForceDef, SprungMassDef, TrainDefinition};
 use super::integrator::{Hht, IntegratorError};
@@ -83,14 +83,9 @@ pub enum TrainError {
         /// Found.
         found: usize,
     },
-    /// Bad state vector.
-    #[error("state vector: expected {expected} values, found {found}")]
-    State {
-        /// Expected length.
-        expected: usize,
-        /// Found.
-        found: usize,
-    },
+    /// A saved state that does not fit this model (or holds a non-finite value).
+    #[error("train state: {0}")]
+    State(String),
 }
 
 impl From<IntegratorError> for TrainError {
@@ -103,7 +98,7 @@ impl From<IntegratorError> for TrainError {
 }
 
 /// Inputs of the train at one instant.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrainInputs {
     /// Rail motion under every wheelset, `[left, right]`, from the structure.
     pub rails: Vec<[RailMotion; 2]>,
@@ -146,44 +141,6 @@ impl TrainInputs {
             },
             wind: self.wind.iter().zip(&other.wind).map(|(a, b)| l(*a, *b)).collect(),
         }
-    }
-
-    fn flatten(&self, out: &mut Vec<f64>) {
-        for r in &self.rails {
-            for m in r {
-                out.extend([m.uy, m.uz, m.rx, m.vy, m.vz, m.wx]);
-            }
-        }
-        out.extend([self.ground.ay, self.ground.az]);
-        out.extend(self.wind.iter());
-    }
-
-    fn unflatten(&mut self, d: &[f64]) -> usize {
-        let mut i = 0;
-        for r in self.rails.iter_mut() {
-            for m in r.iter_mut() {
-                *m = RailMotion {
-                    uy: d[i],
-                    uz: d[i + 1],
-                    rx: d[i + 2],
-                    vy: d[i + 3],
-                    vz: d[i + 4],
-                    wx: d[i + 5],
-                };
-                i += 6;
-            }
-        }
-        self.ground = GroundAcceleration { ay: d[i], az: d[i + 1] };
-        i += 2;
-        for w in self.wind.iter_mut() {
-            *w = d[i];
-            i += 1;
-        }
-        i
-    }
-
-    fn len(&self) -> usize {
-        12 * self.rails.len() + 2 + self.wind.len()
     }
 }
 
@@ -676,65 +633,78 @@ impl TrainModel {
         }
     }
 
-    /// Everything that evolves, as f64 values.
-    pub fn save_state(&self) -> Vec<f64> {
-        let mut out = vec![self.time];
-        self.inputs.flatten(&mut out);
-        for car in &self.cars {
-            match car {
-                CarSystem::Full(f) => f.save_state(&mut out),
-                CarSystem::Sprung(s) => out.extend([s.z, s.v, s.a, s.g, s.axle.0, s.axle.1]),
-                CarSystem::Force(_) => {}
+    /// Everything that evolves.
+    pub fn save_state(&self) -> TrainState {
+        let cars = self
+            .cars
+            .iter()
+            .map(|car| match car {
+                CarSystem::Full(f) => CarState::Full(f.save_state()),
+                CarSystem::Sprung(s) => CarState::Sprung { z: s.z, v: s.v, a: s.a, g: s.g, axle: s.axle },
+                CarSystem::Force(_) => CarState::Force,
+            })
+            .collect();
+        TrainState { time: self.time, inputs: self.inputs.clone(), cars, maxima: self.maxima.to_array() }
+    }
+
+    /// Restore a state saved by [`Self::save_state`] of a model built with the same definition. A state
+    /// of another shape (cars, kinds, lengths) or with a non-finite value is refused, naming the value,
+    /// and leaves the model as it was.
+    pub fn restore_state(&mut self, d: &TrainState) -> Result<(), TrainError> {
+        let bad = |what: String| TrainError::State(what);
+        let finite = |name: &str, xs: &[f64]| match xs.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(bad(format!("{name}[{i}]: expected a finite value, found {}", xs[i]))),
+            None => Ok(()),
+        };
+        finite("time", &[d.time])?;
+        finite("maxima", &d.maxima)?;
+        if d.inputs.rails.len() != self.inputs.rails.len() || d.inputs.wind.len() != self.inputs.wind.len() {
+            return Err(bad(format!(
+                "expected inputs of {} wheelsets and {} cars, found {} and {}",
+                self.inputs.rails.len(),
+                self.inputs.wind.len(),
+                d.inputs.rails.len(),
+                d.inputs.wind.len()
+            )));
+        }
+        let rails: Vec<f64> = d.inputs.rails.iter().flatten().flat_map(|m| [m.uy, m.uz, m.rx, m.vy, m.vz, m.wx]).collect();
+        finite("inputs.rails", &rails)?;
+        finite("inputs.ground", &[d.inputs.ground.ay, d.inputs.ground.az])?;
+        finite("inputs.wind", &d.inputs.wind)?;
+        if d.cars.len() != self.cars.len() {
+            return Err(bad(format!("expected {} cars, found {}", self.cars.len(), d.cars.len())));
+        }
+        for (c, (car, saved)) in self.cars.iter().zip(&d.cars).enumerate() {
+            match (car, saved) {
+                (CarSystem::Full(_), CarState::Full(_)) | (CarSystem::Force(_), CarState::Force) => {}
+                (CarSystem::Sprung(_), CarState::Sprung { z, v, a, g, axle }) => finite(&format!("car[{}] sprung", c + 1), &[*z, *v, *a, *g, axle.0, axle.1])?,
+                _ => return Err(bad(format!("car {}: the saved kind does not match the model's", c + 1))),
             }
         }
-        out.extend(self.maxima.to_array());
-        out
-    }
-
-    /// Length of [`Self::save_state`]'s vector.
-    pub fn state_len(&self) -> usize {
-        let mut n = 1 + self.inputs.len() + 3;
-        for car in &self.cars {
-            n += match car {
-                CarSystem::Full(_) => FullCarSystem::state_len(),
-                CarSystem::Sprung(_) => 6,
-                CarSystem::Force(_) => 0,
-            };
+        let backup = self.save_state();
+        for (c, (car, saved)) in self.cars.iter_mut().zip(&d.cars).enumerate() {
+            match (car, saved) {
+                (CarSystem::Full(f), CarState::Full(s)) => {
+                    if let Err(e) = f.restore_state(s) {
+                        // Undo the cars restored so far.
+                        self.restore_cars(&backup);
+                        return Err(bad(format!("car {}: {e}", c + 1)));
+                    }
+                }
+                (CarSystem::Sprung(s), CarState::Sprung { z, v, a, g, axle }) => {
+                    (s.z, s.v, s.a, s.g, s.axle) = (*z, *v, *a, *g, *axle);
+                }
+                _ => {}
+            }
         }
-        n
-    }
-
-    /// Restore a state saved by [`Self::save_state`] of a model built with the same definition.
-    pub fn restore_state(&mut self, d: &[f64]) -> Result<(), TrainError> {
         for car in self.cars.iter_mut() {
             if let CarSystem::Full(f) = car {
                 f.clear_tangent();
             }
         }
-        if d.len() != self.state_len() {
-            return Err(TrainError::State {
-                expected: self.state_len(),
-                found: d.len(),
-            });
-        }
-        self.time = d[0];
-        let mut i = 1;
-        i += self.inputs.unflatten(&d[i..]);
-        for car in self.cars.iter_mut() {
-            match car {
-                CarSystem::Full(f) => i += f.restore_state(&d[i..]),
-                CarSystem::Sprung(s) => {
-                    s.z = d[i];
-                    s.v = d[i + 1];
-                    s.a = d[i + 2];
-                    s.g = d[i + 3];
-                    s.axle = (d[i + 4], d[i + 5]);
-                    i += 6;
-                }
-                CarSystem::Force(_) => {}
-            }
-        }
-        let maxima = RunningMaxima::from_array([d[i], d[i + 1], d[i + 2]]);
+        self.time = d.time;
+        self.inputs = d.inputs.clone();
+        let maxima = RunningMaxima::from_array(d.maxima);
         // Contact results are a function of the restored state: recompute them.
         let t = self.time;
         let law = self.law.clone();
@@ -751,6 +721,53 @@ impl TrainModel {
         self.maxima = maxima;
         Ok(())
     }
+
+    /// Put the cars' states of `s` back (a state this model saved itself).
+    fn restore_cars(&mut self, s: &TrainState) {
+        for (car, saved) in self.cars.iter_mut().zip(&s.cars) {
+            match (car, saved) {
+                (CarSystem::Full(f), CarState::Full(st)) => f.restore_state(st).expect("own snapshot"),
+                (CarSystem::Sprung(sp), CarState::Sprung { z, v, a, g, axle }) => (sp.z, sp.v, sp.a, sp.g, sp.axle) = (*z, *v, *a, *g, *axle),
+                _ => {}
+            }
+        }
+    }
+}
+
+/// Everything a [`TrainModel`] evolves (what [`TrainModel::save_state`] returns): serde-derived, so
+/// that a new field is one line here and the FMU-state encoding follows.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TrainState {
+    /// Model time, s.
+    pub time: f64,
+    /// The inputs held for the current time.
+    pub inputs: TrainInputs,
+    /// One entry per car, in train order.
+    pub cars: Vec<CarState>,
+    /// Running maxima (Nadal, Prud'homme, unloading).
+    pub maxima: [f64; 3],
+}
+
+/// The evolving state of one car of a [`TrainState`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum CarState {
+    /// A full multibody car.
+    Full(FullCarState),
+    /// A sprung mass: position, velocity, acceleration, `g`, and the axle position and velocity.
+    Sprung {
+        /// Displacement, m.
+        z: f64,
+        /// Velocity, m/s.
+        v: f64,
+        /// Acceleration, m/s².
+        a: f64,
+        /// `k (z − za) + c (v − va) + M (g + az)`, N.
+        g: f64,
+        /// Axle position and velocity.
+        axle: (f64, f64),
+    },
+    /// A moving force (no state).
+    Force,
 }
 
 fn sprung_step(s: &mut SprungSystem, hht: &Hht, axle_end: (f64, f64), az: f64) {
