@@ -284,10 +284,10 @@ impl Variable {
                 return Err(format!("expected a finite value but was {x} for {}", self.label()));
             }
             if let Some(min) = self.min.filter(|&m| x < m) {
-                return Err(format!("expected a value >= {min} but was {x} for {}{}", self.label(), self.range_text()));
+                return Err(format!("expected a value >= {min} but was {} for {}{}", short(x), self.label(), self.range_text()));
             }
             if let Some(max) = self.max.filter(|&m| x > m) {
-                return Err(format!("expected a value <= {max} but was {x} for {}{}", self.label(), self.range_text()));
+                return Err(format!("expected a value <= {max} but was {} for {}{}", short(x), self.label(), self.range_text()));
             }
         }
         Ok(())
@@ -308,6 +308,16 @@ impl Variable {
     /// `name (vr N)`, the way every message names a variable.
     pub fn label(&self) -> String {
         format!("{} (vr {})", self.name, self.vr)
+    }
+}
+
+/// A number as in messages: plain decimal, or scientific when the decimal would be long (1e-300).
+fn short(x: f64) -> String {
+    let s = x.to_string();
+    if s.len() > 20 {
+        format!("{x:e}")
+    } else {
+        s
     }
 }
 
