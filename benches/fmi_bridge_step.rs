@@ -26,7 +26,7 @@ fn instance(file: Option<&str>) -> fmi3Instance {
     let res = CString::new(concat!(env!("CARGO_MANIFEST_DIR"), "/resources/")).unwrap();
     // SAFETY: valid arguments; the instance lives until freed by the caller.
     let inst = unsafe {
-        fmi3InstantiateCoSimulation(name.as_ptr(), token.as_ptr(), res.as_ptr(), false, false, false, false, null(), 0, null_mut(), None, None)
+        fmi3InstantiateCoSimulation(name.as_ptr(), token.as_ptr(), res.as_ptr(), 0, 0, 0, 0, null(), 0, null_mut(), None, None)
     };
     assert!(!inst.is_null());
     unsafe {
@@ -35,7 +35,7 @@ fn instance(file: Option<&str>) -> fmi3Instance {
             let p: [*const c_char; 1] = [f.as_ptr()];
             assert_eq!(fmi3SetString(inst, &VR_BRIDGE_FILE, 1, p.as_ptr(), 1), fmi3OK);
         }
-        assert_eq!(fmi3EnterInitializationMode(inst, false, 0.0, 0.0, false, 0.0), fmi3OK);
+        assert_eq!(fmi3EnterInitializationMode(inst, 0, 0.0, 0.0, 0, 0.0), fmi3OK);
         assert_eq!(fmi3ExitInitializationMode(inst), fmi3OK);
     }
     inst
@@ -57,7 +57,7 @@ fn step_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f
     let mut t = 0.0;
     let mut vals = vec![0.0; in_vr.len()];
     let mut out = vec![0.0; out_vr.len()];
-    let (mut a, mut b, mut e, mut last) = (false, false, false, 0.0);
+    let (mut a, mut b, mut e, mut last) = (0u8, 0u8, 0u8, 0.0);
     c.bench_function(label, |bn| {
         bn.iter(|| {
             let t1 = t + h;
@@ -69,7 +69,7 @@ fn step_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f
             // SAFETY: arrays of the lengths passed; out pointers valid.
             unsafe {
                 assert_eq!(fmi3SetFloat64(inst, in_vr.as_ptr(), in_vr.len(), vals.as_ptr(), vals.len()), fmi3OK);
-                assert_eq!(fmi3DoStep(inst, t, h, false, &mut a, &mut b, &mut e, &mut last), fmi3OK);
+                assert_eq!(fmi3DoStep(inst, t, h, 0, &mut a, &mut b, &mut e, &mut last), fmi3OK);
                 assert_eq!(fmi3GetFloat64(inst, out_vr.as_ptr(), out_vr.len(), out.as_mut_ptr(), out.len()), fmi3OK);
             }
             t = t1;

@@ -27,16 +27,27 @@ fn instantiate(log: &Mutex<Vec<String>>, token: &str) -> fmi3Instance {
             name.as_ptr(),
             token.as_ptr(),
             null(),
-            false,
-            true,
-            false,
-            false,
+            0,
+            1,
+            0,
+            0,
             null(),
             0,
             log as *const _ as *mut c_void,
             Some(collect),
             None,
         )
+    }
+}
+
+fn instantiate_in(log: &Mutex<Vec<String>>, token: &str, resources: &str) -> fmi3Instance {
+    let name = CString::new("abi").unwrap();
+    let token = CString::new(token).unwrap();
+    let res = CString::new(resources).unwrap();
+    // SAFETY: valid strings and callback; log outlives the instance in every test. loggingOn is the
+    // byte 2, which a C host may pass for true.
+    unsafe {
+        fmi3InstantiateCoSimulation(name.as_ptr(), token.as_ptr(), res.as_ptr(), 0, 2, 0, 0, null(), 0, log as *const _ as *mut c_void, Some(collect), None)
     }
 }
 
@@ -48,7 +59,7 @@ struct Step(fmi3Instance, f64);
 
 impl Step {
     fn run(&mut self, n: usize, h: f64) -> Vec<u64> {
-        let (mut ev, mut term, mut early, mut last) = (false, false, false, 0.0);
+        let (mut ev, mut term, mut early, mut last) = (0u8, 0u8, 0u8, 0.0);
         let vrs = [vr_wheelset_x(1), vr_force(1, Side::Left, 2), vr_force(1, Side::Right, 2)];
         let out_vr = [vr_mid(1), vr_mid(3)];
         let mut out = Vec::new();
@@ -58,12 +69,12 @@ impl Step {
             // SAFETY: arrays of the stated lengths; out pointers valid.
             unsafe {
                 assert_eq!(fmi3SetFloat64(self.0, vrs.as_ptr(), 3, vals.as_ptr(), 3), fmi3OK);
-                assert_eq!(fmi3DoStep(self.0, self.1, h, false, &mut ev, &mut term, &mut early, &mut last), fmi3OK);
+                assert_eq!(fmi3DoStep(self.0, self.1, h, 0, &mut ev, &mut term, &mut early, &mut last), fmi3OK);
                 let mut y = [0.0; 2];
                 assert_eq!(fmi3GetFloat64(self.0, out_vr.as_ptr(), 2, y.as_mut_ptr(), 2), fmi3OK);
                 out.extend(y.map(f64::to_bits));
             }
-            assert!(!ev && !term && !early && last == t1);
+            assert!(ev == 0 && term == 0 && early == 0 && last == t1);
             self.1 = t1;
         }
         out
@@ -73,7 +84,7 @@ impl Step {
 fn init(i: fmi3Instance) {
     // SAFETY: i is a live instance.
     unsafe {
-        assert_eq!(fmi3EnterInitializationMode(i, false, 0.0, 0.0, false, 0.0), fmi3OK);
+        assert_eq!(fmi3EnterInitializationMode(i, 0, 0.0, 0.0, 0, 0.0), fmi3OK);
         assert_eq!(fmi3ExitInitializationMode(i), fmi3OK);
     }
 }
@@ -90,12 +101,12 @@ fn version_and_instantiation() {
         assert!(!i.is_null());
         fmi3FreeInstance(i);
         fmi3FreeInstance(null_mut());
-        let mut ev = false;
+        let mut ev = 0u8;
         let mut t = 0.0;
-        assert_eq!(fmi3DoStep(null_mut(), 0.0, 1.0, false, &mut ev, &mut ev, &mut ev, &mut t), fmi3Error);
+        assert_eq!(fmi3DoStep(null_mut(), 0.0, 1.0, 0, &mut ev, &mut ev, &mut ev, &mut t), fmi3Error);
         let name = CString::new("me").unwrap();
         let tok = CString::new(TOKEN).unwrap();
-        let me = fmi3InstantiateModelExchange(name.as_ptr(), tok.as_ptr(), null(), false, true, &log as *const _ as *mut c_void, Some(collect));
+        let me = fmi3InstantiateModelExchange(name.as_ptr(), tok.as_ptr(), null(), 0, 1, &log as *const _ as *mut c_void, Some(collect));
         assert!(me.is_null());
         assert!(last(&log).contains("fmi3InstantiateModelExchange: not supported"));
     }
@@ -113,7 +124,7 @@ fn state_machine_through_the_abi() {
         // Int32 parameter: set in Instantiated, read back in InitializationMode.
         let vr = [8u32];
         assert_eq!(fmi3SetInt32(i, vr.as_ptr(), 1, [10i32].as_ptr(), 1), fmi3OK);
-        assert_eq!(fmi3EnterInitializationMode(i, false, 0.0, 0.0, true, 1.0), fmi3OK);
+        assert_eq!(fmi3EnterInitializationMode(i, 0, 0.0, 0.0, 1, 1.0), fmi3OK);
         let mut n = [0i32];
         assert_eq!(fmi3GetInt32(i, vr.as_ptr(), 1, n.as_mut_ptr(), 1), fmi3OK);
         assert_eq!(n[0], 10);
@@ -186,5 +197,54 @@ fn fmu_state_slots_and_serialization() {
         assert_eq!(fmi3FreeFMUState(j, &mut js), fmi3OK);
         fmi3FreeInstance(i);
         fmi3FreeInstance(j);
+    }
+}
+
+#[test]
+fn an_archive_binary_refuses_the_other_units_token() {
+    use railbridge::fmi::instance::TOKEN_FILE;
+    use railbridge::fmus::train;
+    // A resources folder as fmu-build writes it into train.fmu: the archive's own token.
+    let dir = std::env::temp_dir().join(format!("railbridge-token-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join(TOKEN_FILE), format!("{}\n", train::TOKEN)).unwrap();
+    let res = format!("{}/", dir.display());
+    let log = Mutex::new(Vec::new());
+    let i = instantiate_in(&log, TOKEN, &res);
+    assert!(i.is_null(), "train.fmu's binary instantiated the bridge unit");
+    let msg = last(&log);
+    assert!(
+        msg.contains(&format!("expected instantiationToken = {} (unit train", train::TOKEN))
+            && msg.contains(&format!("but was {TOKEN} (unit bridge)"))
+            && msg.contains(TOKEN_FILE)
+            && msg.contains("load bridge.fmu"),
+        "{msg}"
+    );
+    // Its own token is served.
+    let i = instantiate_in(&log, train::TOKEN, &res);
+    assert!(!i.is_null(), "{}", last(&log));
+    // SAFETY: a live instance, freed once.
+    unsafe { fmi3FreeInstance(i) };
+    // Outside an archive (no token file), every registered unit is served, as before.
+    std::fs::remove_file(dir.join(TOKEN_FILE)).unwrap();
+    let i = instantiate_in(&log, TOKEN, &res);
+    assert!(!i.is_null(), "{}", last(&log));
+    // SAFETY: a live instance, freed once.
+    unsafe { fmi3FreeInstance(i) };
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn c_bools_other_than_0_and_1_are_read_as_true() {
+    let log = Mutex::new(Vec::new());
+    let i = instantiate(&log, TOKEN);
+    // SAFETY: a live instance; stopTimeDefined is the byte 7 (true for C), the step ends past stop.
+    unsafe {
+        assert_eq!(fmi3EnterInitializationMode(i, 0, 0.0, 0.0, 7, 1e-3), fmi3OK);
+        assert_eq!(fmi3ExitInitializationMode(i), fmi3OK);
+        let (mut ev, mut term, mut early, mut last_t) = (9u8, 9u8, 9u8, 0.0);
+        assert_eq!(fmi3DoStep(i, 0.0, 2e-3, 0, &mut ev, &mut term, &mut early, &mut last_t), fmi3Error);
+        assert!(last(&log).contains("stopTime = 0.001"), "{}", last(&log));
+        fmi3FreeInstance(i);
     }
 }

@@ -1,7 +1,8 @@
 //! The C types of the FMI 3.0 ABI (`fmi3PlatformTypes.h`, `fmi3FunctionTypes.h`), written for Rust.
 //!
 //! Every alias has the size and signedness of its C counterpart on the platforms the standard
-//! supports; `fmi3Boolean` is C `bool`, which Rust's `bool` matches in size and representation.
+//! supports. `fmi3Boolean` is C `bool`, taken as a byte (`u8`): a C host may hand over any byte, and a
+//! Rust `bool` holding one other than 0 or 1 is undefined behaviour; the exports map non-zero to true.
 #![allow(non_camel_case_types)]
 
 use std::ffi::{c_char, c_void};
@@ -34,8 +35,8 @@ pub type fmi3UInt32 = u32;
 pub type fmi3Int64 = i64;
 /// `uint64_t`.
 pub type fmi3UInt64 = u64;
-/// C `bool`.
-pub type fmi3Boolean = bool;
+/// C `bool`, as a byte (0 = false, any other value = true).
+pub type fmi3Boolean = u8;
 /// `char`.
 pub type fmi3Char = c_char;
 /// NUL-terminated UTF-8 string (`const char*`).

@@ -9,6 +9,8 @@
 #![allow(unsafe_code)]
 #![allow(non_snake_case)]
 #![allow(clippy::missing_safety_doc)]
+// Every unsafe operation in an unsafe fn sits in its own `unsafe` block with a SAFETY line.
+#![deny(unsafe_op_in_unsafe_fn)]
 
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -89,10 +91,20 @@ unsafe fn opt_str<'a>(p: *const c_char, what: &str) -> Result<Option<&'a str>, S
     s.to_str().map(Some).map_err(|e| format!("expected {what} in UTF-8 but it is not: {e}"))
 }
 
-/// A non-NULL out pointer.
-fn out_ptr<'a, T>(p: *mut T, what: &str) -> Result<&'a mut T, String> {
-    // SAFETY: the standard requires out pointers to point to writable storage; NULL is refused.
+/// A non-NULL out pointer as a reference; NULL is refused with a message.
+///
+/// # Safety
+/// A non-NULL `p` must point to a writable, properly aligned `T`, not aliased for `'a` (the standard
+/// requires this of every out pointer an importer passes).
+unsafe fn out_ptr<'a, T>(p: *mut T, what: &str) -> Result<&'a mut T, String> {
+    // SAFETY: non-NULL is checked by as_mut; writable, aligned and unaliased by the caller's contract.
     unsafe { p.as_mut() }.ok_or_else(|| format!("expected a non-NULL pointer {what} but was NULL"))
+}
+
+/// A C `bool` that came in by value or in an array, read as a byte: any non-zero byte is true (a
+/// Rust `bool` holding a byte other than 0 or 1 would be undefined behaviour).
+fn c_bool(b: fmi3Boolean) -> bool {
+    b != 0
 }
 
 /// Tag that marks memory as a saved FMU state of this library.
@@ -104,9 +116,14 @@ struct StateBox {
     snapshot: Snapshot,
 }
 
-fn state_ref<'a>(p: fmi3FMUState) -> Result<&'a mut StateBox, String> {
-    // SAFETY: a non-NULL fmi3FMUState is, by the standard, a pointer this library returned from
-    // fmi3GetFMUState/fmi3DeserializeFMUState and has not freed; the tag catches most misuse.
+/// The state a non-NULL `fmi3FMUState` points to; NULL and a foreign tag are refused.
+///
+/// # Safety
+/// A non-NULL `p` must be a state this library returned from fmi3GetFMUState or
+/// fmi3DeserializeFMUState and that was not freed (the standard's contract with the importer), not
+/// used through another reference for `'a`. The tag check catches some misuse, not all.
+unsafe fn state_ref<'a>(p: fmi3FMUState) -> Result<&'a mut StateBox, String> {
+    // SAFETY: by the caller's contract a non-NULL p points to a live StateBox of this library.
     let b = unsafe { p.cast::<StateBox>().as_mut() }.ok_or_else(|| "expected a non-NULL FMUState but was NULL".to_string())?;
     if b.tag != STATE_TAG {
         return Err(format!("expected an FMUState of this library (tag {STATE_TAG:#x}) but found tag {:#x}", b.tag));
@@ -116,12 +133,18 @@ fn state_ref<'a>(p: fmi3FMUState) -> Result<&'a mut StateBox, String> {
 
 /// Store `snapshot` in `*slot`, reusing the state already there (the standard allows passing a
 /// previously returned state to be overwritten).
-fn store_state(slot: *mut fmi3FMUState, snapshot: Snapshot) -> CallResult {
-    let slot = out_ptr(slot, "FMUState")?;
+///
+/// # Safety
+/// `slot` must be NULL (refused) or point to a writable `fmi3FMUState` that is NULL or a live state of
+/// this library (see [`state_ref`]).
+unsafe fn store_state(slot: *mut fmi3FMUState, snapshot: Snapshot) -> CallResult {
+    // SAFETY: slot is writable by the caller's contract; NULL is refused.
+    let slot = unsafe { out_ptr(slot, "FMUState") }?;
     if slot.is_null() {
         *slot = Box::into_raw(Box::new(StateBox { tag: STATE_TAG, snapshot })).cast();
     } else {
-        state_ref(*slot)?.snapshot = snapshot;
+        // SAFETY: a non-NULL *slot is a live state of this library by the caller's contract.
+        unsafe { state_ref(*slot) }?.snapshot = snapshot;
     }
     Ok(fmi3Status::fmi3OK)
 }
@@ -194,7 +217,7 @@ fmi_fn!(
                 None => return Err(format!("expected a category name but categories[{i}] was NULL")),
             }
         }
-        inst.set_debug_logging(loggingOn, &names)
+        inst.set_debug_logging(c_bool(loggingOn), &names)
     }
 );
 
@@ -259,9 +282,9 @@ fmi_fn!(
             instance_name: name,
             token,
             resource_path: resources,
-            logging_on: loggingOn,
-            event_mode_used: eventModeUsed,
-            early_return_allowed: earlyReturnAllowed,
+            logging_on: c_bool(loggingOn),
+            event_mode_used: c_bool(eventModeUsed),
+            early_return_allowed: c_bool(earlyReturnAllowed),
             n_required_intermediate: nRequiredIntermediateVariables,
         };
         match Instance::instantiate(units(), &args, log) {
@@ -306,7 +329,7 @@ fmi_fn!(
     /// `fmi3EnterInitializationMode`.
     fn fmi3EnterInitializationMode(instance, toleranceDefined: fmi3Boolean, tolerance: fmi3Float64,
         startTime: fmi3Float64, stopTimeDefined: fmi3Boolean, stopTime: fmi3Float64) |inst| {
-        inst.enter_initialization_mode(toleranceDefined.then_some(tolerance), startTime, stopTimeDefined.then_some(stopTime))
+        inst.enter_initialization_mode(c_bool(toleranceDefined).then_some(tolerance), startTime, c_bool(stopTimeDefined).then_some(stopTime))
     }
 );
 
@@ -370,7 +393,12 @@ fmi_fn!(
         // SAFETY: arrays of the given lengths (the standard's contract); NULL refused.
         let vrs = unsafe { slice(valueReferences, nValueReferences, "valueReferences") }?;
         let out = unsafe { slice_mut(values, nValues, "values") }?;
-        inst.get_scalars::<bool>(vrs, out)
+        let mut vals = vec![false; out.len()];
+        let status = inst.get_scalars::<bool>(vrs, &mut vals)?;
+        for (o, v) in out.iter_mut().zip(vals) {
+            *o = v as fmi3Boolean;
+        }
+        Ok(status)
     }
 );
 
@@ -381,8 +409,8 @@ fmi_fn!(
         // SAFETY: arrays of the given lengths (the standard's contract); NULL refused. Read as u8 so
         // that a byte other than 0/1 from C is not undefined behaviour.
         let vrs = unsafe { slice(valueReferences, nValueReferences, "valueReferences") }?;
-        let bytes = unsafe { slice(values.cast::<u8>(), nValues, "values") }?;
-        let vals: Vec<bool> = bytes.iter().map(|&b| b != 0).collect();
+        let bytes = unsafe { slice(values, nValues, "values") }?;
+        let vals: Vec<bool> = bytes.iter().map(|&b| c_bool(b)).collect();
         inst.set_scalars::<bool>(vrs, &vals)
     }
 );
@@ -524,14 +552,16 @@ fmi_fn!(
     /// `fmi3GetFMUState`.
     fn fmi3GetFMUState(instance, FMUState: *mut fmi3FMUState) |inst| {
         let snapshot = inst.get_fmu_state()?;
-        store_state(FMUState, snapshot)
+        // SAFETY: FMUState points to the importer's slot (NULL refused), holding NULL or a live state.
+        unsafe { store_state(FMUState, snapshot) }
     }
 );
 
 fmi_fn!(
     /// `fmi3SetFMUState`.
     fn fmi3SetFMUState(instance, FMUState: fmi3FMUState) |inst| {
-        let b = state_ref(FMUState)?;
+        // SAFETY: a non-NULL FMUState is a live state of this library (the standard's contract).
+        let b = unsafe { state_ref(FMUState) }?;
         inst.set_fmu_state(&b.snapshot)
     }
 );
@@ -540,11 +570,13 @@ fmi_fn!(
     /// `fmi3FreeFMUState`: frees `*FMUState` and sets it to NULL; NULL is ignored.
     fn fmi3FreeFMUState(instance, FMUState: *mut fmi3FMUState) |inst| {
         let _ = inst;
-        let slot = out_ptr(FMUState, "FMUState")?;
+        // SAFETY: FMUState points to the importer's slot; NULL refused.
+        let slot = unsafe { out_ptr(FMUState, "FMUState") }?;
         if slot.is_null() {
             return Ok(fmi3Status::fmi3OK);
         }
-        state_ref(*slot)?.tag = 0;
+        // SAFETY: a non-NULL *slot is a live state of this library (the standard's contract).
+        unsafe { state_ref(*slot) }?.tag = 0;
         // SAFETY: *slot was created by Box::into_raw in store_state and is freed once (set to NULL).
         drop(unsafe { Box::from_raw((*slot).cast::<StateBox>()) });
         *slot = std::ptr::null_mut();
@@ -556,8 +588,9 @@ fmi_fn!(
     /// `fmi3SerializedFMUStateSize`.
     fn fmi3SerializedFMUStateSize(instance, FMUState: fmi3FMUState, size: *mut usize) |inst| {
         let _ = inst;
-        let n = state_ref(FMUState)?.snapshot.serialized_len();
-        *out_ptr(size, "size")? = n;
+        // SAFETY: a non-NULL FMUState is a live state of this library; size is writable (NULL refused).
+        let n = unsafe { state_ref(FMUState) }?.snapshot.serialized_len();
+        *unsafe { out_ptr(size, "size") }? = n;
         Ok(fmi3Status::fmi3OK)
     }
 );
@@ -566,7 +599,8 @@ fmi_fn!(
     /// `fmi3SerializeFMUState`.
     fn fmi3SerializeFMUState(instance, FMUState: fmi3FMUState, serializedState: *mut fmi3Byte, size: usize) |inst| {
         let _ = inst;
-        let bytes = state_ref(FMUState)?.snapshot.serialize();
+        // SAFETY: a non-NULL FMUState is a live state of this library (the standard's contract).
+        let bytes = unsafe { state_ref(FMUState) }?.snapshot.serialize();
         if size < bytes.len() {
             return Err(format!("expected size >= {} (fmi3SerializedFMUStateSize) but was {size}", bytes.len()));
         }
@@ -583,7 +617,8 @@ fmi_fn!(
         // SAFETY: serializedState has `size` readable bytes by the standard's contract; NULL refused.
         let bytes = unsafe { slice(serializedState, size, "serializedState") }?;
         let snapshot = inst.deserialize_fmu_state(bytes)?;
-        store_state(FMUState, snapshot)
+        // SAFETY: FMUState points to the importer's slot (NULL refused), holding NULL or a live state.
+        unsafe { store_state(FMUState, snapshot) }
     }
 );
 
@@ -814,14 +849,19 @@ fmi_fn!(
         noSetFMUStatePriorToCurrentPoint: fmi3Boolean, eventHandlingNeeded: *mut fmi3Boolean,
         terminateSimulation: *mut fmi3Boolean, earlyReturn: *mut fmi3Boolean, lastSuccessfulTime: *mut fmi3Float64) |inst| {
         let _ = noSetFMUStatePriorToCurrentPoint;
-        let event = out_ptr(eventHandlingNeeded, "eventHandlingNeeded")?;
-        let terminate = out_ptr(terminateSimulation, "terminateSimulation")?;
-        let early = out_ptr(earlyReturn, "earlyReturn")?;
-        let last = out_ptr(lastSuccessfulTime, "lastSuccessfulTime")?;
+        // SAFETY: the four out pointers are writable by the standard's contract; NULL refused.
+        let (event, terminate, early, last) = unsafe {
+            (
+                out_ptr(eventHandlingNeeded, "eventHandlingNeeded")?,
+                out_ptr(terminateSimulation, "terminateSimulation")?,
+                out_ptr(earlyReturn, "earlyReturn")?,
+                out_ptr(lastSuccessfulTime, "lastSuccessfulTime")?,
+            )
+        };
         let t = inst.do_step(currentCommunicationPoint, communicationStepSize)?;
-        *event = false;
-        *terminate = false;
-        *early = false;
+        *event = 0;
+        *terminate = 0;
+        *early = 0;
         *last = t;
         Ok(fmi3Status::fmi3OK)
     }

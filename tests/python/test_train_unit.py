@@ -207,3 +207,25 @@ def test_do_step_before_initialization_and_unknown_vr(make_train):
     with pytest.raises(FMICallException):
         u.fmu.getFloat64([987654])
     assert "987654" in u.last_message()
+
+
+def test_train_archive_refuses_the_bridge_token(train_dir, train_md, bridge_md):
+    """The one library serves both units, but train.fmu's copy only the token its own model description
+    declares (resources/instantiationToken.txt, written by fmu-build)."""
+    from fmpy.fmi3 import FMU3Slave
+
+    with open(os.path.join(train_dir, "resources", "instantiationToken.txt")) as f:
+        assert f.read().strip() == train_md.guid
+    messages = []
+
+    def log(env, status, category, message):
+        messages.append(message.decode("utf-8"))
+
+    fmu = FMU3Slave(guid=bridge_md.guid, unzipDirectory=train_dir, modelIdentifier="train", instanceName="other")
+    with pytest.raises(Exception, match="Failed to instantiate"):
+        fmu.instantiate(loggingOn=True, logMessage=log)
+    assert any(
+        f"expected instantiationToken = {train_md.guid} (unit train" in m and f"but was {bridge_md.guid} (unit bridge)" in m and "load bridge.fmu" in m
+        for m in messages
+    ), messages
+    fmu.freeLibrary()
