@@ -45,8 +45,8 @@ pub type fmi3String = *const fmi3Char;
 pub type fmi3Byte = u8;
 /// Binary data, length passed out of band (`const uint8_t*`).
 pub type fmi3Binary = *const fmi3Byte;
-/// C `bool` (active / inactive).
-pub type fmi3Clock = bool;
+/// C `bool` (active / inactive), as a byte like [`fmi3Boolean`].
+pub type fmi3Clock = u8;
 
 /// Status returned by every FMI function (`fmi3Status`, a C enum, so `int`-sized).
 #[repr(C)]

@@ -84,7 +84,9 @@ def test_all_75_signatures_match_the_official_header():
 
 C_TO_RUST = {
     "void*": "*mut c_void", "uint32_t": "u32", "float": "f32", "double": "f64", "int8_t": "i8", "uint8_t": "u8",
-    "int16_t": "i16", "uint16_t": "u16", "int32_t": "i32", "int64_t": "i64", "uint64_t": "u64", "bool": "bool",
+    "int16_t": "i16", "uint16_t": "u16", "int32_t": "i32", "int64_t": "i64", "uint64_t": "u64",
+    # C bool is taken as a byte: a Rust bool holding a byte other than 0/1 would be undefined behaviour.
+    "bool": "u8",
     "char": "c_char", "const fmi3Char*": "*const fmi3Char", "const fmi3Byte*": "*const fmi3Byte",
 }
 
