@@ -12,6 +12,11 @@ use railbridge::fem::sparse::CsrMatrix;
 use railbridge::structure::{BridgeDefinition, FeBridge, SolveOptions};
 use std::hint::black_box;
 
+/// The shipped resources folder of the source tree.
+fn source_resources() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources")
+}
+
 fn train(t: f64) -> Vec<WheelsetLoad> {
     let v = 300.0 / 3.6;
     (0..16)
@@ -39,7 +44,7 @@ fn effective(b: &FeBridge, h: f64) -> CsrMatrix {
 }
 
 fn bench(c: &mut Criterion) {
-    let res = BridgeDefinition::source_resources();
+    let res = source_resources();
     for name in ["alverca", "volga"] {
         let def = BridgeDefinition::from_path(&res.join(format!("bridges/{name}.toml"))).unwrap();
         for solver in [SolverKind::Band, SolverKind::Sparse] {
@@ -79,7 +84,7 @@ fn bench(c: &mut Criterion) {
 
 /// The same step in modal coordinates (alverca, 100 modes; its error is in tests/structure_modal.rs).
 fn bench_modal(c: &mut Criterion) {
-    let res = BridgeDefinition::source_resources();
+    let res = source_resources();
     let def = BridgeDefinition::from_path(&res.join("bridges/alverca.toml")).unwrap();
     let opts = SolveOptions {
         modal_modes: Some(100),

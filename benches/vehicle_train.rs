@@ -7,9 +7,14 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use railbridge::track::{Irregularity, IrregularitySettings};
-use railbridge::vehicle::definition::{shipped_trains_dir, TrainDefinition};
+use railbridge::vehicle::definition::TrainDefinition;
 use railbridge::vehicle::{ConicalContact, ContactLaw, TrainInputs, TrainModel, TrainSettings};
 use std::sync::Arc;
+
+/// The shipped train files of the source tree.
+fn shipped_trains_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/trains")
+}
 
 fn law(def: &TrainDefinition, kind: &str) -> Arc<dyn ContactLaw> {
     match kind {

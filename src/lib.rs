@@ -13,6 +13,7 @@
 #![deny(unsafe_code)]
 
 pub mod contact;
+pub mod datafile;
 pub mod fem;
 pub mod fmi;
 pub mod fmus;

@@ -9,6 +9,11 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
+/// The shipped train files of the source tree.
+fn shipped_trains_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/trains")
+}
+
 fn dist(name: &str) -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("dist").join(name);
     assert!(p.is_file(), "{} is missing: run `cargo run --release -p fmu-build` first (scripts/test.sh does)", p.display());
@@ -290,7 +295,7 @@ fn sprung_mass_cosimulated_matches_an_independent_modal_solution() {
     use railbridge::monolithic::{Monolithic, MonolithicOptions};
     use railbridge::structure::{SimpleSpanBridge, SimpleSpanParams};
     use railbridge::vehicle::{ConicalContact, TrainDefinition, TrainInputs, TrainModel, TrainSettings};
-    let def = TrainDefinition::from_file(&railbridge::vehicle::definition::shipped_trains_dir().join("sprung_mass.toml")).unwrap();
+    let def = TrainDefinition::from_file(&shipped_trains_dir().join("sprung_mass.toml")).unwrap();
     let settings = TrainSettings { speed: v, x_start: 0.0, hht_alpha: 0.0, max_step: h, ..Default::default() };
     let mut train = TrainModel::new(def, settings, Arc::new(ConicalContact::typical(0.43, 0.7465, 0.15)), None, vec![None]).unwrap();
     train.initialize(TrainInputs::zeros(1, 1)).unwrap();

@@ -9,7 +9,7 @@ use railbridge::structure::{
 use std::f64::consts::PI;
 
 fn resources() -> std::path::PathBuf {
-    BridgeDefinition::source_resources()
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources")
 }
 
 fn definition(name: &str) -> BridgeDefinition {

@@ -3,6 +3,11 @@
 use railbridge::interface::{GroundAcceleration, Side, WheelsetLoad};
 use railbridge::structure::{BridgeDefinition, FeBridge, SolveOptions};
 
+/// The shipped resources folder of the source tree.
+fn source_resources() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources")
+}
+
 fn train(t: f64) -> Vec<WheelsetLoad> {
     let v = 300.0 / 3.6;
     (0..16)
@@ -24,7 +29,7 @@ fn train(t: f64) -> Vec<WheelsetLoad> {
 /// Midspan uz of span 3 and rail uz under the leading wheelset over 1.2 s.
 fn run(opts: SolveOptions) -> (Vec<f64>, Vec<f64>) {
     let def = BridgeDefinition::from_path(
-        &BridgeDefinition::source_resources().join("bridges/alverca.toml"),
+        &source_resources().join("bridges/alverca.toml"),
     )
     .unwrap();
     let mut b = FeBridge::new(&def, 16, opts).unwrap();

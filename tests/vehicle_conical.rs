@@ -2,10 +2,15 @@
 //! contact library): static loads, Klingel's kinematic wavelength, stability and smooth-track
 //! response.
 
-use railbridge::vehicle::definition::{shipped_trains_dir, TrainDefinition};
+use railbridge::vehicle::definition::TrainDefinition;
 use railbridge::vehicle::{ConicalContact, TrainInputs, TrainModel, TrainSettings};
 use std::path::Path;
 use std::sync::Arc;
+
+/// The shipped train files of the source tree.
+fn shipped_trains_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/trains")
+}
 
 const G: f64 = 9.80665;
 

@@ -1,8 +1,13 @@
 //! Train files: the shipped definitions load, and bad input gives errors that name the file, the key
 //! and the problem.
 
-use railbridge::vehicle::definition::{shipped_trains_dir, Car, TrainDefinition};
+use railbridge::vehicle::definition::{Car, TrainDefinition};
 use std::path::Path;
+
+/// The shipped train files of the source tree.
+fn shipped_trains_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/trains")
+}
 
 fn shinkansen_text() -> String {
     std::fs::read_to_string(shipped_trains_dir().join("shinkansen.toml")).unwrap()

@@ -2,10 +2,20 @@
 //! exactly the applied loads (closed-form equilibrium of the whole car about the track centre line
 //! at rail level), with the conical contact law whose contact points sit at ±e on the rail tops.
 
-use railbridge::vehicle::aero::{shipped_aero_dir, AeroTable, CarAero};
-use railbridge::vehicle::definition::{shipped_trains_dir, TrainDefinition};
+use railbridge::vehicle::aero::{AeroTable, CarAero};
+use railbridge::vehicle::definition::TrainDefinition;
 use railbridge::vehicle::{ConicalContact, TrainInputs, TrainModel, TrainSettings};
 use std::sync::Arc;
+
+/// The shipped train files of the source tree.
+fn shipped_trains_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/trains")
+}
+
+/// The shipped aerodynamic tables of the source tree.
+fn shipped_aero_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/aero")
+}
 
 const G: f64 = 9.80665;
 

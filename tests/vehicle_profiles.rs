@@ -3,12 +3,17 @@
 //! the contact geometry, stability at 350 km/h, and no response on smooth track.
 
 use railbridge::contact::equivalent_conicity;
-use railbridge::vehicle::definition::{shipped_trains_dir, TrainDefinition};
+use railbridge::vehicle::definition::TrainDefinition;
 use railbridge::vehicle::profile_contact::law_for;
 use railbridge::vehicle::{ContactLaw, TrainInputs, TrainModel, TrainSettings};
 use railbridge::track::irregularity::{Irregularity, IrregularitySettings};
 use std::path::Path;
 use std::sync::Arc;
+
+/// The shipped train files of the source tree.
+fn shipped_trains_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/trains")
+}
 
 const G: f64 = 9.80665;
 

@@ -2,9 +2,14 @@
 //! safety factor at its static value); a sprung mass follows the closed-form base-excited oscillator.
 
 use railbridge::interface::RailMotion;
-use railbridge::vehicle::definition::{shipped_trains_dir, TrainDefinition};
+use railbridge::vehicle::definition::TrainDefinition;
 use railbridge::vehicle::{ConicalContact, TrainInputs, TrainModel, TrainSettings};
 use std::sync::Arc;
+
+/// The shipped train files of the source tree.
+fn shipped_trains_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/trains")
+}
 
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]

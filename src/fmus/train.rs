@@ -366,12 +366,7 @@ impl TrainUnit {
     fn build(&self) -> Result<TrainModel, ModelError> {
         let p = &self.params;
         let res = self.resources.as_deref();
-        let path = resolve_train_file(&p.train_file, res).ok_or_else(|| {
-            ModelError::new(format!(
-                "train.file (vr {VR_TRAIN_FILE}): no train file `{}` (looked for the path, then {}.toml in resources/trains)",
-                p.train_file, p.train_file
-            ))
-        })?;
+        let path = resolve_train_file(&p.train_file, res).map_err(|e| ModelError::new(format!("train.file (vr {VR_TRAIN_FILE}): {e}")))?;
         let def = TrainDefinition::from_file(&path).map_err(|e| ModelError::new(format!("train.file (vr {VR_TRAIN_FILE}): {e}")))?;
         if def.wheelset_count() > WHEELSETS || def.cars.len() > CARS {
             return Err(ModelError::new(format!(
@@ -386,9 +381,8 @@ impl TrainUnit {
             let a = match car {
                 Car::Full(f) => match &f.aero {
                     Some(a) => {
-                        let file = resolve_aero_table(&a.table, &path, res).ok_or_else(|| {
-                            ModelError::new(format!("train.file: aerodynamic table `{}` not found (car {})", a.table, f.name))
-                        })?;
+                        let file = resolve_aero_table(&a.table, &path, res)
+                            .map_err(|e| ModelError::new(format!("train.file: {}: car {}: {e}", path.display(), f.name)))?;
                         let table = AeroTable::from_file(&file).map_err(|e| ModelError::new(e.to_string()))?;
                         Some(CarAero { area: a.area, height: a.height, air_density: a.air_density, table })
                     }

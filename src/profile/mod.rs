@@ -38,6 +38,22 @@ pub const MAX_TABLE_GAP_MM: f64 = 5.0;
 pub const GRID_STEP: f64 = 1.0e-4;
 /// Fewest points a profile table must have.
 pub const MIN_TABLE_POINTS: usize = 10;
+/// Most points a profile table may have: 100 000. The benchmark tables have about 600; at the
+/// smallest useful spacing (0.01 mm) a whole 200 mm profile has 20 000.
+pub const MAX_TABLE_POINTS: usize = 100_000;
+/// Bound on |lateral| and |vertical| of a profile table point, mm (exclusive): 1 m. A wheel or rail
+/// profile spans about 150 mm across and 50 mm up; the bound keeps the stored grid (0.1 mm steps)
+/// under 20 000 points, whatever the table.
+pub const MAX_TABLE_COORD_MM: f64 = 1000.0;
+/// Largest slope of the stored spline at any grid step, |dz/dy|: 4 × [`MAX_PROFILE_SLOPE`]. The
+/// table points of the kept range rise at most [`MAX_PROFILE_SLOPE`] from one to the next; a spline
+/// through them that rises four times as steep oscillates between the points (a noisy or damaged
+/// table), and its arc length would make the contact search's node grid unbounded.
+pub const MAX_GRID_SLOPE: f64 = 4.0 * MAX_PROFILE_SLOPE;
+/// Analytic wheel profiles by name (a train file's `contact.wheel_profile`).
+pub const WHEEL_PROFILE_NAMES: [&str; 1] = ["S1002"];
+/// Analytic rail profiles by name (a train file's `contact.rail_profile`; 60E1 is UIC60's EN name).
+pub const RAIL_PROFILE_NAMES: [&str; 2] = ["UIC60", "60E1"];
 
 /// Errors of profile construction. Each names the file (if any), the line and the problem.
 #[derive(Debug, thiserror::Error)]
@@ -104,6 +120,18 @@ pub enum ProfileError {
         /// What is short.
         problem: String,
     },
+    /// A point lies outside the plausible size of a profile ([`MAX_TABLE_COORD_MM`]), or the
+    /// table has too many points; the error names the file and the line.
+    #[error(transparent)]
+    Field(#[from] crate::datafile::FieldError),
+    /// The interpolated profile is steeper than [`MAX_GRID_SLOPE`] inside the kept range.
+    #[error("{path}: {problem}")]
+    Irregular {
+        /// File (or the analytic profile's name).
+        path: PathBuf,
+        /// Where and how steep.
+        problem: String,
+    },
     /// A parameter is out of range.
     #[error("profile parameter {name} = {value}: expected {expected}")]
     Parameter {
@@ -155,6 +183,7 @@ impl Profile {
         }
         let y: Vec<f64> = (i0..=i1).map(|i| f(i as f64 * GRID_STEP)).collect();
         let y = spline::whittaker(&y, smoothing);
+        check_grid_slope(name, i0, &y)?;
         Ok(Self { name: name.to_string(), spline: UniformSpline::natural(i0 as f64 * GRID_STEP, GRID_STEP, y) })
     }
 
@@ -359,9 +388,32 @@ fn reference_from_mid_head(rail: &RailProfile, shifted: &[(f64, f64)], cant: f64
     [u, rail.profile.eval(u).0]
 }
 
+/// Refuses a grid whose steepest step exceeds [`MAX_GRID_SLOPE`] (or is not finite).
+fn check_grid_slope(name: &str, i0: i64, y: &[f64]) -> Result<(), ProfileError> {
+    let mut worst = (0.0f64, 0usize);
+    for (k, w) in y.windows(2).enumerate() {
+        let slope = ((w[1] - w[0]) / GRID_STEP).abs();
+        if !(slope <= worst.0) {
+            worst = (slope, k);
+        }
+    }
+    if worst.0 <= MAX_GRID_SLOPE {
+        return Ok(());
+    }
+    Err(ProfileError::Irregular {
+        path: PathBuf::from(name),
+        problem: format!(
+            "expected an interpolated profile no steeper than {MAX_GRID_SLOPE} in the kept range, found slope {:.3e} at {:.3} mm \
+             (points too irregular: the spline oscillates between them)",
+            worst.0,
+            (i0 as f64 + worst.1 as f64 + 0.5) * GRID_STEP * 1e3
+        ),
+    })
+}
+
 /// Reads a two-column table in mm, checking it line by line.
 fn read_table(path: &Path) -> Result<Vec<(f64, f64)>, ProfileError> {
-    let text = std::fs::read_to_string(path).map_err(|source| ProfileError::Io { path: path.to_path_buf(), source })?;
+    let text = crate::datafile::read_text(path).map_err(|source| ProfileError::Io { path: path.to_path_buf(), source })?;
     parse_table(path, &text)
 }
 
@@ -394,6 +446,16 @@ pub fn parse_table(path: &Path, text: &str) -> Result<Vec<(f64, f64)>, ProfileEr
         first_data_seen = true;
         if !y.is_finite() || !z.is_finite() {
             return Err(ProfileError::NonFinite { path: path.to_path_buf(), line, text: raw.to_string() });
+        }
+        let field_error = |expected: String, found: String| {
+            let name = path.display().to_string();
+            ProfileError::from(crate::datafile::Fields::new(&name).error(format!("line {line}"), expected, found))
+        };
+        if y.abs() >= MAX_TABLE_COORD_MM || z.abs() >= MAX_TABLE_COORD_MM {
+            return Err(field_error(format!("a point with |lateral| and |vertical| < {MAX_TABLE_COORD_MM} mm"), format!("{y} {z}")));
+        }
+        if pts.len() == MAX_TABLE_POINTS {
+            return Err(field_error(format!("at most {MAX_TABLE_POINTS} points"), "more".into()));
         }
         if let Some(&(py, _)) = pts.last() {
             let d = y - py;

@@ -6,6 +6,7 @@
 //! Unknown keys, missing keys, non-positive properties and references to undefined support lines or
 //! bearing types are errors naming the file, the key and the problem.
 
+use crate::datafile::{self, dotted, FieldError, Fields};
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -280,7 +281,7 @@ impl BridgeDefinition {
     /// Read and validate a file.
     pub fn from_path(path: &Path) -> Result<Self, BridgeFileError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| BridgeFileError {
+        let text = datafile::read_text(path).map_err(|e| BridgeFileError {
             file: file.clone(),
             key: "(file)".into(),
             problem: e.to_string(),
@@ -288,264 +289,238 @@ impl BridgeDefinition {
         Self::from_toml_str(&text, &file)
     }
 
-    /// Resolve `bridge.file`: a path to an existing file, or a resource name (`alverca`, with or
-    /// without `.toml`) looked up in `<resources>/bridges/`.
-    pub fn resolve(
-        name_or_path: &str,
-        resources: Option<&Path>,
-    ) -> Result<PathBuf, BridgeFileError> {
-        let direct = PathBuf::from(name_or_path);
-        if direct.is_file() {
-            return Ok(direct);
-        }
-        if let Some(r) = resources {
-            let stem = name_or_path.trim_end_matches(".toml");
-            let p = r.join("bridges").join(format!("{stem}.toml"));
-            if p.is_file() {
-                return Ok(p);
-            }
-        }
-        Err(BridgeFileError {
+    /// Resolve `bridge.file` by the one rule of [`datafile::resolve`]: a name (`alverca`, with or
+    /// without `.toml`) only in `<resources>/bridges/`, a path as given.
+    pub fn resolve(name_or_path: &str, resources: Option<&Path>) -> Result<PathBuf, BridgeFileError> {
+        datafile::resolve(name_or_path, &datafile::BRIDGES, resources, None).map_err(|e| BridgeFileError {
             file: name_or_path.to_string(),
             key: "bridge.file".into(),
-            problem: format!(
-                "no such file, and no resource bridges/{}.toml in {}",
-                name_or_path.trim_end_matches(".toml"),
-                resources.map_or("(no resource folder)".into(), |r| r.display().to_string())
-            ),
+            problem: e.to_string(),
         })
     }
 
-    /// The shipped bridge files' folder in the source tree (`resources/bridges`).
-    pub fn source_resources() -> PathBuf {
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("resources")
+    /// Upper bound of the number of degrees of freedom of the FE model this file describes (six per
+    /// node: deck nodes per span, pier nodes, and per sleeper a deck, sleeper, ballast and two rail
+    /// nodes), computed in floating point so that no field can make it overflow.
+    pub fn dof_estimate(&self) -> f64 {
+        let d = &self.deck;
+        let mut nodes = 0.0;
+        let mut sleepers = 0.0;
+        for &l in &d.spans {
+            let inner = match &self.track {
+                Some(t) => (l / t.sleeper_spacing).round().max(1.0),
+                None => (l / d.element_length).round().max(2.0),
+            };
+            nodes += inner + 2.0;
+            if self.track.is_some() {
+                sleepers += inner;
+            }
+        }
+        for s in &self.supports {
+            if let Some(p) = &s.pier {
+                nodes += p.elements as f64 + 1.0;
+            }
+        }
+        if let Some(t) = &self.track {
+            sleepers += 2.0 * (t.approach_length / t.sleeper_spacing).round();
+            // rails (two per sleeper, plus their ends), sleeper and ballast masses
+            nodes += 4.0 * sleepers + 4.0;
+        }
+        6.0 * nodes
     }
 
     fn validate(&self, file: &str) -> Result<(), BridgeFileError> {
-        let err = |key: String, problem: String| {
-            Err(BridgeFileError {
-                file: file.to_string(),
-                key,
-                problem,
-            })
-        };
-        let pos = |key: &str, v: f64| -> Result<(), BridgeFileError> {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                err(
-                    key.to_string(),
-                    format!("expected a finite value > 0, found {v}"),
-                )
-            }
-        };
-        let nonneg = |key: &str, v: f64| -> Result<(), BridgeFileError> {
-            if v.is_finite() && v >= 0.0 {
-                Ok(())
-            } else {
-                err(
-                    key.to_string(),
-                    format!("expected a finite value >= 0, found {v}"),
-                )
-            }
-        };
-        let section = |key: &str, s: &Section| -> Result<(), BridgeFileError> {
-            for (k, v) in [
-                ("E", s.E),
-                ("G", s.G),
-                ("A", s.A),
-                ("Iy", s.Iy),
-                ("Iz", s.Iz),
-                ("J", s.J),
-            ] {
-                pos(&format!("{key}.{k}"), v)?;
-            }
-            nonneg(&format!("{key}.density"), s.density)?;
-            if let Some(f) = s.shear_factors {
-                for (i, v) in f.iter().enumerate() {
-                    pos(&format!("{key}.shear_factors[{i}]"), *v)?;
-                }
-            }
-            Ok(())
-        };
-        let bearing = |key: &str, b: &Bearing| -> Result<(), BridgeFileError> {
-            for (i, v) in b.stiffness.iter().enumerate() {
-                if *v != f64::INFINITY {
-                    nonneg(&format!("{key}.stiffness[{i}]"), *v)?;
-                }
-            }
-            for (i, v) in b.damping.iter().enumerate() {
-                nonneg(&format!("{key}.damping[{i}]"), *v)?;
-            }
-            Ok(())
-        };
-        let d = &self.deck;
-        if d.spans.is_empty() {
-            return err("deck.spans".into(), "expected at least one span".into());
-        }
-        for (i, &l) in d.spans.iter().enumerate() {
-            pos(&format!("deck.spans[{i}]"), l)?;
-        }
-        pos("deck.element_length", d.element_length)?;
-        pos("deck.depth", d.depth)?;
-        nonneg("deck.rail_height", d.rail_height)?;
-        nonneg("deck.axis_above_bearing", d.axis_above_bearing)?;
-        nonneg("deck.rail_half_distance", d.rail_half_distance)?;
-        nonneg("deck.added_mass", d.added_mass)?;
-        nonneg("deck.added_inertia", d.added_inertia)?;
-        section("deck.section", &d.section)?;
-        let total: f64 = d.spans.iter().sum();
-        let mut last_x = f64::NEG_INFINITY;
-        for (i, s) in d.station.iter().enumerate() {
-            let k = format!("deck.station[{i}]");
-            for (name, v) in [
-                ("depth", s.depth),
-                ("A", s.A),
-                ("Iy", s.Iy),
-                ("Iz", s.Iz),
-                ("J", s.J),
-            ] {
-                pos(&format!("{k}.{name}"), v)?;
-            }
-            if !(s.x > last_x && s.x >= 0.0 && s.x <= total) {
-                return err(
-                    format!("{k}.x"),
-                    format!(
-                        "expected increasing positions within [0, {total}] m, found {}",
-                        s.x
-                    ),
-                );
-            }
-            last_x = s.x;
-        }
-        if let Some(w) = &d.wind {
-            nonneg("deck.wind.air_density", w.air_density)?;
-            nonneg("deck.wind.exposed_height", w.exposed_height)?;
-            pos("deck.wind.width", w.width)?;
-            for (k, v) in [("drag", w.drag), ("lift", w.lift), ("moment", w.moment)] {
-                if !v.is_finite() {
-                    return err(
-                        format!("deck.wind.{k}"),
-                        format!("expected a finite coefficient, found {v}"),
-                    );
-                }
-            }
-        }
+        let f = Fields::new(file);
+        check_deck(&f, &self.deck)?;
         for (name, b) in &self.bearings {
-            bearing(&format!("bearings.{name}"), b)?;
+            check_bearing(&f, &format!("bearings.{name}"), b)?;
         }
+        self.check_supports(&f)?;
+        if let Some(t) = &self.track {
+            check_track(&f, t, self.deck.rail_height)?;
+        }
+        let zeta = self.damping.zeta;
+        if !(zeta.is_finite() && (0.0..1.0).contains(&zeta)) {
+            return Err(f.error("damping.zeta", "a ratio in [0, 1)", zeta).into());
+        }
+        if let Some([f1, f2]) = self.damping.frequencies {
+            if !(f1 > 0.0 && f2 > f1 && f2.is_finite()) {
+                return Err(f.error("damping.frequencies", "0 < f1 < f2, finite (Hz)", format!("[{f1}, {f2}]")).into());
+            }
+        }
+        f.count("modes", self.modes, 1, MAX_MODES, "the modes are computed at initialization on the full model")?;
+        // Sizes derived from lengths: checked before the model (and its matrices) is allocated.
+        let key = if self.track.is_some() { "track.sleeper_spacing" } else { "deck.element_length" };
+        f.derived_size(
+            key,
+            self.dof_estimate(),
+            MAX_DOF,
+            "a model with a number of degrees of freedom (6 per node; nodes from the spans, sleepers, approach and piers)",
+            "about ten times the largest shipped bridge, volga with 26 532",
+        )?;
+        Ok(())
+    }
+
+    fn check_supports(&self, f: &Fields) -> Result<(), BridgeFileError> {
+        let d = &self.deck;
         if self.supports.len() != d.spans.len() + 1 {
-            return err(
-                "supports".into(),
-                format!(
-                    "expected {} support lines (one more than the {} spans), found {}",
-                    d.spans.len() + 1,
-                    d.spans.len(),
-                    self.supports.len()
-                ),
-            );
+            return Err(f
+                .error(
+                    "supports",
+                    format!("{} support lines (one more than the {} spans)", d.spans.len() + 1, d.spans.len()),
+                    self.supports.len(),
+                )
+                .into());
         }
         for (i, s) in self.supports.iter().enumerate() {
             let k = format!("supports[{i}]");
             if s.bearing == "monolithic" {
                 if s.pier.is_none() {
-                    return err(
-                        format!("{k}.bearing"),
-                        "\"monolithic\" needs a pier under the line".into(),
-                    );
+                    return Err(f.error(format!("{k}.bearing"), "a pier under the line for \"monolithic\"", "none").into());
                 }
                 if !d.continuous && i != 0 && i != d.spans.len() {
-                    return err(
-                        format!("{k}.bearing"),
-                        "\"monolithic\" needs a continuous deck (deck.continuous = true)".into(),
-                    );
+                    return Err(f.error(format!("{k}.bearing"), "a continuous deck (deck.continuous = true) for \"monolithic\"", "deck.continuous = false").into());
                 }
-            } else if !self.bearings.contains_key(&s.bearing) {
-                let known: Vec<&str> = self.bearings.keys().map(String::as_str).collect();
-                return err(
-                    format!("{k}.bearing"),
-                    format!("bearing type \"{}\" is not defined (defined: {known:?}, or \"monolithic\")", s.bearing),
-                );
+            } else {
+                let mut known: Vec<&str> = self.bearings.keys().map(String::as_str).collect();
+                known.push("monolithic");
+                f.known(&format!("{k}.bearing"), &s.bearing, &known).map(|_| ())?;
             }
-            nonneg(&format!("{k}.cap_mass"), s.cap_mass)?;
+            f.non_negative(&format!("{k}.cap_mass"), s.cap_mass)?;
             if let Some(b) = self.bearings.get(&s.bearing) {
-                if b.stiffness.contains(&f64::INFINITY)
-                    && (s.pier.is_some() || d.axis_above_bearing != 0.0)
-                {
-                    return err(
-                        format!("bearings.{}.stiffness", s.bearing),
-                        format!("inf (rigid) is only allowed on an abutment with deck.axis_above_bearing = 0, but {k} uses it{}", if s.pier.is_some() { " on a pier" } else { " with an offset" }),
-                    );
+                if b.stiffness.contains(&f64::INFINITY) && (s.pier.is_some() || d.axis_above_bearing != 0.0) {
+                    return Err(f
+                        .error(
+                            format!("bearings.{}.stiffness", s.bearing),
+                            "inf (rigid) only on an abutment with deck.axis_above_bearing = 0",
+                            format!("inf used by {k}{}", if s.pier.is_some() { " on a pier" } else { " with an offset" }),
+                        )
+                        .into());
                 }
             }
             if let Some(p) = &s.pier {
-                pos(&format!("{k}.pier.height"), p.height)?;
-                if p.elements == 0 {
-                    return err(
-                        format!("{k}.pier.elements"),
-                        "expected at least 1 element, found 0".into(),
-                    );
-                }
-                section(&format!("{k}.pier.section"), &p.section)?;
+                f.positive(&format!("{k}.pier.height"), p.height)?;
+                f.count(&format!("{k}.pier.elements"), p.elements, 1, MAX_PIER_ELEMENTS, "elements 10 cm long on a 100 m pier")?;
+                check_section(f, &format!("{k}.pier.section"), &p.section)?;
                 if !(p.cracked_factor > 0.0 && p.cracked_factor <= 1.0) {
-                    return err(
-                        format!("{k}.pier.cracked_factor"),
-                        format!("expected a factor in (0, 1], found {}", p.cracked_factor),
-                    );
+                    return Err(f.error(format!("{k}.pier.cracked_factor"), "a factor in (0, 1]", p.cracked_factor).into());
                 }
             }
-        }
-        if let Some(t) = &self.track {
-            for (k, v) in [
-                ("E", t.rail.E),
-                ("G", t.rail.G),
-                ("A", t.rail.A),
-                ("Iy", t.rail.Iy),
-                ("Iz", t.rail.Iz),
-                ("J", t.rail.J),
-                ("mass", t.rail.mass),
-            ] {
-                pos(&format!("track.rail.{k}"), v)?;
-            }
-            nonneg("track.rail.head_above_axis", t.rail.head_above_axis)?;
-            pos("track.sleeper_spacing", t.sleeper_spacing)?;
-            pos("track.sleeper_mass", t.sleeper_mass)?;
-            for (i, v) in t.sleeper_inertia.iter().enumerate() {
-                pos(&format!("track.sleeper_inertia[{i}]"), *v)?;
-            }
-            bearing("track.pad", &t.pad)?;
-            bearing("track.ballast", &t.ballast)?;
-            bearing("track.subballast", &t.subballast)?;
-            pos("track.ballast_mass", t.ballast_mass)?;
-            nonneg("track.sleeper_height", t.sleeper_height)?;
-            nonneg("track.approach_length", t.approach_length)?;
-            if t.sleeper_height > d.rail_height {
-                return err(
-                    "track.sleeper_height".into(),
-                    format!(
-                        "expected at most deck.rail_height = {} m, found {}",
-                        d.rail_height, t.sleeper_height
-                    ),
-                );
-            }
-        }
-        if !(self.damping.zeta.is_finite() && (0.0..1.0).contains(&self.damping.zeta)) {
-            return err(
-                "damping.zeta".into(),
-                format!("expected a ratio in [0, 1), found {}", self.damping.zeta),
-            );
-        }
-        if let Some([f1, f2]) = self.damping.frequencies {
-            if !(f1 > 0.0 && f2 > f1 && f2.is_finite()) {
-                return err(
-                    "damping.frequencies".into(),
-                    format!("expected 0 < f1 < f2, found [{f1}, {f2}]"),
-                );
-            }
-        }
-        if self.modes == 0 {
-            return err("modes".into(), "expected at least 1 mode, found 0".into());
         }
         Ok(())
+    }
+}
+
+/// Most degrees of freedom of a bridge model: 250 000, about ten times the largest shipped bridge
+/// (volga, 26 532 before the clamped rail ends). The model's matrices and the modes computed at
+/// initialization grow with it; a wrong `element_length` or `sleeper_spacing` (1e-7 m) would
+/// otherwise allocate without bound.
+pub const MAX_DOF: usize = 250_000;
+/// Most modes computed at initialization: 100 (the shipped files ask for 10 to 12).
+pub const MAX_MODES: usize = 100;
+/// Most beam elements of one pier: 1000 (the shipped piers have 5 to 8).
+pub const MAX_PIER_ELEMENTS: usize = 1000;
+
+impl From<FieldError> for BridgeFileError {
+    fn from(e: FieldError) -> Self {
+        let problem = e.problem();
+        BridgeFileError { file: e.file, key: e.key, problem }
+    }
+}
+
+fn check_section(f: &Fields, key: &str, s: &Section) -> Result<(), FieldError> {
+    for (k, v) in [("E", s.E), ("G", s.G), ("A", s.A), ("Iy", s.Iy), ("Iz", s.Iz), ("J", s.J)] {
+        f.positive(&dotted(key, k), v)?;
+    }
+    f.non_negative(&dotted(key, "density"), s.density)?;
+    if let Some(sf) = s.shear_factors {
+        for (i, v) in sf.iter().enumerate() {
+            f.positive(&format!("{key}.shear_factors[{i}]"), *v)?;
+        }
+    }
+    Ok(())
+}
+
+fn check_bearing(f: &Fields, key: &str, b: &Bearing) -> Result<(), FieldError> {
+    for (i, v) in b.stiffness.iter().enumerate() {
+        if *v != f64::INFINITY {
+            f.non_negative(&format!("{key}.stiffness[{i}]"), *v)?;
+        }
+    }
+    for (i, v) in b.damping.iter().enumerate() {
+        f.non_negative(&format!("{key}.damping[{i}]"), *v)?;
+    }
+    Ok(())
+}
+
+fn check_deck(f: &Fields, d: &Deck) -> Result<(), BridgeFileError> {
+    f.non_empty("deck.spans", &d.spans, "span")?;
+    for (i, &l) in d.spans.iter().enumerate() {
+        f.positive(&format!("deck.spans[{i}]"), l)?;
+    }
+    f.positive("deck.element_length", d.element_length)?;
+    f.positive("deck.depth", d.depth)?;
+    for (k, v) in [
+        ("rail_height", d.rail_height),
+        ("axis_above_bearing", d.axis_above_bearing),
+        ("rail_half_distance", d.rail_half_distance),
+        ("added_mass", d.added_mass),
+        ("added_inertia", d.added_inertia),
+    ] {
+        f.non_negative(&dotted("deck", k), v)?;
+    }
+    check_section(f, "deck.section", &d.section)?;
+    let total: f64 = d.spans.iter().sum();
+    f.finite("deck.spans (sum)", total)?;
+    let mut last_x = f64::NEG_INFINITY;
+    for (i, s) in d.station.iter().enumerate() {
+        let k = format!("deck.station[{i}]");
+        for (name, v) in [("depth", s.depth), ("A", s.A), ("Iy", s.Iy), ("Iz", s.Iz), ("J", s.J)] {
+            f.positive(&dotted(&k, name), v)?;
+        }
+        if !(s.x > last_x && s.x >= 0.0 && s.x <= total) {
+            return Err(f.error(format!("{k}.x"), format!("increasing positions within [0, {total}] m"), s.x).into());
+        }
+        last_x = s.x;
+    }
+    if let Some(w) = &d.wind {
+        f.non_negative("deck.wind.air_density", w.air_density)?;
+        f.non_negative("deck.wind.exposed_height", w.exposed_height)?;
+        f.positive("deck.wind.width", w.width)?;
+        for (k, v) in [("drag", w.drag), ("lift", w.lift), ("moment", w.moment)] {
+            f.finite(&dotted("deck.wind", k), v)?;
+        }
+    }
+    Ok(())
+}
+
+fn check_track(f: &Fields, t: &Track, rail_height: f64) -> Result<(), FieldError> {
+    let r = &t.rail;
+    for (k, v) in [("E", r.E), ("G", r.G), ("A", r.A), ("Iy", r.Iy), ("Iz", r.Iz), ("J", r.J), ("mass", r.mass)] {
+        f.positive(&dotted("track.rail", k), v)?;
+    }
+    f.non_negative("track.rail.head_above_axis", r.head_above_axis)?;
+    f.positive("track.sleeper_spacing", t.sleeper_spacing)?;
+    f.positive("track.sleeper_mass", t.sleeper_mass)?;
+    for (i, v) in t.sleeper_inertia.iter().enumerate() {
+        f.positive(&format!("track.sleeper_inertia[{i}]"), *v)?;
+    }
+    check_bearing(f, "track.pad", &t.pad)?;
+    check_bearing(f, "track.ballast", &t.ballast)?;
+    check_bearing(f, "track.subballast", &t.subballast)?;
+    f.positive("track.ballast_mass", t.ballast_mass)?;
+    f.non_negative("track.sleeper_height", t.sleeper_height)?;
+    f.non_negative("track.approach_length", t.approach_length)?;
+    if t.sleeper_height > rail_height {
+        return Err(f.error("track.sleeper_height", format!("at most deck.rail_height = {rail_height} m"), t.sleeper_height));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+impl BridgeDefinition {
+    /// The shipped resources folder of the source tree, for this crate's unit tests only.
+    pub(crate) fn source_resources() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("resources")
     }
 }

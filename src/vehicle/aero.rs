@@ -7,7 +7,12 @@
 //! moment `M = ½ρVr²·cm(β)·A·H` about the track centre line at rail level, overturning towards the
 //! lee side (seed paper Eqs. 9–11).
 
+use crate::datafile::{self, FieldError, Fields, NotFound};
 use std::path::{Path, PathBuf};
+
+/// Most data rows of a coefficient table: 1000 (β from 0 to 90° in steps of 0.1° is 901 rows; the
+/// shipped table has 19).
+pub const MAX_AERO_ROWS: usize = 1000;
 
 /// An aerodynamic coefficient table could not be read.
 #[derive(Debug, thiserror::Error)]
@@ -21,6 +26,9 @@ pub enum AeroError {
         #[source]
         source: std::io::Error,
     },
+    /// A value is out of range (names the file, the line and the column).
+    #[error(transparent)]
+    Field(#[from] FieldError),
     /// A line is malformed.
     #[error("aerodynamic table {file}, line {line}: {problem}")]
     Format {
@@ -44,28 +52,18 @@ pub struct AeroTable {
 
 impl AeroTable {
     /// Read a CSV with header `beta_deg,cs,cl,cm`; `#` starts a comment line. β must increase
-    /// strictly from 0 to at most 90°.
+    /// strictly from 0 to at most 90°, with at most [`MAX_AERO_ROWS`] rows.
     pub fn from_file(path: &Path) -> Result<Self, AeroError> {
-        let text = std::fs::read_to_string(path).map_err(|source| AeroError::Io {
-            file: path.to_path_buf(),
-            source,
-        })?;
+        let text = datafile::read_text(path).map_err(|source| AeroError::Io { file: path.to_path_buf(), source })?;
         Self::parse(&text, path)
     }
 
     /// Parse CSV text; `file` is used in messages.
     pub fn parse(text: &str, file: &Path) -> Result<Self, AeroError> {
-        let err = |line: usize, problem: String| AeroError::Format {
-            file: file.to_path_buf(),
-            line,
-            problem,
-        };
-        let mut t = AeroTable {
-            beta: vec![],
-            cs: vec![],
-            cl: vec![],
-            cm: vec![],
-        };
+        let err = |line: usize, problem: String| AeroError::Format { file: file.to_path_buf(), line, problem };
+        let name = file.display().to_string();
+        let f = Fields::new(&name);
+        let mut t = AeroTable { beta: vec![], cs: vec![], cl: vec![], cm: vec![] };
         let mut header = false;
         for (i, raw) in text.lines().enumerate() {
             let line = raw.trim();
@@ -80,19 +78,23 @@ impl AeroTable {
                 header = true;
                 continue;
             }
+            if t.beta.len() == MAX_AERO_ROWS {
+                return Err(f.error(format!("line {}", i + 1), format!("at most {MAX_AERO_ROWS} data rows"), "more").into());
+            }
             let vals: Result<Vec<f64>, _> = line.split(',').map(|s| s.trim().parse::<f64>()).collect();
             let vals = vals.map_err(|e| err(i + 1, format!("expected 4 numbers, found `{line}` ({e})")))?;
-            if vals.len() != 4 || vals.iter().any(|v| !v.is_finite()) {
-                return Err(err(i + 1, format!("expected 4 finite numbers, found `{line}`")));
+            if vals.len() != 4 {
+                return Err(err(i + 1, format!("expected 4 numbers, found {} in `{line}`", vals.len())));
             }
+            for (col, v) in ["beta_deg", "cs", "cl", "cm"].iter().zip(&vals) {
+                f.finite(&format!("line {} ({col})", i + 1), *v)?;
+            }
+            f.within(&format!("line {} (beta_deg)", i + 1), vals[0], 0.0, 90.0, "deg")?;
             let b = vals[0].to_radians();
             if let Some(&last) = t.beta.last() {
                 if b <= last {
-                    return Err(err(i + 1, format!("beta_deg must increase, found {} after {}", vals[0], last.to_degrees())));
+                    return Err(f.error(format!("line {} (beta_deg)", i + 1), format!("a yaw angle above the previous row's {}", last.to_degrees()), vals[0]).into());
                 }
-            }
-            if !(0.0..=90.0).contains(&vals[0]) {
-                return Err(err(i + 1, format!("beta_deg must lie in [0, 90], found {}", vals[0])));
             }
             t.beta.push(b);
             t.cs.push(vals[1]);
@@ -165,31 +167,11 @@ impl CarAero {
     }
 }
 
-/// Directory of the shipped aerodynamic tables in the source tree (`resources/aero`).
-pub fn shipped_aero_dir() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("resources").join("aero")
-}
-
-/// Resolve a table name relative to the train file's directory's sibling `aero/`, the FMU resources
-/// folder and then the source tree.
-pub fn resolve_aero_table(name: &str, train_file: &Path, resources_dir: Option<&Path>) -> Option<PathBuf> {
-    let direct = PathBuf::from(name);
-    if direct.is_absolute() && direct.is_file() {
-        return Some(direct);
-    }
-    let mut candidates = Vec::new();
-    if let Some(dir) = train_file.parent() {
-        candidates.push(dir.join(name));
-        if let Some(up) = dir.parent() {
-            candidates.push(up.join("aero").join(name));
-        }
-    }
-    if let Some(r) = resources_dir {
-        candidates.push(r.join("aero").join(name));
-    }
-    candidates.push(shipped_aero_dir().join(name));
-    candidates.push(direct);
-    candidates.into_iter().find(|p| p.is_file())
+/// Resolve a coefficient table named in a train file by the one rule of [`datafile::resolve`]: a
+/// name (`default.csv`) only in `<resources>/aero/`, a path as given (a relative one from the train
+/// file's folder).
+pub fn resolve_aero_table(name: &str, train_file: &Path, resources: Option<&Path>) -> Result<PathBuf, NotFound> {
+    datafile::resolve(name, &datafile::AERO_TABLES, resources, train_file.parent())
 }
 
 #[cfg(test)]
@@ -226,7 +208,7 @@ mod tests {
 
     #[test]
     fn default_table_reads() {
-        let t = AeroTable::from_file(&shipped_aero_dir().join("default.csv")).unwrap();
+        let t = AeroTable::from_file(&Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/aero/default.csv")).unwrap();
         let (cs, _, cm) = t.coefficients(30f64.to_radians());
         // Row 30°: cs = 10.4·0.25 + 1.5·0.5·0.866.
         assert!((cs - (2.6 + 0.6495)).abs() < 1e-3);

@@ -12,6 +12,8 @@
 //! Every field is documented in `docs/train-file.md` and in the shipped files.
 //! All quantities are SI: m, kg, kg·m², N/m, N·s/m, N·m/rad.
 
+use crate::datafile::{self, dotted, FieldError, Fields, NotFound};
+use crate::profile::{RAIL_PROFILE_NAMES, WHEEL_PROFILE_NAMES};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -81,10 +83,10 @@ fn default_aero_table() -> String {
 #[derive(Debug, Clone, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct ContactSettings {
-    /// Wheel profile name (`S1002`) or a point-table resource. Default S1002 (EN 13715).
+    /// Wheel profile: one of [`WHEEL_PROFILE_NAMES`] (`S1002`, EN 13715). Default S1002.
     #[serde(default = "default_wheel_profile")]
     pub wheel_profile: String,
-    /// Rail profile name (`UIC60`) or a point-table resource. Default UIC60 / 60E1 (EN 13674-1).
+    /// Rail profile: one of [`RAIL_PROFILE_NAMES`] (`UIC60` = `60E1`, EN 13674-1). Default UIC60.
     #[serde(default = "default_rail_profile")]
     pub rail_profile: String,
     /// Rail inclination towards the track centre, rad (tan of the cant). Default 1/40.
@@ -93,7 +95,7 @@ pub struct ContactSettings {
     /// Track gauge, m. Default 1.435.
     #[serde(default = "default_gauge")]
     pub gauge: f64,
-    /// Wheel–rail friction coefficient μ, 1. Default 0.3.
+    /// Wheel–rail friction coefficient μ, 1, in [0, [`MAX_FRICTION`]]. Default 0.3.
     #[serde(default = "default_friction")]
     pub friction: f64,
 }
@@ -218,7 +220,8 @@ pub struct AeroDef {
     pub area: f64,
     /// Reference height H for the roll moment, m (EN 14067-6 uses 3 m).
     pub height: f64,
-    /// Coefficient table: a resource name in `resources/aero/` or a path. Default `default.csv`.
+    /// Coefficient table: a name in the resources folder's `aero/`, or a path (relative to the train
+    /// file's folder). Default `default.csv`.
     #[serde(default = "default_aero_table")]
     pub table: String,
     /// Air density ρ, kg/m³. Default 1.225 (ISA sea level).
@@ -425,7 +428,7 @@ pub struct TrainDefinition {
 impl TrainDefinition {
     /// Read and validate a train file.
     pub fn from_file(path: &Path) -> Result<Self, TrainFileError> {
-        let text = std::fs::read_to_string(path).map_err(|source| TrainFileError::Io {
+        let text = datafile::read_text(path).map_err(|source| TrainFileError::Io {
             file: path.to_path_buf(),
             source,
         })?;
@@ -463,276 +466,220 @@ impl TrainDefinition {
     }
 }
 
-struct Check<'a> {
-    file: &'a Path,
-}
-
-impl Check<'_> {
-    fn err(&self, key: String, problem: String) -> TrainFileError {
-        TrainFileError::Invalid {
-            file: self.file.to_path_buf(),
-            key,
-            problem,
-        }
-    }
-    fn positive(&self, key: String, v: f64) -> Result<(), TrainFileError> {
-        if v.is_finite() && v > 0.0 {
-            Ok(())
-        } else {
-            Err(self.err(key, format!("expected a positive finite value, found {v}")))
-        }
-    }
-    fn non_negative(&self, key: String, v: f64) -> Result<(), TrainFileError> {
-        if v.is_finite() && v >= 0.0 {
-            Ok(())
-        } else {
-            Err(self.err(key, format!("expected a value ≥ 0, found {v}")))
-        }
-    }
-    fn body(&self, p: &str, b: &BodyDef) -> Result<(), TrainFileError> {
-        self.positive(format!("{p}.mass"), b.mass)?;
-        self.positive(format!("{p}.ixx"), b.ixx)?;
-        self.positive(format!("{p}.iyy"), b.iyy)?;
-        self.positive(format!("{p}.izz"), b.izz)?;
-        self.positive(format!("{p}.height"), b.height)
-    }
-    fn suspension(&self, p: &str, s: &SuspensionDef) -> Result<(), TrainFileError> {
-        for (k, v) in [
-            ("kx", s.kx),
-            ("ky", s.ky),
-            ("kz", s.kz),
-            ("cx", s.cx),
-            ("cy", s.cy),
-            ("cz", s.cz),
-        ] {
-            self.non_negative(format!("{p}.{k}"), v)?;
-        }
-        self.positive(format!("{p}.half_spacing"), s.half_spacing)?;
-        self.positive(format!("{p}.height"), s.height)
-    }
-    fn damper(&self, p: &str, d: &DamperDef) -> Result<(), TrainFileError> {
-        self.non_negative(format!("{p}.c"), d.c)?;
-        self.positive(format!("{p}.half_spacing"), d.half_spacing)?;
-        self.positive(format!("{p}.height"), d.height)
+impl From<FieldError> for TrainFileError {
+    fn from(e: FieldError) -> Self {
+        let problem = e.problem();
+        TrainFileError::Invalid { file: PathBuf::from(e.file), key: e.key, problem }
     }
 }
 
-fn missing(c: &Check, p: &str, table: &str) -> TrainFileError {
-    c.err(
-        format!("{p}.{table}"),
-        "missing table: a full car needs body, bogie, wheelset, primary and secondary".into(),
-    )
+/// Largest wheel–rail friction coefficient a train file accepts, 1 (the bound the train unit
+/// declares for its `friction` parameter). Clean dry steel on steel reaches about 0.6; 1 leaves room
+/// for sanded rails and sensitivity studies, and no physical wheel–rail pair exceeds it.
+pub const MAX_FRICTION: f64 = 1.0;
+/// Most cars of a train after `count` is expanded: 100. The longest passenger trains have 20 cars
+/// and a 750 m European freight train about 50 wagons; the limit keeps a wrong `count` (1e12) from
+/// allocating the cars before it is refused.
+pub const MAX_CARS: usize = 100;
+/// Most wheelsets (axles) of a train: 400, four per car of [`MAX_CARS`] (a 750 m freight train of
+/// four-axle wagons has about 200).
+pub const MAX_WHEELSETS: usize = 4 * MAX_CARS;
+/// Largest |rail inclination| accepted, rad (the analytic UIC60 profile refuses larger cants; real
+/// cants are 1:20 to 1:40, 0.05 to 0.025 rad).
+pub const MAX_RAIL_INCLINATION: f64 = 0.2;
+
+/// The `[contact]` table: known profile names, gauge, inclination and friction within the bounds
+/// the train unit declares.
+fn check_contact(f: &Fields, ct: &ContactSettings) -> Result<(), FieldError> {
+    f.known("contact.wheel_profile", &ct.wheel_profile, &WHEEL_PROFILE_NAMES)?;
+    f.known("contact.rail_profile", &ct.rail_profile, &RAIL_PROFILE_NAMES)?;
+    f.positive("contact.gauge", ct.gauge)?;
+    f.within("contact.friction", ct.friction, 0.0, MAX_FRICTION, "")?;
+    f.magnitude_below("contact.rail_inclination", ct.rail_inclination, MAX_RAIL_INCLINATION, "rad")?;
+    Ok(())
 }
 
-fn validate(raw: TrainFile, file: &Path) -> Result<TrainDefinition, TrainFileError> {
-    let c = Check { file };
-    if raw.car.is_empty() {
-        return Err(c.err("car".into(), "expected at least one [[car]] table, found none".into()));
+fn check_body(f: &Fields, p: &str, mass: f64, inertia: [f64; 3], height: f64) -> Result<(), FieldError> {
+    f.positive(&dotted(p, "mass"), mass)?;
+    for (k, v) in ["ixx", "iyy", "izz"].iter().zip(inertia) {
+        f.positive(&dotted(p, k), v)?;
     }
-    let ct = &raw.contact;
-    c.positive("contact.gauge".into(), ct.gauge)?;
-    c.non_negative("contact.friction".into(), ct.friction)?;
-    if !(ct.rail_inclination.is_finite() && ct.rail_inclination.abs() < 0.2) {
-        return Err(c.err(
-            "contact.rail_inclination".into(),
-            format!("expected |inclination| < 0.2 rad, found {}", ct.rail_inclination),
+    f.positive(&dotted(p, "height"), height)?;
+    Ok(())
+}
+
+fn check_suspension(f: &Fields, p: &str, s: &SuspensionDef) -> Result<(), FieldError> {
+    for (k, v) in [("kx", s.kx), ("ky", s.ky), ("kz", s.kz), ("cx", s.cx), ("cy", s.cy), ("cz", s.cz)] {
+        f.non_negative(&dotted(p, k), v)?;
+    }
+    f.positive(&dotted(p, "half_spacing"), s.half_spacing)?;
+    f.positive(&dotted(p, "height"), s.height)?;
+    if s.kz == 0.0 {
+        return Err(f.error(dotted(p, "kz"), "a positive vertical stiffness (the car must be supported)", 0));
+    }
+    Ok(())
+}
+
+fn check_damper(f: &Fields, p: &str, d: &DamperDef) -> Result<(), FieldError> {
+    f.non_negative(&dotted(p, "c"), d.c)?;
+    f.positive(&dotted(p, "half_spacing"), d.half_spacing)?;
+    f.positive(&dotted(p, "height"), d.height)?;
+    Ok(())
+}
+
+fn missing(f: &Fields, p: &str, table: &str) -> FieldError {
+    f.error(dotted(p, table), "a table: a full car needs body, bogie, wheelset, primary and secondary", "none")
+}
+
+/// Geometry of a full car: the wheelsets of a bogie must not reach the other bogie, the bogies must
+/// fit in the car, the heights must stack wheelset < bogie < car body, and the contact points must
+/// fit the gauge.
+fn check_full_geometry(f: &Fields, p: &str, length: f64, c: &FullCar, gauge: f64) -> Result<(), FieldError> {
+    let (w, bogie) = (&c.wheelset, &c.bogie);
+    if w.half_wheelbase >= bogie.half_distance {
+        return Err(f.error(
+            dotted(p, "wheelset.half_wheelbase"),
+            format!("a half wheelbase smaller than the bogie half distance {} m (inconsistent geometry)", bogie.half_distance),
+            format!("{} m", w.half_wheelbase),
         ));
     }
-    let mut cars = Vec::new();
-    for (i, car) in raw.car.into_iter().enumerate() {
-        let p = format!("car[{}]", i + 1);
-        if car.count == 0 {
-            return Err(c.err(format!("{p}.count"), "expected count ≥ 1, found 0".into()));
-        }
-        c.positive(format!("{p}.length"), car.length)?;
-        let kinds = [
-            car.body.is_some() || car.bogie.is_some() || car.wheelset.is_some(),
-            car.sprung_mass.is_some(),
-            car.moving_force.is_some(),
-        ]
+    let outer = 2.0 * (bogie.half_distance + w.half_wheelbase);
+    if outer >= length {
+        return Err(f.error(
+            dotted(p, "length"),
+            format!("a car longer than its outer axles, which are {outer} m apart (inconsistent geometry)"),
+            format!("{length} m"),
+        ));
+    }
+    if !(bogie.height > 0.0 && c.body.height > bogie.height) {
+        return Err(f.error(
+            dotted(p, "body.height"),
+            format!("a car body centre of gravity above the bogie's ({} m) (inconsistent geometry)", bogie.height),
+            format!("{} m", c.body.height),
+        ));
+    }
+    let lcp = 2.0 * w.contact_half_distance;
+    if lcp > gauge + 0.2 || lcp < gauge {
+        return Err(f.error(
+            dotted(p, "wheelset.contact_half_distance"),
+            format!("contact points between the gauge ({gauge} m) and the gauge + 0.2 m apart (inconsistent geometry)"),
+            format!("{lcp} m apart"),
+        ));
+    }
+    Ok(())
+}
+
+/// A full car: every table present, every value in range, the geometry consistent.
+fn check_full_car(f: &Fields, p: &str, car: CarDef, ct: &ContactSettings) -> Result<Car, FieldError> {
+    let body = car.body.ok_or_else(|| missing(f, p, "body"))?;
+    let bogie = car.bogie.ok_or_else(|| missing(f, p, "bogie"))?;
+    let wheelset = car.wheelset.ok_or_else(|| missing(f, p, "wheelset"))?;
+    let primary = car.primary.ok_or_else(|| missing(f, p, "primary"))?;
+    let secondary = car.secondary.ok_or_else(|| missing(f, p, "secondary"))?;
+    check_body(f, &dotted(p, "body"), body.mass, [body.ixx, body.iyy, body.izz], body.height)?;
+    check_body(f, &dotted(p, "bogie"), bogie.mass, [bogie.ixx, bogie.iyy, bogie.izz], bogie.height)?;
+    let w = &wheelset;
+    for (k, v) in [("mass", w.mass), ("ixx", w.ixx), ("iyy", w.iyy), ("izz", w.izz), ("r0", w.r0)] {
+        f.positive(&format!("{p}.wheelset.{k}"), v)?;
+    }
+    f.positive(&format!("{p}.wheelset.half_wheelbase"), w.half_wheelbase)?;
+    f.positive(&format!("{p}.wheelset.contact_half_distance"), w.contact_half_distance)?;
+    f.positive(&format!("{p}.bogie.half_distance"), bogie.half_distance)?;
+    check_suspension(f, &dotted(p, "primary"), &primary)?;
+    check_suspension(f, &dotted(p, "secondary"), &secondary)?;
+    if let Some(d) = &car.lateral_damper {
+        check_damper(f, &dotted(p, "lateral_damper"), d)?;
+    }
+    if let Some(d) = &car.yaw_damper {
+        check_damper(f, &dotted(p, "yaw_damper"), d)?;
+    }
+    if let Some(a) = &car.anti_roll_bar {
+        f.non_negative(&format!("{p}.anti_roll_bar.stiffness"), a.stiffness)?;
+    }
+    if let Some(a) = &car.aero {
+        f.positive(&format!("{p}.aero.area"), a.area)?;
+        f.positive(&format!("{p}.aero.height"), a.height)?;
+        f.positive(&format!("{p}.aero.air_density"), a.air_density)?;
+    }
+    let full = FullCar {
+        name: car.name,
+        length: car.length,
+        body,
+        bogie,
+        wheelset,
+        primary,
+        secondary,
+        lateral_damper: car.lateral_damper,
+        yaw_damper: car.yaw_damper,
+        anti_roll_bar: car.anti_roll_bar,
+        aero: car.aero,
+    };
+    check_full_geometry(f, p, full.length, &full, ct.gauge)?;
+    Ok(Car::Full(Box::new(full)))
+}
+
+/// One `[[car]]` entry (without its `count`): exactly one kind, each checked.
+fn check_car(f: &Fields, p: &str, car: CarDef, ct: &ContactSettings) -> Result<Car, FieldError> {
+    f.positive(&dotted(p, "length"), car.length)?;
+    let kinds = [car.body.is_some() || car.bogie.is_some() || car.wheelset.is_some(), car.sprung_mass.is_some(), car.moving_force.is_some()]
         .iter()
         .filter(|b| **b)
         .count();
-        if kinds != 1 {
-            return Err(c.err(
-                p.clone(),
-                format!(
-                    "expected exactly one kind of car (body/bogie/wheelset tables, sprung_mass or \
-                     moving_force), found {kinds}"
-                ),
+    if kinds != 1 {
+        return Err(f.error(p, "exactly one kind of car (body/bogie/wheelset tables, sprung_mass or moving_force)", kinds));
+    }
+    if let Some(sm) = car.sprung_mass {
+        f.positive(&format!("{p}.sprung_mass.mass"), sm.mass)?;
+        f.positive(&format!("{p}.sprung_mass.stiffness"), sm.stiffness)?;
+        f.non_negative(&format!("{p}.sprung_mass.damping"), sm.damping)?;
+        f.non_negative(&format!("{p}.sprung_mass.unsprung_mass"), sm.unsprung_mass)?;
+        return Ok(Car::SprungMass { name: car.name, length: car.length, data: sm });
+    }
+    if let Some(mf) = car.moving_force {
+        f.non_negative(&format!("{p}.moving_force.axle_load"), mf.axle_load)?;
+        f.count(&format!("{p}.moving_force.axles"), mf.axles, 1, MAX_WHEELSETS, "the wheelsets of a train")?;
+        f.non_negative(&format!("{p}.moving_force.axle_spacing"), mf.axle_spacing)?;
+        let span = (mf.axles as f64 - 1.0) * mf.axle_spacing;
+        if span >= car.length {
+            return Err(f.error(
+                format!("{p}.moving_force.axle_spacing"),
+                format!("axles spanning less than the car's length {} m (inconsistent geometry)", car.length),
+                format!("axles spanning {span} m"),
             ));
         }
-        let validated = if let Some(sm) = car.sprung_mass {
-            c.positive(format!("{p}.sprung_mass.mass"), sm.mass)?;
-            c.positive(format!("{p}.sprung_mass.stiffness"), sm.stiffness)?;
-            c.non_negative(format!("{p}.sprung_mass.damping"), sm.damping)?;
-            c.non_negative(format!("{p}.sprung_mass.unsprung_mass"), sm.unsprung_mass)?;
-            Car::SprungMass {
-                name: car.name,
-                length: car.length,
-                data: sm,
-            }
-        } else if let Some(mf) = car.moving_force {
-            c.non_negative(format!("{p}.moving_force.axle_load"), mf.axle_load)?;
-            if mf.axles == 0 {
-                return Err(c.err(format!("{p}.moving_force.axles"), "expected ≥ 1, found 0".into()));
-            }
-            c.non_negative(format!("{p}.moving_force.axle_spacing"), mf.axle_spacing)?;
-            if (mf.axles as f64 - 1.0) * mf.axle_spacing >= car.length {
-                return Err(c.err(
-                    format!("{p}.moving_force.axle_spacing"),
-                    format!(
-                        "inconsistent geometry: the axles span {} m but the car is {} m long",
-                        (mf.axles as f64 - 1.0) * mf.axle_spacing,
-                        car.length
-                    ),
-                ));
-            }
-            Car::MovingForce {
-                name: car.name,
-                length: car.length,
-                data: mf,
-            }
-        } else {
-            let body = car.body.ok_or_else(|| missing(&c, &p, "body"))?;
-            let bogie = car.bogie.ok_or_else(|| missing(&c, &p, "bogie"))?;
-            let wheelset = car.wheelset.ok_or_else(|| missing(&c, &p, "wheelset"))?;
-            let primary = car.primary.ok_or_else(|| missing(&c, &p, "primary"))?;
-            let secondary = car.secondary.ok_or_else(|| missing(&c, &p, "secondary"))?;
-            c.body(&format!("{p}.body"), &body)?;
-            c.body(
-                &format!("{p}.bogie"),
-                &BodyDef {
-                    mass: bogie.mass,
-                    ixx: bogie.ixx,
-                    iyy: bogie.iyy,
-                    izz: bogie.izz,
-                    height: bogie.height,
-                },
-            )?;
-            let w = &wheelset;
-            for (k, v) in [("mass", w.mass), ("ixx", w.ixx), ("iyy", w.iyy), ("izz", w.izz)] {
-                c.positive(format!("{p}.wheelset.{k}"), v)?;
-            }
-            c.positive(format!("{p}.wheelset.r0"), w.r0)?;
-            c.positive(format!("{p}.wheelset.half_wheelbase"), w.half_wheelbase)?;
-            c.positive(format!("{p}.wheelset.contact_half_distance"), w.contact_half_distance)?;
-            c.positive(format!("{p}.bogie.half_distance"), bogie.half_distance)?;
-            c.suspension(&format!("{p}.primary"), &primary)?;
-            c.suspension(&format!("{p}.secondary"), &secondary)?;
-            if primary.kz <= 0.0 || secondary.kz <= 0.0 {
-                let key = if primary.kz <= 0.0 { "primary.kz" } else { "secondary.kz" };
-                return Err(c.err(
-                    format!("{p}.{key}"),
-                    "expected a positive vertical stiffness (the car must be supported), found 0".into(),
-                ));
-            }
-            if let Some(d) = &car.lateral_damper {
-                c.damper(&format!("{p}.lateral_damper"), d)?;
-            }
-            if let Some(d) = &car.yaw_damper {
-                c.damper(&format!("{p}.yaw_damper"), d)?;
-            }
-            if let Some(a) = &car.anti_roll_bar {
-                c.non_negative(format!("{p}.anti_roll_bar.stiffness"), a.stiffness)?;
-            }
-            if let Some(a) = &car.aero {
-                c.positive(format!("{p}.aero.area"), a.area)?;
-                c.positive(format!("{p}.aero.height"), a.height)?;
-                c.positive(format!("{p}.aero.air_density"), a.air_density)?;
-            }
-            // Geometry: the wheelsets of a bogie must not reach the other bogie, the bogies must fit
-            // in the car, and the heights must stack wheelset < bogie < car body.
-            if w.half_wheelbase >= bogie.half_distance {
-                return Err(c.err(
-                    format!("{p}.wheelset.half_wheelbase"),
-                    format!(
-                        "inconsistent geometry: half wheelbase {} m must be smaller than the bogie \
-                         half distance {} m",
-                        w.half_wheelbase, bogie.half_distance
-                    ),
-                ));
-            }
-            if 2.0 * (bogie.half_distance + w.half_wheelbase) >= car.length {
-                return Err(c.err(
-                    format!("{p}.length"),
-                    format!(
-                        "inconsistent geometry: the outer axles are {} m apart but the car is {} m long",
-                        2.0 * (bogie.half_distance + w.half_wheelbase),
-                        car.length
-                    ),
-                ));
-            }
-            if !(bogie.height > 0.0 && body.height > bogie.height) {
-                return Err(c.err(
-                    format!("{p}.body.height"),
-                    format!(
-                        "inconsistent geometry: car body centre of gravity ({} m) must be above the \
-                         bogie's ({} m)",
-                        body.height, bogie.height
-                    ),
-                ));
-            }
-            if 2.0 * w.contact_half_distance > ct.gauge + 0.2 || 2.0 * w.contact_half_distance < ct.gauge {
-                return Err(c.err(
-                    format!("{p}.wheelset.contact_half_distance"),
-                    format!(
-                        "inconsistent geometry: contact points {} m apart do not fit a gauge of {} m \
-                         (expected between the gauge and the gauge + 0.2 m)",
-                        2.0 * w.contact_half_distance,
-                        ct.gauge
-                    ),
-                ));
-            }
-            Car::Full(Box::new(FullCar {
-                name: car.name,
-                length: car.length,
-                body,
-                bogie,
-                wheelset,
-                primary,
-                secondary,
-                lateral_damper: car.lateral_damper,
-                yaw_damper: car.yaw_damper,
-                anti_roll_bar: car.anti_roll_bar,
-                aero: car.aero,
-            }))
-        };
-        for _ in 0..car.count {
-            cars.push(validated.clone());
-        }
+        return Ok(Car::MovingForce { name: car.name, length: car.length, data: mf });
     }
-    Ok(TrainDefinition {
-        name: raw.name,
-        description: raw.description,
-        contact: raw.contact,
-        cars,
-        source: file.to_path_buf(),
-    })
+    check_full_car(f, p, car, ct)
 }
 
-/// Directory of the shipped train files in the source tree (`resources/trains`).
-pub fn shipped_trains_dir() -> PathBuf {
+fn validate(raw: TrainFile, file: &Path) -> Result<TrainDefinition, TrainFileError> {
+    let name = file.display().to_string();
+    let f = Fields::new(&name);
+    f.non_empty("car", &raw.car, "[[car]] table")?;
+    check_contact(&f, &raw.contact)?;
+    let mut cars = Vec::new();
+    let mut wheelsets = 0.0;
+    for (i, car) in raw.car.into_iter().enumerate() {
+        let p = format!("car[{}]", i + 1);
+        // The limit is checked on the count as written, before the cars are expanded.
+        let room = MAX_CARS - cars.len();
+        let count = f.count(&dotted(&p, "count"), car.count, 1, room, &format!("a train has at most {MAX_CARS} cars, {} before this entry", cars.len()))?;
+        let validated = check_car(&f, &p, car, &raw.contact)?;
+        wheelsets += (validated.wheelsets() * count) as f64;
+        f.derived_size(&dotted(&p, "count"), wheelsets, MAX_WHEELSETS, "a train with a number of wheelsets", "four per car of the longest train")?;
+        cars.extend(std::iter::repeat_n(validated, count));
+    }
+    Ok(TrainDefinition { name: raw.name, description: raw.description, contact: raw.contact, cars, source: file.to_path_buf() })
+}
+
+/// Resolve a train name or path by the one rule of [`crate::datafile::resolve`]: a name
+/// (`shinkansen`, `shinkansen.toml`) only in `<resources>/trains/`, a path as given.
+pub fn resolve_train_file(name: &str, resources: Option<&Path>) -> Result<PathBuf, NotFound> {
+    datafile::resolve(name, &datafile::TRAINS, resources, None)
+}
+
+/// The shipped train files of the source tree, for this crate's unit tests only.
+#[cfg(test)]
+pub(crate) fn shipped_trains_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("resources").join("trains")
-}
-
-/// Resolve a train name or path: an existing path is used as is; otherwise `name` or `name.toml` is
-/// looked up in `resources_dir` (the FMU's resources/trains folder) and then in the source tree.
-pub fn resolve_train_file(name: &str, resources_dir: Option<&Path>) -> Option<PathBuf> {
-    let direct = PathBuf::from(name);
-    if direct.is_file() {
-        return Some(direct);
-    }
-    let file = if name.ends_with(".toml") {
-        name.to_string()
-    } else {
-        format!("{name}.toml")
-    };
-    let mut dirs = Vec::new();
-    if let Some(d) = resources_dir {
-        dirs.push(d.join("trains"));
-        dirs.push(d.to_path_buf());
-    }
-    dirs.push(shipped_trains_dir());
-    dirs.into_iter().map(|d| d.join(&file)).find(|p| p.is_file())
 }

@@ -30,7 +30,7 @@ pub fn run(a: RunArgs) -> anyhow::Result<()> {
         None => (Scenario::parse(DEFAULT_SCENARIO, "examples/default.toml")?, "built-in default scenario".to_string()),
     };
     std::fs::create_dir_all(&a.dir).with_context(|| format!("creating {}", a.dir.display()))?;
-    let resources = railbridge::vehicle::definition::shipped_trains_dir().parent().map(|p| p.to_path_buf()).unwrap_or_default();
+    let resources = PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/resources"));
     let length = scenario.train_length(&resources)?;
     let prep = scenario.prepare(&a.dir, length)?;
     println!("{label}: {}", scenario.description);
