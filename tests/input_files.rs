@@ -39,7 +39,7 @@ fn bridge_err(text: &str) -> String {
 /// written, with the file, the key and the limit.
 #[test]
 fn huge_car_count_is_refused_before_allocating() {
-    let text = shipped("trains/shinkansen.toml").replacen("name = \"Shinkansen", "count = 1000000000000\nname = \"Shinkansen", 1);
+    let text = shipped("trains/shinkansen.toml").replacen("count = 1\n", "count = 1000000000000\n", 1);
     assert!(text.contains("count = 1000000000000"));
     let m = train_err(&text);
     assert!(m.contains("t_bad.toml") && m.contains("car[1].count") && m.contains(&format!("at most {MAX_CARS}")) && m.contains("1000000000000"), "{m}");

@@ -452,7 +452,7 @@ pub fn parse_table(path: &Path, text: &str) -> Result<Vec<(f64, f64)>, ProfileEr
             ProfileError::from(crate::datafile::Fields::new(&name).error(format!("line {line}"), expected, found))
         };
         if y.abs() >= MAX_TABLE_COORD_MM || z.abs() >= MAX_TABLE_COORD_MM {
-            return Err(field_error(format!("a point with |lateral| and |vertical| < {MAX_TABLE_COORD_MM} mm"), format!("{y} {z}")));
+            return Err(field_error(format!("a point with |lateral| and |vertical| < {MAX_TABLE_COORD_MM} mm"), format!("`{}`", raw.trim())));
         }
         if pts.len() == MAX_TABLE_POINTS {
             return Err(field_error(format!("at most {MAX_TABLE_POINTS} points"), "more".into()));
