@@ -268,7 +268,7 @@ fn mutate(text: &str, rng: &mut Rng) -> String {
 /// Runs `railbridge ARGS` and checks the outcome: success (0), or exit status 1 with `file` named
 /// on standard error (1); otherwise a description of the violation.
 fn check_run(args: &[&str], file: &Path) -> Result<usize, String> {
-    let out = Command::new(env!("CARGO_BIN_EXE_railbridge")).args(args).output().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_railbridge")).args(args).env("RUST_BACKTRACE", "0").output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     let name = file.file_name().unwrap().to_string_lossy();
     match out.status.code() {

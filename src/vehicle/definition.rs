@@ -488,32 +488,66 @@ pub const MAX_WHEELSETS: usize = 4 * MAX_CARS;
 /// cants are 1:20 to 1:40, 0.05 to 0.025 rad).
 pub const MAX_RAIL_INCLINATION: f64 = 0.2;
 
+/// Plausible bounds of a train file's physical values. Each spans several orders of magnitude
+/// around real rail vehicles (a 42 t Shinkansen car body, 1.8 t wheelsets, 2e6 kg·m² body inertias,
+/// 4e7 N/m primary stiffness): a value outside is a typing error (1e300, 1e-300), and the
+/// equations of motion would be singular or overflow with it.
+pub mod bounds {
+    /// Mass of a body (car body, bogie, wheelset, sprung mass), kg: [1 kg, 1000 t].
+    pub const MASS: (f64, f64) = (1.0, 1.0e6);
+    /// Principal inertia of a body, kg·m²: [0.01, 1e9].
+    pub const INERTIA: (f64, f64) = (1.0e-2, 1.0e9);
+    /// Stiffness of a suspension element, N/m (and an anti-roll bar, N·m/rad): [0, 1e11].
+    pub const STIFFNESS: (f64, f64) = (0.0, 1.0e11);
+    /// Viscous damping of a suspension element, N·s/m: [0, 1e9].
+    pub const DAMPING: (f64, f64) = (0.0, 1.0e9);
+    /// Heights, half distances, half spacings and radii inside a car, m: [1 mm, 50 m].
+    pub const GEOMETRY: (f64, f64) = (1.0e-3, 50.0);
+    /// Car-centre spacing, m: [1 m, 500 m].
+    pub const CAR_LENGTH: (f64, f64) = (1.0, 500.0);
+    /// Track gauge, m: [0.3 m, 3 m] (the narrowest and broadest gauges ever built lie inside).
+    pub const GAUGE: (f64, f64) = (0.3, 3.0);
+    /// Axle load of a moving force, N: [0, 1e7] (a 1000 t axle).
+    pub const AXLE_LOAD: (f64, f64) = (0.0, 1.0e7);
+    /// Aerodynamic reference area, m²: [0.01, 1000] (the reference height is a [`GEOMETRY`]).
+    pub const AREA: (f64, f64) = (1.0e-2, 1.0e3);
+    /// Air density, kg/m³: [0.01, 10].
+    pub const AIR_DENSITY: (f64, f64) = (1.0e-2, 10.0);
+}
+
+fn within(f: &Fields, key: &str, v: f64, b: (f64, f64), unit: &str) -> Result<f64, FieldError> {
+    f.within(key, v, b.0, b.1, unit)
+}
+
 /// The `[contact]` table: known profile names, gauge, inclination and friction within the bounds
 /// the train unit declares.
 fn check_contact(f: &Fields, ct: &ContactSettings) -> Result<(), FieldError> {
     f.known("contact.wheel_profile", &ct.wheel_profile, &WHEEL_PROFILE_NAMES)?;
     f.known("contact.rail_profile", &ct.rail_profile, &RAIL_PROFILE_NAMES)?;
-    f.positive("contact.gauge", ct.gauge)?;
+    within(f, "contact.gauge", ct.gauge, bounds::GAUGE, "m")?;
     f.within("contact.friction", ct.friction, 0.0, MAX_FRICTION, "")?;
     f.magnitude_below("contact.rail_inclination", ct.rail_inclination, MAX_RAIL_INCLINATION, "rad")?;
     Ok(())
 }
 
 fn check_body(f: &Fields, p: &str, mass: f64, inertia: [f64; 3], height: f64) -> Result<(), FieldError> {
-    f.positive(&dotted(p, "mass"), mass)?;
+    within(f, &dotted(p, "mass"), mass, bounds::MASS, "kg")?;
     for (k, v) in ["ixx", "iyy", "izz"].iter().zip(inertia) {
-        f.positive(&dotted(p, k), v)?;
+        within(f, &dotted(p, k), v, bounds::INERTIA, "kg·m²")?;
     }
-    f.positive(&dotted(p, "height"), height)?;
+    within(f, &dotted(p, "height"), height, bounds::GEOMETRY, "m")?;
     Ok(())
 }
 
 fn check_suspension(f: &Fields, p: &str, s: &SuspensionDef) -> Result<(), FieldError> {
-    for (k, v) in [("kx", s.kx), ("ky", s.ky), ("kz", s.kz), ("cx", s.cx), ("cy", s.cy), ("cz", s.cz)] {
-        f.non_negative(&dotted(p, k), v)?;
+    for (k, v) in [("kx", s.kx), ("ky", s.ky), ("kz", s.kz)] {
+        within(f, &dotted(p, k), v, bounds::STIFFNESS, "N/m")?;
     }
-    f.positive(&dotted(p, "half_spacing"), s.half_spacing)?;
-    f.positive(&dotted(p, "height"), s.height)?;
+    for (k, v) in [("cx", s.cx), ("cy", s.cy), ("cz", s.cz)] {
+        within(f, &dotted(p, k), v, bounds::DAMPING, "N·s/m")?;
+    }
+    within(f, &dotted(p, "half_spacing"), s.half_spacing, bounds::GEOMETRY, "m")?;
+    within(f, &dotted(p, "height"), s.height, bounds::GEOMETRY, "m")?;
     if s.kz == 0.0 {
         return Err(f.error(dotted(p, "kz"), "a positive vertical stiffness (the car must be supported)", 0));
     }
@@ -521,9 +555,9 @@ fn check_suspension(f: &Fields, p: &str, s: &SuspensionDef) -> Result<(), FieldE
 }
 
 fn check_damper(f: &Fields, p: &str, d: &DamperDef) -> Result<(), FieldError> {
-    f.non_negative(&dotted(p, "c"), d.c)?;
-    f.positive(&dotted(p, "half_spacing"), d.half_spacing)?;
-    f.positive(&dotted(p, "height"), d.height)?;
+    within(f, &dotted(p, "c"), d.c, bounds::DAMPING, "N·s/m")?;
+    within(f, &dotted(p, "half_spacing"), d.half_spacing, bounds::GEOMETRY, "m")?;
+    within(f, &dotted(p, "height"), d.height, bounds::GEOMETRY, "m")?;
     Ok(())
 }
 
@@ -579,12 +613,13 @@ fn check_full_car(f: &Fields, p: &str, car: CarDef, ct: &ContactSettings) -> Res
     check_body(f, &dotted(p, "body"), body.mass, [body.ixx, body.iyy, body.izz], body.height)?;
     check_body(f, &dotted(p, "bogie"), bogie.mass, [bogie.ixx, bogie.iyy, bogie.izz], bogie.height)?;
     let w = &wheelset;
-    for (k, v) in [("mass", w.mass), ("ixx", w.ixx), ("iyy", w.iyy), ("izz", w.izz), ("r0", w.r0)] {
-        f.positive(&format!("{p}.wheelset.{k}"), v)?;
+    within(f, &format!("{p}.wheelset.mass"), w.mass, bounds::MASS, "kg")?;
+    for (k, v) in [("ixx", w.ixx), ("iyy", w.iyy), ("izz", w.izz)] {
+        within(f, &format!("{p}.wheelset.{k}"), v, bounds::INERTIA, "kg·m²")?;
     }
-    f.positive(&format!("{p}.wheelset.half_wheelbase"), w.half_wheelbase)?;
-    f.positive(&format!("{p}.wheelset.contact_half_distance"), w.contact_half_distance)?;
-    f.positive(&format!("{p}.bogie.half_distance"), bogie.half_distance)?;
+    for (k, v) in [("wheelset.r0", w.r0), ("wheelset.half_wheelbase", w.half_wheelbase), ("wheelset.contact_half_distance", w.contact_half_distance), ("bogie.half_distance", bogie.half_distance)] {
+        within(f, &dotted(p, k), v, bounds::GEOMETRY, "m")?;
+    }
     check_suspension(f, &dotted(p, "primary"), &primary)?;
     check_suspension(f, &dotted(p, "secondary"), &secondary)?;
     if let Some(d) = &car.lateral_damper {
@@ -594,12 +629,12 @@ fn check_full_car(f: &Fields, p: &str, car: CarDef, ct: &ContactSettings) -> Res
         check_damper(f, &dotted(p, "yaw_damper"), d)?;
     }
     if let Some(a) = &car.anti_roll_bar {
-        f.non_negative(&format!("{p}.anti_roll_bar.stiffness"), a.stiffness)?;
+        within(f, &format!("{p}.anti_roll_bar.stiffness"), a.stiffness, bounds::STIFFNESS, "N·m/rad")?;
     }
     if let Some(a) = &car.aero {
-        f.positive(&format!("{p}.aero.area"), a.area)?;
-        f.positive(&format!("{p}.aero.height"), a.height)?;
-        f.positive(&format!("{p}.aero.air_density"), a.air_density)?;
+        within(f, &format!("{p}.aero.area"), a.area, bounds::AREA, "m²")?;
+        within(f, &format!("{p}.aero.height"), a.height, bounds::GEOMETRY, "m")?;
+        within(f, &format!("{p}.aero.air_density"), a.air_density, bounds::AIR_DENSITY, "kg/m³")?;
     }
     let full = FullCar {
         name: car.name,
@@ -620,7 +655,7 @@ fn check_full_car(f: &Fields, p: &str, car: CarDef, ct: &ContactSettings) -> Res
 
 /// One `[[car]]` entry (without its `count`): exactly one kind, each checked.
 fn check_car(f: &Fields, p: &str, car: CarDef, ct: &ContactSettings) -> Result<Car, FieldError> {
-    f.positive(&dotted(p, "length"), car.length)?;
+    within(f, &dotted(p, "length"), car.length, bounds::CAR_LENGTH, "m")?;
     let kinds = [car.body.is_some() || car.bogie.is_some() || car.wheelset.is_some(), car.sprung_mass.is_some(), car.moving_force.is_some()]
         .iter()
         .filter(|b| **b)
@@ -629,16 +664,17 @@ fn check_car(f: &Fields, p: &str, car: CarDef, ct: &ContactSettings) -> Result<C
         return Err(f.error(p, "exactly one kind of car (body/bogie/wheelset tables, sprung_mass or moving_force)", kinds));
     }
     if let Some(sm) = car.sprung_mass {
-        f.positive(&format!("{p}.sprung_mass.mass"), sm.mass)?;
+        within(f, &format!("{p}.sprung_mass.mass"), sm.mass, bounds::MASS, "kg")?;
         f.positive(&format!("{p}.sprung_mass.stiffness"), sm.stiffness)?;
-        f.non_negative(&format!("{p}.sprung_mass.damping"), sm.damping)?;
-        f.non_negative(&format!("{p}.sprung_mass.unsprung_mass"), sm.unsprung_mass)?;
+        within(f, &format!("{p}.sprung_mass.stiffness"), sm.stiffness, bounds::STIFFNESS, "N/m")?;
+        within(f, &format!("{p}.sprung_mass.damping"), sm.damping, bounds::DAMPING, "N·s/m")?;
+        within(f, &format!("{p}.sprung_mass.unsprung_mass"), sm.unsprung_mass, (0.0, bounds::MASS.1), "kg")?;
         return Ok(Car::SprungMass { name: car.name, length: car.length, data: sm });
     }
     if let Some(mf) = car.moving_force {
-        f.non_negative(&format!("{p}.moving_force.axle_load"), mf.axle_load)?;
+        within(f, &format!("{p}.moving_force.axle_load"), mf.axle_load, bounds::AXLE_LOAD, "N")?;
         f.count(&format!("{p}.moving_force.axles"), mf.axles, 1, MAX_WHEELSETS, "the wheelsets of a train")?;
-        f.non_negative(&format!("{p}.moving_force.axle_spacing"), mf.axle_spacing)?;
+        within(f, &format!("{p}.moving_force.axle_spacing"), mf.axle_spacing, (0.0, bounds::CAR_LENGTH.1), "m")?;
         let span = (mf.axles as f64 - 1.0) * mf.axle_spacing;
         if span >= car.length {
             return Err(f.error(

@@ -138,6 +138,10 @@ pub fn write_table(args: &Args, model: &ContactModel, w: &mut dyn Write) -> anyh
 
 /// Runs the command.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    run_profiles(args).with_context(|| format!("contact geometry of wheel {} on rail {}", args.wheel, args.rail))
+}
+
+fn run_profiles(args: &Args) -> anyhow::Result<()> {
     let cfg = config(args)?;
     let model = ContactModel::new(&cfg).context("building the contact model")?;
     match &args.out {
