@@ -118,7 +118,7 @@ fn unknown_wheel_profile_names_the_file_and_the_known_profiles() {
 #[test]
 fn messages_name_file_dotted_key_expected_and_found() {
     let m = train_err(&shipped("trains/shinkansen.toml").replace("mass = 3040.0", "mass = -1.0"));
-    assert!(m.contains("t_bad.toml") && m.contains("car[1].bogie.mass") && m.contains("expected a finite value > 0, found -1"), "{m}");
+    assert!(m.contains("t_bad.toml") && m.contains("car[1].bogie.mass`: expected a value in [1, 1000000] kg, found -1"), "{m}");
     let alverca = shipped("bridges/alverca.toml");
     let line = alverca.lines().find(|l| l.trim_start().starts_with("bearing =")).unwrap();
     let m = bridge_err(&alverca.replacen(line, "bearing = \"teflon\"", 1));

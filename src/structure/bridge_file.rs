@@ -356,7 +356,7 @@ impl BridgeDefinition {
             self.dof_estimate(),
             MAX_DOF,
             "a model with a number of degrees of freedom (6 per node; nodes from the spans, sleepers, approach and piers)",
-            "about ten times the largest shipped bridge, volga with 26 532",
+            "more than eight times the largest shipped bridge, volga with 29 490",
         )?;
         Ok(())
     }
@@ -411,8 +411,8 @@ impl BridgeDefinition {
     }
 }
 
-/// Most degrees of freedom of a bridge model: 250 000, about ten times the largest shipped bridge
-/// (volga, 26 532 before the clamped rail ends). The model's matrices and the modes computed at
+/// Most degrees of freedom of a bridge model: 250 000, more than eight times the largest shipped
+/// bridge (volga: 4 915 nodes, 29 490 DOF at 6 per node, 26 508 free). The model's matrices and the modes computed at
 /// initialization grow with it; a wrong `element_length` or `sleeper_spacing` (1e-7 m) would
 /// otherwise allocate without bound.
 pub const MAX_DOF: usize = 250_000;
