@@ -412,9 +412,9 @@ impl BridgeDefinition {
 }
 
 /// Most degrees of freedom of a bridge model: 250 000, more than eight times the largest shipped
-/// bridge (volga: 4 915 nodes, 29 490 DOF at 6 per node, 26 508 free). The model's matrices and the modes computed at
-/// initialization grow with it; a wrong `element_length` or `sleeper_spacing` (1e-7 m) would
-/// otherwise allocate without bound.
+/// bridge (volga: 4 915 nodes, 29 490 DOF at 6 per node, 26 508 free). The model's matrices and the
+/// modes computed at initialization grow with it; a wrong `element_length` or `sleeper_spacing`
+/// (1e-7 m) would otherwise allocate without bound.
 pub const MAX_DOF: usize = 250_000;
 /// Most modes computed at initialization: 100 (the shipped files ask for 10 to 12).
 pub const MAX_MODES: usize = 100;
