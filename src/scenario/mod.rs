@@ -43,6 +43,18 @@ pub enum ScenarioError {
         /// The value.
         value: String,
     },
+    /// A file the scenario names is not there.
+    #[error("{file}: {key}: no file `{name}` (looked for {looked})")]
+    NotFound {
+        /// The scenario file.
+        file: String,
+        /// The key that names the file.
+        key: &'static str,
+        /// The name given.
+        name: String,
+        /// The paths tried.
+        looked: String,
+    },
     /// Writing a generated signal failed.
     #[error("{path}: cannot write the generated signal: {source}")]
     Write {
@@ -64,9 +76,11 @@ pub struct TrainSection {
     pub file: String,
     /// Running speed, km/h.
     pub speed_kmh: f64,
-    /// Position of the first wheelset at t = 0, m (negative: before the bridge). Default −10 m.
-    #[serde(default = "default_x_start")]
-    pub x_start: f64,
+    /// Position of the first wheelset at t = 0, m (negative: before the bridge). Default −10 m, or
+    /// from `enter_at` or `earthquake.strong_motion_on_bridge` (at most one of the three is given).
+    pub x_start: Option<f64>,
+    /// Time at which the first wheelset enters the bridge, s (sets `x_start = −v·enter_at`).
+    pub enter_at: Option<f64>,
 }
 
 /// Track irregularities.
@@ -93,7 +107,8 @@ pub struct BridgeSection {
     /// unit without that parameter.
     pub file: Option<String>,
     /// Length of the structure along the track, m: sets the default stop time (the train has left).
-    pub length: f64,
+    /// Default: the sum of `deck.spans` of the bridge file, or the v1 span's `span.L` (21 m unless set).
+    pub length: Option<f64>,
 }
 
 /// Uniform lateral (or vertical) ground motion from a spectrum-compatible accelerogram.
@@ -117,6 +132,10 @@ pub struct EarthquakeSection {
     /// Start of the record in the analysis, s. Default 0 (already shaking when the train enters).
     #[serde(default)]
     pub delay: f64,
+    /// Place the train so that its first wheelset enters the bridge when the record's stationary
+    /// strong motion starts (`delay` + the 2 s build-up of the envelope). Default false.
+    #[serde(default)]
+    pub strong_motion_on_bridge: bool,
 }
 
 /// A Chinese-hat crosswind gust on the cars and the spans.
@@ -126,7 +145,8 @@ pub struct WindSection {
     /// Mean wind speed, m/s.
     pub mean: f64,
     /// Span lengths of the structure, m (the wind inputs `span[j].wind.u` at their midpoints).
-    pub spans: Vec<f64>,
+    /// Default: `deck.spans` of the bridge file, or the one span of `bridge.length`.
+    pub spans: Option<Vec<f64>>,
     /// Span whose midpoint sees the gust peak (1-based). Default 1.
     #[serde(default = "one_usize")]
     pub peak_span: usize,
@@ -156,8 +176,8 @@ pub struct RunSection {
     /// Recording interval, s (0: every step). Default 0.
     #[serde(default)]
     pub output_interval: f64,
-    /// Go on, with a warning and a count, when a step's coupling does not converge (a unit whose
-    /// outputs jump, as the contact at a contact-point jump). Default false: such a step stops the run.
+    /// Go on, with a warning and a count, when a step's coupling does not meet its tolerance.
+    /// Default false: such a step stops the run.
     #[serde(default)]
     pub continue_on_divergence: bool,
 }
@@ -192,6 +212,9 @@ pub struct Scenario {
     /// Further start values, by variable name, set on whichever unit declares them.
     #[serde(default)]
     pub set: BTreeMap<String, toml::Value>,
+    /// Label of the file the scenario came from (for errors); not a key of the file.
+    #[serde(skip)]
+    pub source: String,
 }
 
 fn default_train_unit() -> PathBuf {
@@ -200,8 +223,11 @@ fn default_train_unit() -> PathBuf {
 fn default_bridge_unit() -> PathBuf {
     "dist/bridge.fmu".into()
 }
-fn default_x_start() -> f64 {
-    -10.0
+const DEFAULT_X_START: f64 = -10.0;
+/// Build-up of the envelope of a generated record before its stationary strong motion, s
+/// ([`AccelerogramSpec::new`]'s `rise`).
+fn strong_motion_start(e: &EarthquakeSection) -> f64 {
+    e.delay + AccelerogramSpec::new(ElasticSpectrum::type1_ground_a(1.0), 1).rise
 }
 fn one() -> i64 {
     1
@@ -254,7 +280,8 @@ pub struct Prepared {
 impl Scenario {
     /// Parse a scenario; `file` labels the errors.
     pub fn parse(text: &str, file: &str) -> Result<Self, ScenarioError> {
-        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse { file: file.into(), message: e.to_string() })?;
+        let mut s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse { file: file.into(), message: e.to_string() })?;
+        s.source = file.to_string();
         s.validate(file)?;
         Ok(s)
     }
@@ -266,19 +293,33 @@ impl Scenario {
         Self::parse(&text, &file)
     }
 
-    fn validate(&self, file: &str) -> Result<(), ScenarioError> {
+    /// Check every value (also after a sweep changed some); `file` labels the errors.
+    pub fn validate(&self, file: &str) -> Result<(), ScenarioError> {
         let bad = |key, expected, value: String| Err(ScenarioError::Value { file: file.into(), key, expected, value });
         if !(self.train.speed_kmh > 0.0 && self.train.speed_kmh <= 600.0) {
             return bad("train.speed_kmh", "a speed in (0, 600] km/h", self.train.speed_kmh.to_string());
         }
-        if !self.train.x_start.is_finite() {
-            return bad("train.x_start", "a finite position in m", self.train.x_start.to_string());
+        if let Some(x) = self.train.x_start {
+            if !x.is_finite() {
+                return bad("train.x_start", "a finite position in m", x.to_string());
+            }
+        }
+        if let Some(t) = self.train.enter_at {
+            if !(t >= 0.0 && t.is_finite()) {
+                return bad("train.enter_at", "an entry time ≥ 0 s", t.to_string());
+            }
+        }
+        let on_strong = self.earthquake.as_ref().is_some_and(|e| e.strong_motion_on_bridge);
+        if [self.train.x_start.is_some(), self.train.enter_at.is_some(), on_strong].iter().filter(|b| **b).count() > 1 {
+            return bad("train.x_start", "at most one of train.x_start, train.enter_at and earthquake.strong_motion_on_bridge", "more than one".into());
         }
         if !(0.0..=0.05).contains(&self.track.irregularity_peak) {
             return bad("track.irregularity_peak", "a peak in [0, 0.05] m", self.track.irregularity_peak.to_string());
         }
-        if !(self.bridge.length > 0.0 && self.bridge.length.is_finite()) {
-            return bad("bridge.length", "a length > 0 m", self.bridge.length.to_string());
+        if let Some(l) = self.bridge.length {
+            if !(l > 0.0 && l.is_finite()) {
+                return bad("bridge.length", "a length > 0 m", l.to_string());
+            }
         }
         if !(self.run.step > 0.0 && self.run.step <= 0.1) {
             return bad("run.step", "a step in (0, 0.1] s", self.run.step.to_string());
@@ -306,10 +347,15 @@ impl Scenario {
             if !(w.mean >= 0.0 && w.mean < 100.0) {
                 return bad("wind.mean", "a mean wind speed in [0, 100) m/s", w.mean.to_string());
             }
-            if w.spans.is_empty() || w.spans.iter().any(|l| !(*l > 0.0)) {
-                return bad("wind.spans", "a non-empty list of span lengths > 0 m", format!("{:?}", w.spans));
+            if let Some(spans) = &w.spans {
+                if spans.is_empty() || spans.iter().any(|l| !(*l > 0.0 && l.is_finite())) {
+                    return bad("wind.spans", "a non-empty list of span lengths > 0 m", format!("{spans:?}"));
+                }
+                if w.peak_span > spans.len() {
+                    return bad("wind.peak_span", "a span number between 1 and the number of spans", w.peak_span.to_string());
+                }
             }
-            if w.peak_span == 0 || w.peak_span > w.spans.len() {
+            if w.peak_span == 0 {
                 return bad("wind.peak_span", "a span number between 1 and the number of spans", w.peak_span.to_string());
             }
         }
@@ -327,14 +373,82 @@ impl Scenario {
         self.train.speed_kmh / 3.6
     }
 
-    /// Start values, generated signals (written into `workdir`) and the stop time. `train_length` is
-    /// the distance from the first to the last wheelset, m.
-    pub fn prepare(&self, workdir: &Path, train_length: f64) -> Result<Prepared, ScenarioError> {
+    /// Position of the first wheelset at t = 0, m: `train.x_start`, or from `train.enter_at`, or from
+    /// `earthquake.strong_motion_on_bridge`, or −10 m.
+    pub fn x_start(&self) -> f64 {
+        if let Some(x) = self.train.x_start {
+            return x;
+        }
+        if let Some(t) = self.train.enter_at {
+            return -self.speed() * t;
+        }
+        match &self.earthquake {
+            Some(e) if e.strong_motion_on_bridge => -self.speed() * strong_motion_start(e),
+            _ => DEFAULT_X_START,
+        }
+    }
+
+    /// Span lengths of the structure, m: `wind.spans`, else `deck.spans` of the bridge file, else the
+    /// one span of `bridge.length`, else the v1 span (`span.L`, 21 m by default). `resources` is the
+    /// folder with `bridges/` (the shipped `resources`).
+    pub fn spans(&self, resources: &Path) -> Result<Vec<f64>, ScenarioError> {
+        if let Some(s) = self.wind.as_ref().and_then(|w| w.spans.clone()) {
+            return Ok(s);
+        }
+        if let Some(name) = self.bridge.file.as_deref().filter(|f| !f.is_empty()) {
+            return self.bridge_file_spans(name, resources);
+        }
+        if let Some(l) = self.bridge.length {
+            return Ok(vec![l]);
+        }
+        let l = match self.set.get("span.L") {
+            Some(toml::Value::Float(l)) => *l,
+            Some(toml::Value::Integer(l)) => *l as f64,
+            _ => crate::structure::SimpleSpanParams::default().length,
+        };
+        Ok(vec![l])
+    }
+
+    /// Length of the structure along the track, m: `bridge.length`, else the sum of [`Self::spans`].
+    pub fn bridge_length(&self, resources: &Path) -> Result<f64, ScenarioError> {
+        match self.bridge.length {
+            Some(l) => Ok(l),
+            None => Ok(self.spans(resources)?.iter().sum()),
+        }
+    }
+
+    fn bridge_file_spans(&self, name: &str, resources: &Path) -> Result<Vec<f64>, ScenarioError> {
+        let direct = PathBuf::from(name);
+        let file = if name.ends_with(".toml") { name.to_string() } else { format!("{name}.toml") };
+        let tried = [direct.clone(), resources.join("bridges").join(&file)];
+        let path = tried.iter().find(|p| p.is_file()).ok_or_else(|| ScenarioError::NotFound {
+            file: self.source.clone(),
+            key: "bridge.file",
+            name: name.into(),
+            looked: tried.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
+        })?;
+        let label = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: label.clone(), source })?;
+        let v: toml::Table = text.parse().map_err(|e: toml::de::Error| ScenarioError::Parse { file: label.clone(), message: e.to_string() })?;
+        let spans = v.get("deck").and_then(|d| d.get("spans")).and_then(|s| s.as_array());
+        let spans: Option<Vec<f64>> = spans.map(|a| a.iter().map(|x| x.as_float().or(x.as_integer().map(|i| i as f64))).collect::<Option<_>>()).flatten();
+        match spans {
+            Some(s) if !s.is_empty() && s.iter().all(|l| *l > 0.0) => Ok(s),
+            _ => Err(ScenarioError::Parse { file: label, message: "deck.spans: expected a non-empty list of span lengths > 0 m".into() }),
+        }
+    }
+
+    /// Start values, generated signals (written into `workdir`) and the stop time. `resources` is the
+    /// folder with the shipped `trains/` and `bridges/` (train length, bridge length and spans).
+    pub fn prepare(&self, workdir: &Path, resources: &Path) -> Result<Prepared, ScenarioError> {
+        let train_length = self.train_length(resources)?;
+        let bridge_length = self.bridge_length(resources)?;
+        let x_start = self.x_start();
         let v = self.speed();
         let mut set = vec![
             ("train.file".to_string(), self.train.file.clone()),
             ("speed".to_string(), v.to_string()),
-            ("x_start".to_string(), self.train.x_start.to_string()),
+            ("x_start".to_string(), x_start.to_string()),
             ("irregularity.peak".to_string(), self.track.irregularity_peak.to_string()),
             ("irregularity.seed".to_string(), self.track.seed.to_string()),
         ];
@@ -348,7 +462,7 @@ impl Scenario {
             };
             set.push((k.clone(), s));
         }
-        let stop = self.run.stop.unwrap_or((self.bridge.length + train_length - self.train.x_start) / v);
+        let stop = self.run.stop.unwrap_or((bridge_length + train_length - x_start) / v);
         let mut inputs = Vec::new();
         let write_err = |path: &Path| {
             let p = path.display().to_string();
@@ -357,7 +471,7 @@ impl Scenario {
         if let Some(e) = &self.earthquake {
             let spectrum = if e.spectrum_type == 1 { ElasticSpectrum::type1_ground_a(e.ag) } else { ElasticSpectrum::type2_ground_a(e.ag) };
             let rec = generate(&AccelerogramSpec { duration: e.duration, ..AccelerogramSpec::new(spectrum, e.seed) }).map_err(|err| ScenarioError::Value {
-                file: "scenario".into(),
+                file: self.source.clone(),
                 key: "earthquake",
                 expected: "valid accelerogram settings",
                 value: err.to_string(),
@@ -376,16 +490,20 @@ impl Scenario {
             inputs.push(path);
         }
         if let Some(wd) = &self.wind {
-            let mids: Vec<f64> = wd.spans.iter().scan(0.0, |x0, l| {
+            let spans = self.spans(resources)?;
+            if wd.peak_span > spans.len() {
+                return Err(ScenarioError::Value { file: self.source.clone(), key: "wind.peak_span", expected: "a span number between 1 and the number of spans", value: wd.peak_span.to_string() });
+            }
+            let mids: Vec<f64> = spans.iter().scan(0.0, |x0, l| {
                 let m = *x0 + l / 2.0;
                 *x0 += l;
                 Some(m)
             }).collect();
-            let length: f64 = wd.spans.iter().sum();
-            let car_x = |c: usize, t: f64| self.train.x_start - (c as f64 - 0.5) * wd.car_spacing + v * t;
+            let length: f64 = spans.iter().sum();
+            let car_x = |c: usize, t: f64| x_start - (c as f64 - 0.5) * wd.car_spacing + v * t;
             let peak_x = mids[wd.peak_span - 1];
-            let t_enter = -self.train.x_start / v;
-            let t_leave = (length + train_length - self.train.x_start) / v;
+            let t_enter = -x_start / v;
+            let t_leave = (length + train_length - x_start) / v;
             let gust = ChineseHat {
                 ramp_in: (t_enter, t_enter + wd.ramp),
                 ramp_out: (t_leave, t_leave + wd.ramp),
@@ -396,7 +514,7 @@ impl Scenario {
             for c in 1..=wd.cars {
                 text.push_str(&format!(",car[{c}].wind.u"));
             }
-            for j in 1..=wd.spans.len() {
+            for j in 1..=spans.len() {
                 text.push_str(&format!(",span[{j}].wind.u"));
             }
             text.push('\n');
@@ -421,12 +539,25 @@ impl Scenario {
 
     /// Distance from the first to the last wheelset of the scenario's train, m, from its train file.
     pub fn train_length(&self, resources: &Path) -> Result<f64, ScenarioError> {
-        let p = Path::new(&self.train.file);
-        let path = if p.is_file() { p.to_path_buf() } else { resources.join("trains").join(format!("{}.toml", self.train.file)) };
+        let name = &self.train.file;
+        let file = if name.ends_with(".toml") { name.to_string() } else { format!("{name}.toml") };
+        let path = crate::vehicle::definition::resolve_train_file(name, Some(resources)).ok_or_else(|| ScenarioError::NotFound {
+            file: self.source.clone(),
+            key: "train.file",
+            name: name.clone(),
+            looked: format!("{name}, {}", resources.join("trains").join(&file).display()),
+        })?;
         let def = TrainDefinition::from_file(&path).map_err(|e| ScenarioError::Parse { file: path.display().to_string(), message: e.to_string() })?;
         let behind = def.wheelset_positions_behind_front();
         Ok(behind.iter().cloned().fold(0.0, f64::max))
     }
+}
+
+pub mod sweep;
+
+/// The shipped resources folder of the source tree (`resources`, with `trains/` and `bridges/`).
+pub fn shipped_resources() -> PathBuf {
+    crate::vehicle::definition::shipped_trains_dir().parent().map(Path::to_path_buf).unwrap_or_default()
 }
 
 /// The built-in default scenario (`examples/default.toml`).
@@ -456,9 +587,42 @@ mod tests {
     fn stop_time_lets_the_whole_train_leave() {
         let s = Scenario::parse("[train]\nfile = \"shinkansen\"\nspeed_kmh = 360\nx_start = -10\n[bridge]\nlength = 90\n", "s.toml").unwrap();
         let d = std::env::temp_dir();
-        let p = s.prepare(&d, 20.0).unwrap();
-        // (90 m + 20 m + 10 m) at 100 m/s.
-        assert!((p.stop - 1.2).abs() < 1e-12, "{}", p.stop);
+        let r = shipped_resources();
+        let p = s.prepare(&d, &r).unwrap();
+        let lt = s.train_length(&r).unwrap();
+        // (90 m + train + 10 m) at 100 m/s.
+        assert!((p.stop - (100.0 + lt) / 100.0).abs() < 1e-12, "{}", p.stop);
         assert!(p.inputs.is_empty());
+    }
+
+    #[test]
+    fn length_and_spans_come_from_the_bridge_file() {
+        let r = shipped_resources();
+        let s = Scenario::parse("[train]\nfile = \"shinkansen\"\nspeed_kmh = 360\n[bridge]\nfile = \"alverca\"\n[wind]\nmean = 10\n", "s.toml").unwrap();
+        assert_eq!(s.spans(&r).unwrap(), vec![21.0; 10]);
+        assert_eq!(s.bridge_length(&r).unwrap(), 210.0);
+        let s = Scenario::parse("[train]\nfile = \"shinkansen\"\nspeed_kmh = 360\n[bridge]\n", "s.toml").unwrap();
+        assert_eq!(s.bridge_length(&r).unwrap(), 21.0);
+        let s = Scenario::parse("[train]\nfile = \"shinkansen\"\nspeed_kmh = 360\n[bridge]\nfile = \"nowhere\"\n", "s.toml").unwrap();
+        let e = s.bridge_length(&r).unwrap_err().to_string();
+        assert!(e.starts_with("s.toml: bridge.file: no file `nowhere`"), "{e}");
+    }
+
+    #[test]
+    fn missing_train_file_is_named_once() {
+        let s = Scenario::parse("[train]\nfile = \"t.toml\"\nspeed_kmh = 360\n[bridge]\n", "s.toml").unwrap();
+        let e = s.train_length(&shipped_resources()).unwrap_err().to_string();
+        assert!(e.starts_with("s.toml: train.file: no file `t.toml`") && !e.contains("t.toml.toml"), "{e}");
+    }
+
+    #[test]
+    fn strong_motion_places_the_train_on_the_bridge() {
+        let s = Scenario::parse("[train]\nfile = \"shinkansen\"\nspeed_kmh = 360\n[bridge]\n[earthquake]\nag = 1\ndelay = 1.5\nstrong_motion_on_bridge = true\n", "s.toml").unwrap();
+        // Entry at delay + 2 s build-up = 3.5 s at 100 m/s.
+        assert!((s.x_start() + 350.0).abs() < 1e-9, "{}", s.x_start());
+        let s = Scenario::parse("[train]\nfile = \"shinkansen\"\nspeed_kmh = 360\nenter_at = 2\n[bridge]\n", "s.toml").unwrap();
+        assert!((s.x_start() + 200.0).abs() < 1e-9);
+        let e = Scenario::parse("[train]\nfile = \"shinkansen\"\nspeed_kmh = 360\nx_start = -5\nenter_at = 2\n[bridge]\n", "s.toml").unwrap_err().to_string();
+        assert!(e.contains("at most one of"), "{e}");
     }
 }

@@ -5,8 +5,11 @@ mod contact_geometry;
 mod cosim;
 mod monolithic;
 mod moving_load;
+mod chart;
+mod plot;
 mod run;
 mod signals;
+mod sweep;
 
 /// Lateral train–structure interaction: contact geometry, FMU co-simulation and case studies.
 #[derive(Parser)]
@@ -33,6 +36,12 @@ enum Command {
     Accelerogram(signals::AccelerogramArgs),
     /// Write a Chinese-hat crosswind gust sampled at the cars and spans as an input signal CSV.
     Gust(signals::GustArgs),
+    /// Run every point of a sweep file (speeds × intensities × records) in parallel and find the running-safety boundary.
+    Sweep(sweep::SweepArgs),
+    /// Draw the running-safety chart of a sweep's output directory (PNG, SVG, and its series as CSV).
+    Chart(chart::ChartArgs),
+    /// Plot time histories of a results file with the criterion limits (PNG, SVG, and the series as CSV).
+    Plot(plot::PlotArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -45,5 +54,8 @@ fn main() -> anyhow::Result<()> {
         Command::ContactGeometry(args) => contact_geometry::run(&args),
         Command::Accelerogram(a) => signals::accelerogram(a),
         Command::Gust(a) => signals::gust(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Chart(a) => chart::run(a),
+        Command::Plot(a) => plot::run(a),
     }
 }
