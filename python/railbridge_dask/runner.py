@@ -97,7 +97,9 @@ def run_sweep(
     from distributed import Client, LocalCluster, as_completed
 
     cwd = os.path.abspath(cwd or os.getcwd())
-    binary = os.path.abspath(find_binary(binary)) if os.path.sep in find_binary(binary) else find_binary(binary)
+    binary = find_binary(binary)
+    if os.path.sep in binary:
+        binary = os.path.abspath(binary)
     points = list_points(sweep, binary, cwd)
     table = Path(cwd) / out / "points.csv"
     table.parent.mkdir(parents=True, exist_ok=True)

@@ -220,7 +220,10 @@ mod tests {
         // y = 0.5 + 0.2 x crosses 0.8 at x = 1.5.
         let xs = [0.0, 1.0, 2.0, 3.0];
         let ys: Vec<f64> = xs.iter().map(|x| 0.5 + 0.2 * x).collect();
-        assert_eq!(criterion_limit(&xs, &ys, 0.8), Some(Limit::At(1.5)));
+        match criterion_limit(&xs, &ys, 0.8) {
+            Some(Limit::At(x)) => assert!((x - 1.5).abs() < 1e-12, "{x}"),
+            other => panic!("{other:?}"),
+        }
         assert_eq!(criterion_limit(&xs, &ys, 0.4), Some(Limit::Below(0.0)));
         assert_eq!(criterion_limit(&xs, &ys, 2.0), Some(Limit::Above(3.0)));
     }

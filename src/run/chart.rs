@@ -188,7 +188,7 @@ fn draw_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &ChartData) 
     let speeds: Vec<f64> = d.boundaries.iter().map(|b| b.speed_kmh).collect();
     let (v0, v1) = (speeds[0], speeds[speeds.len() - 1]);
     let pad = ((v1 - v0) * 0.05).max(5.0);
-    let ymax = d.rows.iter().map(|r| r.point.intensity).fold(0.0, f64::max).max(1e-3) * 1.1;
+    let ymax = d.rows.iter().map(|r| r.point.intensity).fold(0.0, f64::max).max(1e-3) * 1.4;
     let title = format!("Running-safety chart ({})", d.envelope.describe(d.records));
     let mut ch = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 24))
@@ -199,7 +199,7 @@ fn draw_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &ChartData) 
         .build_cartesian_2d(v0 - pad..v1 + pad, 0.0..ymax)
         .map_err(e)?
         .set_secondary_coord(v0 - pad..v1 + pad, 0.0..ymax);
-    ch.configure_mesh().x_desc("train speed (km/h)").y_desc(d.y_label()).label_style(("sans-serif", 16)).draw().map_err(e)?;
+    ch.configure_mesh().x_desc("train speed (km/h)").y_desc(d.y_label()).x_label_formatter(&|v| format!("{v:.0}")).label_style(("sans-serif", 16)).draw().map_err(e)?;
     if !d.return_periods.is_empty() {
         ch.configure_secondary_axes()
             .y_desc("return period (years)")
@@ -227,11 +227,12 @@ fn draw_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &ChartData) 
     for b in &d.boundaries {
         let y = b.overall.value().min(ymax);
         let mark = match b.overall {
-            Limit::Above(_) => format!("≥ {}", b.controlling),
-            Limit::Below(_) => format!("≤ {}", b.controlling),
+            Limit::Above(_) => "safe up to here".to_string(),
+            Limit::Below(_) => format!("{}, already here", b.controlling),
             Limit::At(_) => b.controlling.clone(),
         };
-        ch.draw_series(std::iter::once(Text::new(mark, (b.speed_kmh, y), ("sans-serif", 15).into_font().color(&BLACK)))).map_err(e)?;
+        let label = EmptyElement::at((b.speed_kmh, y)) + Text::new(mark, (6, -20), ("sans-serif", 15).into_font().color(&BLACK));
+        ch.draw_series(std::iter::once(label)).map_err(e)?;
     }
     let is_unsafe = |r: &Row| !r.status.starts_with("safe");
     ch.draw_series(d.rows.iter().filter(|r| !is_unsafe(r)).map(|r| Circle::new((r.point.speed_kmh, r.point.intensity), 5, BLACK.stroke_width(1)))).map_err(e)?.label("computed point, safe").legend(|(x, y)| Circle::new((x + 10, y), 5, BLACK.stroke_width(1)));
