@@ -91,7 +91,7 @@ fn sweep_points_equal_separate_runs_whatever_jobs() {
     check_chart(&dir);
     // Plot of a point's time histories.
     let res = dir.join("points/3/results.csv");
-    ok(&railbridge(&["plot", res.to_str().unwrap(), "--signal", "wheelset[1].left.nadal", "--signal", "prudhomme", "--out", dir.join("p3").to_str().unwrap()]));
+    ok(&railbridge(&["plot", res.to_str().unwrap(), "--signal", "wheelset[1].left.nadal", "--signal", "max.prudhomme", "--out", dir.join("p3").to_str().unwrap()]));
     for ext in ["png", "svg"] {
         assert!(std::fs::metadata(dir.join(format!("p3.{ext}"))).unwrap().len() > 1000);
     }
@@ -160,7 +160,7 @@ fn resume_after_a_kill_loses_and_repeats_no_point() {
     let sweep = sweep_file(&d, "[250, 300, 350]", "[0, 1.2]", 0.2, "");
     let out = d.join("out");
     let table = out.join("points.csv");
-    let mut child = Command::new(BIN).args(["sweep", sweep.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1"]).spawn().unwrap();
+    let mut child = Command::new(BIN).args(["sweep", sweep.to_str().unwrap(), "--out", out.to_str().unwrap(), "--jobs", "1"]).stdout(std::process::Stdio::null()).spawn().unwrap();
     let complete = |t: &Path| std::fs::read_to_string(t).map(|s| s.matches('\n').count().saturating_sub(1)).unwrap_or(0);
     while complete(&table) < 2 {
         if child.try_wait().unwrap().is_some() {

@@ -71,7 +71,8 @@ pub fn run(a: SweepArgs) -> anyhow::Result<()> {
             bar.inc(1);
         }));
     }
-    println!("{}: {} ({} points, {} at once) -> {}", a.sweep.display(), sweep.description, n, jobs, a.out.display());
+    let what = if sweep.description.is_empty() { String::new() } else { format!(" {}", sweep.description) };
+    println!("{}:{what} ({n} points, {jobs} at once) -> {}", a.sweep.display(), a.out.display());
     let t0 = std::time::Instant::now();
     let rep = run_sweep(&sweep, &opts)?;
     bar.finish_and_clear();
