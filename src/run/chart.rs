@@ -212,7 +212,8 @@ fn draw_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &ChartData) 
     let mut safe = vec![(v0, 0.0)];
     safe.extend(&overall);
     safe.push((v1, 0.0));
-    let mut unsafe_region = overall.clone();
+    // Above the highest intensity computed, a speed safe throughout is unknown territory: not shaded.
+    let mut unsafe_region: Vec<(f64, f64)> = d.boundaries.iter().map(|b| (b.speed_kmh, if matches!(b.overall, Limit::Above(_)) { ymax } else { b.overall.value().min(ymax) })).collect();
     unsafe_region.push((v1, ymax));
     unsafe_region.push((v0, ymax));
     ch.draw_series(std::iter::once(Polygon::new(safe, RGBAColor(44, 160, 44, 0.15).filled()))).map_err(e)?.label("safe").legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], RGBAColor(44, 160, 44, 0.3).filled()));
