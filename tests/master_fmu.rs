@@ -4,7 +4,8 @@
 
 use railbridge::master::coupling::{Algorithm, CouplingOptions};
 use railbridge::master::loader::{Fmu, LogSink};
-use railbridge::master::system::{run, RunConfig, RunError};
+use railbridge::run::cosim::{run, RunConfig};
+use railbridge::run::RunError;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};

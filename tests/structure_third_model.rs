@@ -168,7 +168,7 @@ fn the_monolithic_reference_solves_a_train_on_the_spring_deck_like_the_two_mass_
     let (m, kv, g) = (5750.0, 1.595e6, 9.80665);
     let (big_m, k) = (20_000.0, 2.0e7);
     let h = 5e-4;
-    let path = railbridge::vehicle::definition::shipped_trains_dir().join("sprung_mass.toml");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("resources/trains/sprung_mass.toml");
     let def = TrainDefinition::from_file(&path).unwrap();
     let settings = TrainSettings { speed: 1.0, x_start: 10.0, hht_alpha: 0.0, max_step: h, ..Default::default() };
     let law = Arc::new(ConicalContact::typical(0.43, 0.7465, 0.15));

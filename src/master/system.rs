@@ -7,15 +7,6 @@ use super::description::{ImportedCausality, ImportedVarType};
 use super::loader::{Fmu, FmuInstance, LoadError, LogSink, SavedState};
 use std::path::Path;
 
-// The co-simulation run moved to the drivers (`crate::run::cosim`); its entry points stay reachable
-// here for callers of the former path until they import them from there.
-#[doc(hidden)]
-pub use crate::run::cosim::{run, RunConfig};
-#[doc(hidden)]
-pub use crate::run::{RunError, RunSummary};
-#[doc(hidden)]
-pub use crate::run::signal::{parse_set, Signal};
-
 /// Errors of loading and connecting two units.
 #[derive(Debug, thiserror::Error)]
 pub enum SetupError {

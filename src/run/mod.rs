@@ -7,5 +7,9 @@ pub mod driver;
 pub mod monolithic;
 pub mod record;
 pub mod signal;
+pub mod boundary;
+pub mod chart;
+pub mod scenario;
+pub mod sweep;
 
 pub use driver::{drive, CoupledSystem, DriveConfig, Progress, RunError, RunSummary, StepReport};

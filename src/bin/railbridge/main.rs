@@ -5,8 +5,11 @@ mod contact_geometry;
 mod cosim;
 mod monolithic;
 mod moving_load;
+mod chart;
+mod plot;
 mod run;
 mod signals;
+mod sweep;
 
 /// Lateral train–structure interaction: contact geometry, FMU co-simulation and case studies.
 #[derive(Parser)]
@@ -33,6 +36,22 @@ enum Command {
     Accelerogram(signals::AccelerogramArgs),
     /// Write a Chinese-hat crosswind gust sampled at the cars and spans as an input signal CSV.
     Gust(signals::GustArgs),
+    /// Run every point of a sweep file (speeds × intensities × records) in parallel and find the running-safety boundary.
+    Sweep(sweep::SweepArgs),
+    /// Draw the running-safety chart of a sweep's output directory (PNG, SVG, and its series as CSV).
+    Chart(chart::ChartArgs),
+    /// Plot time histories of a results file with the criterion limits (PNG, SVG, and the series as CSV).
+    Plot(plot::PlotArgs),
+}
+
+/// The resources folder the CLI reads trains, bridges and tables from: `RAILBRIDGE_RESOURCES` when
+/// set, else the repository's `resources/` this binary was built from (the units themselves read only
+/// their own archive's `resources/`).
+pub fn shipped_resources() -> std::path::PathBuf {
+    match std::env::var_os("RAILBRIDGE_RESOURCES") {
+        Some(p) if !p.is_empty() => std::path::PathBuf::from(p),
+        _ => std::path::PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/resources")),
+    }
 }
 
 fn main() -> anyhow::Result<()> {
@@ -49,5 +68,8 @@ fn main() -> anyhow::Result<()> {
         Command::ContactGeometry(args) => contact_geometry::run(&args),
         Command::Accelerogram(a) => signals::accelerogram(a),
         Command::Gust(a) => signals::gust(a),
+        Command::Sweep(a) => sweep::run(a),
+        Command::Chart(a) => chart::run(a),
+        Command::Plot(a) => plot::run(a),
     }
 }
