@@ -3,9 +3,15 @@
 //!
 //! The evaluation is measured twice: in wall-clock time (criterion's default) and in the thread's CPU
 //! time, which is less disturbed when other processes share the machine's cores.
+//!
+//! Fixed-loop mode, for instruction counts (`valgrind --tool=callgrind`, repeatable on a loaded
+//! machine): `CONTACT_EVAL_LOOP=N CONTACT_EVAL_CASE=tread|flange target/release/deps/contact_eval-*`
+//! builds the model and the case, runs `N` wheelset evaluations and prints a checksum of the results
+//! instead of running criterion. The cost of one evaluation is the difference of two runs (`N` and 0)
+//! divided by `N`.
 
 use criterion::measurement::{Measurement, ValueFormatter};
-use criterion::{black_box, criterion_group, criterion_main, Criterion, Throughput};
+use criterion::{black_box, criterion_group, Criterion, Throughput};
 use railbridge::contact::*;
 
 /// CPU time of the calling thread, ns.
@@ -124,4 +130,26 @@ criterion_group! {
     config = Criterion::default().with_measurement(CpuTime);
     targets = evaluation_cpu, components_cpu
 }
-criterion_main!(benches, cpu);
+/// The fixed loop (see the module docs); `None` when the variable is not set.
+fn fixed_loop() -> Option<()> {
+    let n: usize = std::env::var("CONTACT_EVAL_LOOP").ok()?.parse().expect("CONTACT_EVAL_LOOP: a number of evaluations");
+    let case = std::env::var("CONTACT_EVAL_CASE").unwrap_or_else(|_| "tread".into());
+    let (model, vel, rails, poses) = cases();
+    let pose = poses.iter().find(|(name, _)| *name == case).unwrap_or_else(|| panic!("CONTACT_EVAL_CASE: tread or flange, got {case}")).1;
+    let mut sum = 0.0;
+    for _ in 0..n {
+        let c = model.evaluate(black_box(&pose), black_box(&vel), black_box(&rails)).unwrap();
+        sum += c.wheels[0].q + c.wheels[1].q + c.wheels[0].force_on_wheelset[0] + c.wheels[1].moment_on_wheelset[2];
+    }
+    println!("{case}: {n} evaluations, checksum {sum:.17e}");
+    Some(())
+}
+
+fn main() {
+    if fixed_loop().is_some() {
+        return;
+    }
+    benches();
+    cpu();
+    Criterion::default().configure_from_args().final_summary();
+}

@@ -110,10 +110,8 @@ pub struct WheelRailGeometry {
     rail_kappa: Vec<f64>,
     /// Largest rail curvature, 1/m.
     rail_kappa_max: f64,
-    /// Coarse nodes: s, F, F' (contiguous, for the vectorised first pass).
-    coarse_s: Vec<f64>,
-    coarse_f: Vec<f64>,
-    coarse_df: Vec<f64>,
+    /// `1/step²`, 1/m².
+    inv_h2: f64,
 }
 
 /// Bin width of the rail-curvature bound, m.
@@ -123,6 +121,10 @@ const RAIL_BIN: f64 = 0.5e-3;
 #[derive(Debug, Clone, Default)]
 struct Nodes {
     s: Vec<f64>,
+    /// Lateral distance of the node's circle from the wheelset centre along the axle, `tape_y + s`, m.
+    l: Vec<f64>,
+    /// Wheel radius at the node, `r0 + f`, m.
+    r: Vec<f64>,
     f: Vec<f64>,
     df: Vec<f64>,
     d2f: Vec<f64>,
@@ -146,7 +148,8 @@ const SAFETY: f64 = 2.0;
 /// Most coarse nodes in one visit (stack buffer; longer profiles get a longer stride).
 const MAX_COARSE: usize = 128;
 
-struct Frame {
+/// The wheelset's and the rail's frames of one evaluation (left-side frame).
+pub(crate) struct Frame {
     c: [f64; 3],
     a: [f64; 3],
     e1: [f64; 3],
@@ -157,6 +160,24 @@ struct Frame {
     origin: [f64; 2],
     eu: [f64; 2],
     eh: [f64; 2],
+}
+
+/// Sine and cosine of a pose's roll and yaw (formed once per wheel, shared by the geometry and the
+/// kinematics).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PoseTrig {
+    /// `roll.sin_cos()`.
+    pub roll: (f64, f64),
+    /// `yaw.sin_cos()`.
+    pub yaw: (f64, f64),
+}
+
+impl PoseTrig {
+    /// The sines and cosines of `p`'s roll and yaw.
+    #[inline]
+    pub fn new(p: &SidePose) -> Self {
+        Self { roll: p.roll.sin_cos(), yaw: p.yaw.sin_cos() }
+    }
 }
 
 /// A node evaluated against the rail.
@@ -188,6 +209,21 @@ impl Eval {
             self.o = self.v * self.cos_t;
         }
     }
+}
+
+/// Contact-locus point of the wheel circle at axial distance `l` with radius `r` and profile slope
+/// `df`, track frame (one formula for the coarse pass and the walk, so both give the same bits).
+#[inline(always)]
+fn locus_point(fr: &Frame, l: f64, r: f64, df: f64) -> [f64; 3] {
+    let x = (df * fr.ax_rm).clamp(-0.99, 0.99);
+    let sq = (1.0 - x * x).sqrt();
+    let sin_t = x * fr.cos_al - sq * fr.sin_al;
+    let cos_t = sq * fr.cos_al + x * fr.sin_al;
+    let mut p = [0.0; 3];
+    for k in 0..3 {
+        p[k] = fr.c[k] + l * fr.a[k] + r * (cos_t * fr.e1[k] + sin_t * fr.e2[k]);
+    }
+    p
 }
 
 impl WheelRailGeometry {
@@ -227,6 +263,8 @@ impl WheelRailGeometry {
             let (f, df, d2f) = wheel.profile.eval(s);
             let q = 1.0 + df * df;
             nodes.s.push(s);
+            nodes.l.push(tape_y + s);
+            nodes.r.push(r0 + f);
             nodes.f.push(f);
             nodes.df.push(df);
             nodes.d2f.push(d2f);
@@ -273,10 +311,7 @@ impl WheelRailGeometry {
                 margin_rail * kw + 2e-6
             })
             .collect();
-        let coarse_s = (0..n_coarse).map(|j| nodes.s[j * stride]).collect();
-        let coarse_f = (0..n_coarse).map(|j| nodes.f[j * stride]).collect();
-        let coarse_df = (0..n_coarse).map(|j| nodes.df[j * stride]).collect();
-        Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, coarse_s, coarse_f, coarse_df }
+        Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, inv_h2: 1.0 / (NODE_STEP * NODE_STEP) }
     }
 
     /// Largest rail curvature over the rail coordinates between `u0` and `u1` (one bin of padding), 1/m;
@@ -306,8 +341,14 @@ impl WheelRailGeometry {
     }
 
     fn frame(&self, p: &SidePose) -> Frame {
-        let (sf, cf) = p.roll.sin_cos();
-        let (sp, cp) = p.yaw.sin_cos();
+        self.frame_with(p, &PoseTrig::new(p))
+    }
+
+    /// The frames of pose `p` with its roll and yaw sines and cosines already formed (shared with the
+    /// kinematics of the contact model).
+    pub(crate) fn frame_with(&self, p: &SidePose, trig: &PoseTrig) -> Frame {
+        let (sf, cf) = trig.roll;
+        let (sp, cp) = trig.yaw;
         let a = [-sp * cf, cp * cf, sf];
         let e1 = [-sp * sf, cp * sf, -cf];
         let e2 = [cp, sp, 0.0];
@@ -327,18 +368,7 @@ impl WheelRailGeometry {
     /// Contact-locus point of node `i`, track frame.
     #[inline(always)]
     fn locus(&self, fr: &Frame, i: usize) -> [f64; 3] {
-        let (s, f, df) = (self.nodes.s[i], self.nodes.f[i], self.nodes.df[i]);
-        let r = self.r0 + f;
-        let x = (df * fr.ax_rm).clamp(-0.99, 0.99);
-        let sq = (1.0 - x * x).sqrt();
-        let sin_t = x * fr.cos_al - sq * fr.sin_al;
-        let cos_t = sq * fr.cos_al + x * fr.sin_al;
-        let l = self.tape_y + s;
-        let mut p = [0.0; 3];
-        for k in 0..3 {
-            p[k] = fr.c[k] + l * fr.a[k] + r * (cos_t * fr.e1[k] + sin_t * fr.e2[k]);
-        }
-        p
+        locus_point(fr, self.nodes.l[i], self.nodes.r[i], self.nodes.df[i])
     }
 
     #[inline(always)]
@@ -376,8 +406,12 @@ impl WheelRailGeometry {
     /// `exhaustive` every node above the rail is evaluated (the reference for the coarse-to-fine
     /// coverage); otherwise coarse intervals that cannot overlap are skipped. Returns the number of
     /// regions.
-    pub fn overlaps(&self, pose: &SidePose, exhaustive: bool, mut visit: impl FnMut(&NodeOverlap)) -> usize {
-        let fr = self.frame(pose);
+    pub fn overlaps(&self, pose: &SidePose, exhaustive: bool, visit: impl FnMut(&NodeOverlap)) -> usize {
+        self.overlaps_in(&self.frame(pose), pose, exhaustive, visit)
+    }
+
+    /// [`WheelRailGeometry::overlaps`] in the frames `fr` of `pose` (formed by the caller).
+    pub(crate) fn overlaps_in(&self, fr: &Frame, pose: &SidePose, exhaustive: bool, mut visit: impl FnMut(&NodeOverlap)) -> usize {
         let n = self.nodes.s.len();
         let m = self.stride;
         let n_coarse = (n - 1) / m + 1;
@@ -394,78 +428,56 @@ impl WheelRailGeometry {
             return 0;
         }
         let nc = (last - first + 1).min(MAX_COARSE);
-        // Coarse pass in two loops: the wheel points in the rail frame (straight-line arithmetic the
-        // compiler can vectorise), then the rail under them.
-        let mut cu = [0.0f64; MAX_COARSE];
-        let mut co = [0.0f64; MAX_COARSE];
-        {
-            let (ax, c1, c2) = (fr.ax_rm, fr.cos_al, fr.sin_al);
-            let (cy, cz, ay, az) = (fr.c[1] - fr.origin[0], fr.c[2] - fr.origin[1], fr.a[1], fr.a[2]);
-            let (e1y, e1z, e2y, e2z) = (fr.e1[1], fr.e1[2], fr.e2[1], fr.e2[2]);
-            let (euy, euz, ehy, ehz) = (fr.eu[0], fr.eu[1], fr.eh[0], fr.eh[1]);
-            let range = first..first + nc;
-            let (ss, sf, sd) = (&self.coarse_s[range.clone()], &self.coarse_f[range.clone()], &self.coarse_df[range]);
-            for (k, ((&s, &f), &df)) in ss.iter().zip(sf).zip(sd).enumerate() {
-                let r = self.r0 + f;
-                let x = (df * ax).clamp(-0.99, 0.99);
-                let sq = (1.0 - x * x).sqrt();
-                let sin_t = x * c1 - sq * c2;
-                let cos_t = sq * c1 + x * c2;
-                let l = self.tape_y + s;
-                let dy = cy + l * ay + r * (cos_t * e1y + sin_t * e2y);
-                let dz = cz + l * az + r * (cos_t * e1z + sin_t * e2z);
-                cu[k] = dy * euy + dz * euz;
-                co[k] = dy * ehy + dz * ehz;
-            }
-        }
-        // The vertical overlap and 1 + h'² (the overlap along the normal is their ratio's square root
-        // times the first; the refinement test below squares instead of dividing).
-        let mut cq = [0.0f64; MAX_COARSE];
-        for k in 0..nc {
-            let (h, dh, _) = self.rail.profile.eval(cu[k]);
-            co[k] = h - co[k];
-            cq[k] = 1.0 + dh * dh;
-        }
-        // Overlap along the normal above −M: v/√q > −M.
-        let close = |k: usize, m: f64| co[k] > 0.0 || co[k] * co[k] < m * m * cq[k];
+        // Overlap along the normal above −M: v/√q > −M, squared instead of divided (q = 1 + h'²).
+        let close = |e: &Eval, m: f64| e.v > 0.0 || e.v * e.v < m * m * (1.0 + e.dh * e.dh);
         // Walk: a three-node window (previous, current, next) so that each overlapping node's share of
         // the integral is formed from its neighbours. Nodes are visited in increasing order; a skipped
-        // coarse interval (whose nodes cannot overlap) breaks the window.
+        // coarse interval (whose nodes cannot overlap) breaks the window. The coarse nodes are evaluated
+        // once, as the walk streams past them; a refined interval takes its two ends from there.
         let mut st = Walk { region: 0, in_region: false, regions: 0 };
         let mut prev = OFF;
         let mut cur: Option<(usize, Eval)> = None;
+        let mut e0 = self.eval(fr, first * m);
         for k in 0..nc - 1 {
             let j = first + k;
-            // The wheel's part of the margin first; the rail's only where that does not decide.
-            let near = |m: f64| close(k, m) || close(k + 1, m);
-            let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(cu[k], cu[k + 1])));
-            if !refine {
-                continue;
-            }
             let i0 = j * m;
-            let i1 = ((j + 1) * m).min(n - 1);
-            for i in i0..=i1 {
-                if matches!(cur, Some((ci, _)) if i <= ci) {
-                    continue;
-                }
-                let mut e = self.eval(&fr, i);
-                match cur {
-                    Some((ci, mut ce)) if ci + 1 == i => {
-                        self.step(&fr, &mut st, &mut prev, &mut ce, ci, &mut e, &mut visit);
-                        prev = ce;
+            let i1 = (j + 1) * m;
+            let e1 = self.eval(fr, i1);
+            // The wheel's part of the margin first; the rail's only where that does not decide.
+            let near = |m: f64| close(&e0, m) || close(&e1, m);
+            let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(e0.u, e1.u)));
+            if refine {
+                let start = match cur {
+                    Some((ci, _)) if ci >= i0 => ci + 1,
+                    _ => i0,
+                };
+                for i in start..=i1 {
+                    let mut e = if i == i0 {
+                        e0
+                    } else if i == i1 {
+                        e1
+                    } else {
+                        self.eval(fr, i)
+                    };
+                    match cur {
+                        Some((ci, mut ce)) if ci + 1 == i => {
+                            self.step(fr, &mut st, &mut prev, &mut ce, ci, &mut e, &mut visit);
+                            prev = ce;
+                        }
+                        Some((ci, mut ce)) => {
+                            self.step(fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
+                            st.close();
+                            prev = OFF;
+                        }
+                        None => prev = OFF,
                     }
-                    Some((ci, mut ce)) => {
-                        self.step(&fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
-                        st.close();
-                        prev = OFF;
-                    }
-                    None => prev = OFF,
+                    cur = Some((i, e));
                 }
-                cur = Some((i, e));
             }
+            e0 = e1;
         }
         if let Some((ci, mut ce)) = cur {
-            self.step(&fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
+            self.step(fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
         }
         st.regions
     }
@@ -499,7 +511,7 @@ impl WheelRailGeometry {
         // Each interval to a neighbour: the linear interpolant's positive part, plus the parabola
         // correction B·t(h − t) integrated over the overlapping length, shared by the overlap weights.
         let mut area = 0.0;
-        let inv_h2 = 1.0 / (h * h);
+        let inv_h2 = self.inv_h2;
         for nb in [prev, next] {
             if nb.o > 0.0 {
                 // Whole interval overlapping: half the trapezoid, and the interval's parabola correction
@@ -548,7 +560,7 @@ impl WheelRailGeometry {
             wheel_point: p,
             rail_point: q,
             normal,
-            radius: self.r0 + nd.f[i],
+            radius: nd.r[i],
             a_curv: nd.a_curv[i],
             b_curv: b_local,
             wheel_slope: (nd.df[i], nd.d2f[i]),

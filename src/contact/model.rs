@@ -1,7 +1,7 @@
 //! The contact model: configuration → profiles and tables; one evaluation per wheelset; equilibrium
 //! searches and the equivalent conicity.
 
-use super::geometry::{SidePose, WheelRailGeometry};
+use super::geometry::{Frame, PoseTrig, SidePose, WheelRailGeometry};
 use super::*;
 use crate::profile::{RailProfile, WheelProfile};
 use std::sync::Arc;
@@ -240,6 +240,59 @@ impl Region {
     }
 }
 
+/// What one wheel's evaluation needs ([`ContactModel::wheel`]).
+struct WheelInput<'a> {
+    side: Side,
+    pose: &'a WheelsetPose,
+    vel: &'a WheelsetVelocity,
+    rail: &'a RailState,
+    law: CreepLaw,
+    /// Whether the penetration limit is checked.
+    check: bool,
+}
+
+/// The first stage of a wheel's evaluation: the pose mirrored onto the left side, the wheelset's and the
+/// rail's frames, the rigid-body velocities (one set of roll and yaw sines and cosines for all).
+struct WheelFrames {
+    sg: f64,
+    pose: SidePose,
+    frame: Frame,
+    centre: [f64; 3],
+    kin: Kinematics,
+}
+
+impl WheelFrames {
+    #[inline]
+    fn new(model: &ContactModel, inp: &WheelInput) -> Self {
+        let (pose, rail) = (inp.pose, inp.rail);
+        let sg = inp.side.sign();
+        let sp = SidePose {
+            y: sg * pose.y,
+            z: pose.z,
+            roll: sg * pose.roll,
+            yaw: sg * pose.yaw,
+            rail_dy: sg * rail.dy,
+            rail_dz: rail.dz,
+            rail_droll: sg * rail.droll,
+        };
+        let trig = PoseTrig::new(&sp);
+        let frame = model.geom.frame_with(&sp, &trig);
+        let centre = [0.0, sp.y, model.cfg.r0 + sp.z];
+        let rp = model.geom.rail.reference_point;
+        let rail_ref = [0.0, model.geom.rail_origin_y + rp[0] + sp.rail_dy, rp[1] + sp.rail_dz];
+        let kin = Kinematics::new(sg, &trig, inp.vel, rail, model.cfg.r0, centre, rail_ref);
+        Self { sg, pose: sp, frame, centre, kin }
+    }
+}
+
+/// The strip sums of one wheel: the regions, their splits at a waist, the deepest overlap and its `s`.
+struct StripSums {
+    regs: [Region; MAX_REGIONS],
+    splits: [Option<Split>; MAX_REGIONS],
+    n_regs: usize,
+    deepest: (f64, f64),
+}
+
 /// Rigid-body velocities of the wheelset and the rail (left-side frame).
 struct Kinematics {
     /// Wheelset angular velocity, rad/s.
@@ -254,10 +307,10 @@ struct Kinematics {
 }
 
 impl Kinematics {
-    fn new(sg: f64, sp: &SidePose, vel: &WheelsetVelocity, rail: &RailState, r0: f64, centre: [f64; 3], rail_ref: [f64; 3]) -> Self {
+    fn new(sg: f64, trig: &PoseTrig, vel: &WheelsetVelocity, rail: &RailState, r0: f64, centre: [f64; 3], rail_ref: [f64; 3]) -> Self {
         // Wheelset angular velocity: yaw rate about z, roll rate about the yawed x axis, spin about the axle.
-        let (s_yaw, c_yaw) = sp.yaw.sin_cos();
-        let (s_roll, c_roll) = sp.roll.sin_cos();
+        let (s_yaw, c_yaw) = trig.yaw;
+        let (s_roll, c_roll) = trig.roll;
         let axle = [-s_yaw * c_roll, c_yaw * c_roll, s_roll];
         let omega_spin = vel.speed / r0 + vel.spin_perturbation;
         let roll_rate = sg * vel.roll_rate;
@@ -439,50 +492,51 @@ impl ContactModel {
         let mut out = WheelsetContact::default();
         for side in Side::BOTH {
             // Filled in place (the contact of a wheel is large; no copies).
-            self.wheel(side, pose, vel, &rails[side.index()], law, check, &mut out.wheels[side.index()])?;
+            let inp = WheelInput { side, pose, vel, rail: &rails[side.index()], law, check };
+            self.wheel(&inp, &mut out.wheels[side.index()])?;
         }
         Ok(out)
     }
 
-    /// One wheel's contact into `wc` (which must be the default, empty contact).
-    ///
-    /// The normal force is the sum over the overlapping nodes of the wheel-profile grid
-    /// (`WheelRailGeometry::overlaps`): node `i` carries `k_i·area_i·(1 + χ·ḋ_i)` along its rail normal,
-    /// `k_i` the strip stiffness of [`StripStiffness`] (calibrated so that one Hertzian overlap carries
-    /// exactly `Kh·d^1.5`). Force, moment about the wheelset centre and rail load are sums over the
-    /// nodes, so they are continuous in the pose and the rail state. Connected runs of overlapping
-    /// nodes are the reported contact points, each with its creep forces.
-    #[allow(clippy::too_many_arguments)]
-    fn wheel(&self, side: Side, pose: &WheelsetPose, vel: &WheelsetVelocity, rail: &RailState, law: CreepLaw, check: bool, wc: &mut WheelContact) -> Result<(), ContactError> {
-        let sg = side.sign();
-        let sp = SidePose {
-            y: sg * pose.y,
-            z: pose.z,
-            roll: sg * pose.roll,
-            yaw: sg * pose.yaw,
-            rail_dy: sg * rail.dy,
-            rail_dz: rail.dz,
-            rail_droll: sg * rail.droll,
-        };
-        let centre = [0.0, sp.y, self.cfg.r0 + sp.z];
-        let rp = self.geom.rail.reference_point;
-        let rail_ref = [0.0, self.geom.rail_origin_y + rp[0] + sp.rail_dy, rp[1] + sp.rail_dz];
-        let kin = Kinematics::new(sg, &sp, vel, rail, self.cfg.r0, centre, rail_ref);
+    /// One wheel's contact into `wc` (which must be the default, empty contact), in the stages of the
+    /// pipeline: profiles and frames of the mirrored pose ([`WheelFrames::new`]) → locate the overlap and
+    /// form the undeformed distance at every node of the grid, summed strip by strip into regions
+    /// ([`ContactModel::strip_sums`]) → at most [`MAX_POINTS`] regions ([`ContactModel::reported_regions`])
+    /// → per region the creepages and creep forces ([`ContactModel::point`]) → the wheel's force, moment
+    /// and rail load ([`ContactModel::assemble`]).
+    fn wheel(&self, inp: &WheelInput, wc: &mut WheelContact) -> Result<(), ContactError> {
+        let wf = WheelFrames::new(self, inp);
+        let sums = self.strip_sums(&wf);
+        if inp.check && sums.deepest.0 > self.cfg.max_penetration {
+            let kind = if sums.deepest.1 >= self.cfg.flange_split { PointKind::Tread } else { PointKind::Flange };
+            return Err(ContactError::Penetration { side: inp.side.name(), kind: kind.name(), penetration_mm: sums.deepest.0 * 1e3, max_mm: self.cfg.max_penetration * 1e3 });
+        }
+        let (list, n_list) = self.reported_regions(&sums);
+        self.assemble(&wf, inp.law, &list[..n_list], wc);
+        Ok(())
+    }
+
+    /// Locate and undeformed distance: the overlapping nodes of the wheel-profile grid
+    /// (`WheelRailGeometry::overlaps`), summed into their regions. Node `i` carries
+    /// `k_i·area_i·(1 + χ·ḋ_i)` along its rail normal, `k_i` the strip stiffness of [`StripStiffness`]
+    /// (calibrated so that one Hertzian overlap carries exactly `Kh·d^1.5`); force, moment about the
+    /// wheelset centre and the weighted sums of the reference point are sums over the nodes, so they are
+    /// continuous in the pose and the rail state. Waists are tracked while the nodes stream past.
+    fn strip_sums(&self, wf: &WheelFrames) -> StripSums {
+        let (kin, centre) = (&wf.kin, wf.centre);
         let chi = self.cfg.damping;
-        let mut regs = [Region::default(); MAX_REGIONS];
-        let mut splits: [Option<Split>; MAX_REGIONS] = [None; MAX_REGIONS];
+        let mut out = StripSums { regs: [Region::default(); MAX_REGIONS], splits: [None; MAX_REGIONS], n_regs: 0, deepest: (0.0, 0.0) };
         let mut waists = Waists::default();
-        let mut n_regs = 0usize;
-        let mut deepest = (0.0f64, 0.0f64);
-        self.geom.overlaps(&sp, false, |nd| {
+        let (regs, splits, n_regs, deepest) = (&mut out.regs, &mut out.splits, &mut out.n_regs, &mut out.deepest);
+        self.geom.overlaps_in(&wf.frame, &wf.pose, false, |nd| {
             let r = nd.region.min(MAX_REGIONS - 1);
-            if nd.region != waists.region || n_regs == 0 {
-                if n_regs > 0 && waists.region < MAX_REGIONS - 1 {
+            if nd.region != waists.region || *n_regs == 0 {
+                if *n_regs > 0 && waists.region < MAX_REGIONS - 1 {
                     splits[waists.region] = waists.split();
                 }
                 waists = Waists { region: nd.region, ..Default::default() };
             }
-            n_regs = n_regs.max(r + 1);
+            *n_regs = (*n_regs).max(r + 1);
             let acc = &mut regs[r];
             waists.node(nd.overlap, acc);
             let k = self.stiffness.at(nd.a_curv, nd.b_curv);
@@ -519,28 +573,27 @@ impl ContactModel {
             acc.area_l2 += nd.area * nd.arc * nd.arc;
             acc.omax = acc.omax.max(o);
             if o > deepest.0 {
-                deepest = (o, nd.s);
+                *deepest = (o, nd.s);
             }
         });
-        if n_regs > 0 && waists.region < MAX_REGIONS - 1 {
-            splits[waists.region] = waists.split();
+        if out.n_regs > 0 && waists.region < MAX_REGIONS - 1 {
+            out.splits[waists.region] = waists.split();
         }
-        if check && deepest.0 > self.cfg.max_penetration {
-            let kind = if deepest.1 >= self.cfg.flange_split { PointKind::Tread } else { PointKind::Flange };
-            return Err(ContactError::Penetration { side: side.name(), kind: kind.name(), penetration_mm: deepest.0 * 1e3, max_mm: self.cfg.max_penetration * 1e3 });
-        }
-        // Regions carrying no force (every node's damped force clamped at zero) are no contact.
+        out
+    }
+
+    /// The regions that carry force (every node's damped force clamped at zero is no contact), at most
+    /// [`MAX_POINTS`]: the region with the smallest force joins its nearer neighbour (sums add, so the
+    /// normal forces and moments are unchanged; only the creep forces are computed for the joint region).
+    fn reported_regions(&self, sums: &StripSums) -> ([(Region, Option<Split>); MAX_REGIONS], usize) {
         let mut list: [(Region, Option<Split>); MAX_REGIONS] = [(Region::default(), None); MAX_REGIONS];
         let mut n_list = 0;
-        for (r, sp) in regs.iter().zip(splits).take(n_regs) {
+        for (r, sp) in sums.regs.iter().zip(sums.splits).take(sums.n_regs) {
             if r.f[1] != 0.0 || r.f[2] != 0.0 {
                 list[n_list] = (*r, sp);
                 n_list += 1;
             }
         }
-        // At most MAX_POINTS reported points: the region with the smallest force joins its nearer
-        // neighbour (sums add, so the normal forces and moments are unchanged; only the creep forces
-        // are computed for the joint region).
         while n_list > MAX_POINTS {
             let fm = |r: &Region| r.f[1].hypot(r.f[2]);
             let (mut i_min, mut f_min) = (0, f64::INFINITY);
@@ -568,19 +621,27 @@ impl ContactModel {
             }
             n_list -= 1;
         }
+        (list, n_list)
+    }
+
+    /// Creepage and forces: each reported region as a contact point with its creep forces, in its slot
+    /// (0 the tread point with the largest normal force, 1 the flange point with the largest, 2 or any
+    /// free slot the others); the wheel's force and moment, and the rail load (the opposite force, its
+    /// moment about the rail reference point), mapped back to the track frame.
+    fn assemble(&self, wf: &WheelFrames, law: CreepLaw, list: &[(Region, Option<Split>)], wc: &mut WheelContact) {
+        let (sg, centre, rail_ref) = (wf.sg, wf.centre, wf.kin.rail_ref);
         let mut f_tot = [0.0; 3];
         let mut m_tot = [0.0; 3];
         let mut pts: [Option<ContactPoint>; MAX_POINTS] = [None; MAX_POINTS];
-        for (k, (r, split)) in list.iter().take(n_list).enumerate() {
-            let (pt, f, m) = self.point(sg, r, split.as_ref(), &kin, law, centre);
+        for (k, (r, split)) in list.iter().enumerate() {
+            let (pt, f, m) = self.point(sg, r, split.as_ref(), &wf.kin, law, centre);
             for i in 0..3 {
                 f_tot[i] += f[i];
                 m_tot[i] += m[i];
             }
             pts[k] = Some(pt);
         }
-        // Slots: 0 the tread point with the largest normal force, 1 the flange point with the largest,
-        // 2 (or any free slot) the others.
+        let n_list = list.len();
         let mut order: [usize; MAX_POINTS] = [0, 1, 2];
         order[..n_list].sort_by(|&a, &b| {
             let (p, q) = (pts[a].as_ref().unwrap(), pts[b].as_ref().unwrap());
@@ -592,7 +653,6 @@ impl ContactModel {
             let slot = [want, 2, 1 - want].into_iter().find(|&s| wc.points[s].is_none()).unwrap_or(2);
             wc.points[slot] = Some(p);
         }
-        // The rail load: the opposite force, its moment about the rail reference point.
         let d = [centre[0] - rail_ref[0], centre[1] - rail_ref[1], centre[2] - rail_ref[2]];
         let dm = cross(d, f_tot);
         let m_rail = [-(m_tot[0] + dm[0]), -(m_tot[1] + dm[1]), -(m_tot[2] + dm[2])];
@@ -602,7 +662,6 @@ impl ContactModel {
         wc.rail_load = RailLoad { force: [-f_tot[0], -sg * f_tot[1], -f_tot[2]], moment: [sg * m_rail[0], m_rail[1], sg * m_rail[2]] };
         wc.q = f_tot[2];
         wc.y = -sg * f_tot[1];
-        Ok(())
     }
 
     /// One region as a contact point (left-side frame): the point (in the track frame), the force on
