@@ -112,6 +112,10 @@ pub struct WheelRailGeometry {
     rail_kappa_max: f64,
     /// `1/step²`, 1/m².
     inv_h2: f64,
+    /// Coarse nodes: `l`, `r` and F' (contiguous, for the vectorised first pass).
+    coarse_l: Vec<f64>,
+    coarse_r: Vec<f64>,
+    coarse_df: Vec<f64>,
 }
 
 /// Bin width of the rail-curvature bound, m.
@@ -311,7 +315,10 @@ impl WheelRailGeometry {
                 margin_rail * kw + 2e-6
             })
             .collect();
-        Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, inv_h2: 1.0 / (NODE_STEP * NODE_STEP) }
+        let coarse_l = (0..n_coarse).map(|j| nodes.l[j * stride]).collect();
+        let coarse_r = (0..n_coarse).map(|j| nodes.r[j * stride]).collect();
+        let coarse_df = (0..n_coarse).map(|j| nodes.df[j * stride]).collect();
+        Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, inv_h2: 1.0 / (NODE_STEP * NODE_STEP), coarse_l, coarse_r, coarse_df }
     }
 
     /// Largest rail curvature over the rail coordinates between `u0` and `u1` (one bin of padding), 1/m;
@@ -429,33 +436,38 @@ impl WheelRailGeometry {
         }
         let nc = (last - first + 1).min(MAX_COARSE);
         // Overlap along the normal above −M: v/√q > −M, squared instead of divided (q = 1 + h'²).
-        let close = |e: &Eval, m: f64| e.v > 0.0 || e.v * e.v < m * m * (1.0 + e.dh * e.dh);
+        let close = |cv: &CoarseEvals, k: usize, m: f64| cv.v[k] > 0.0 || cv.v[k] * cv.v[k] < m * m * (1.0 + cv.dh[k] * cv.dh[k]);
         // Walk: a three-node window (previous, current, next) so that each overlapping node's share of
         // the integral is formed from its neighbours. Nodes are visited in increasing order; a skipped
-        // coarse interval (whose nodes cannot overlap) breaks the window. The coarse nodes are evaluated
-        // once, as the walk streams past them; a refined interval takes its two ends from there.
+        // coarse interval (whose nodes cannot overlap) breaks the window. The coarse pass runs in chunks
+        // of CHUNK nodes (small stack buffers), consecutive chunks sharing their end node; the coarse
+        // nodes at the ends of a refined interval are taken from it (the same formulas, so the same bits).
         let mut st = Walk { region: 0, in_region: false, regions: 0 };
         let mut prev = OFF;
         let mut cur: Option<(usize, Eval)> = None;
-        let mut e0 = self.eval(fr, first * m);
-        for k in 0..nc - 1 {
-            let j = first + k;
-            let i0 = j * m;
-            let i1 = (j + 1) * m;
-            let e1 = self.eval(fr, i1);
-            // The wheel's part of the margin first; the rail's only where that does not decide.
-            let near = |m: f64| close(&e0, m) || close(&e1, m);
-            let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(e0.u, e1.u)));
-            if refine {
+        let mut c0 = 0;
+        while c0 + 1 < nc {
+            let len = CHUNK.min(nc - c0);
+            let cv = CoarseEvals::new(self, fr, first + c0, len);
+            for kk in 0..len - 1 {
+                let j = first + c0 + kk;
+                // The wheel's part of the margin first; the rail's only where that does not decide.
+                let near = |m: f64| close(&cv, kk, m) || close(&cv, kk + 1, m);
+                let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(cv.u[kk], cv.u[kk + 1])));
+                if !refine {
+                    continue;
+                }
+                let i0 = j * m;
+                let i1 = (j + 1) * m;
                 let start = match cur {
                     Some((ci, _)) if ci >= i0 => ci + 1,
                     _ => i0,
                 };
                 for i in start..=i1 {
                     let mut e = if i == i0 {
-                        e0
+                        cv.eval(kk)
                     } else if i == i1 {
-                        e1
+                        cv.eval(kk + 1)
                     } else {
                         self.eval(fr, i)
                     };
@@ -474,7 +486,7 @@ impl WheelRailGeometry {
                     cur = Some((i, e));
                 }
             }
-            e0 = e1;
+            c0 += len - 1;
         }
         if let Some((ci, mut ce)) = cur {
             self.step(fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
@@ -566,6 +578,56 @@ impl WheelRailGeometry {
             wheel_slope: (nd.df[i], nd.d2f[i]),
             rail_slope: (c.dh, c.d2h),
         });
+    }
+}
+
+/// The coarse nodes of one visit evaluated against the rail (structure of arrays on the stack): the
+/// wheel point, the rail coordinates under it, the rail profile there.
+struct CoarseEvals {
+    p: [[f64; CHUNK]; 3],
+    u: [f64; CHUNK],
+    h: [f64; CHUNK],
+    dh: [f64; CHUNK],
+    d2h: [f64; CHUNK],
+    /// Vertical overlap `h − hp`, m (after the first loop: `hp`, the wheel point's height in the rail
+    /// frame).
+    v: [f64; CHUNK],
+}
+
+/// Coarse nodes per chunk of the coarse pass (`CoarseEvals`).
+const CHUNK: usize = 16;
+
+impl CoarseEvals {
+    /// Coarse nodes `first .. first + nc` (`nc ≤ CHUNK`) in the frames `fr`: in two loops, the wheel points in the rail
+    /// frame (straight-line arithmetic the compiler can vectorise), then the rail under them.
+    #[inline(always)]
+    fn new(g: &WheelRailGeometry, fr: &Frame, first: usize, nc: usize) -> Self {
+        let mut c = CoarseEvals { p: [[0.0; CHUNK]; 3], u: [0.0; CHUNK], h: [0.0; CHUNK], dh: [0.0; CHUNK], d2h: [0.0; CHUNK], v: [0.0; CHUNK] };
+        let range = first..first + nc;
+        let (sl, sr, sd) = (&g.coarse_l[range.clone()], &g.coarse_r[range.clone()], &g.coarse_df[range]);
+        for (k, ((&l, &r), &df)) in sl.iter().zip(sr).zip(sd).enumerate() {
+            let p = locus_point(fr, l, r, df);
+            let (u, hp) = WheelRailGeometry::to_rail(fr, &p);
+            c.p[0][k] = p[0];
+            c.p[1][k] = p[1];
+            c.p[2][k] = p[2];
+            c.u[k] = u;
+            c.v[k] = hp;
+        }
+        for k in 0..nc {
+            let (h, dh, d2h) = g.rail.profile.eval(c.u[k]);
+            c.h[k] = h;
+            c.dh[k] = dh;
+            c.d2h[k] = d2h;
+            c.v[k] = h - c.v[k];
+        }
+        c
+    }
+
+    /// Coarse node `k` as the walk's evaluation (as `WheelRailGeometry::eval` gives it).
+    #[inline(always)]
+    fn eval(&self, k: usize) -> Eval {
+        Eval { v: self.v[k], o: f64::NAN, u: self.u[k], h: self.h[k], dh: self.dh[k], d2h: self.d2h[k], cos_t: f64::NAN, p: [self.p[0][k], self.p[1][k], self.p[2][k]] }
     }
 }
 

@@ -506,12 +506,14 @@ impl ContactModel {
     /// and rail load ([`ContactModel::assemble`]).
     fn wheel(&self, inp: &WheelInput, wc: &mut WheelContact) -> Result<(), ContactError> {
         let wf = WheelFrames::new(self, inp);
-        let sums = self.strip_sums(&wf);
+        let mut sums = StripSums { regs: [Region::default(); MAX_REGIONS], splits: [None; MAX_REGIONS], n_regs: 0, deepest: (0.0, 0.0) };
+        self.strip_sums(&wf, &mut sums);
         if inp.check && sums.deepest.0 > self.cfg.max_penetration {
             let kind = if sums.deepest.1 >= self.cfg.flange_split { PointKind::Tread } else { PointKind::Flange };
             return Err(ContactError::Penetration { side: inp.side.name(), kind: kind.name(), penetration_mm: sums.deepest.0 * 1e3, max_mm: self.cfg.max_penetration * 1e3 });
         }
-        let (list, n_list) = self.reported_regions(&sums);
+        let mut list: [(Region, Option<Split>); MAX_REGIONS] = [(Region::default(), None); MAX_REGIONS];
+        let n_list = self.reported_regions(&sums, &mut list);
         self.assemble(&wf, inp.law, &list[..n_list], wc);
         Ok(())
     }
@@ -522,10 +524,10 @@ impl ContactModel {
     /// (calibrated so that one Hertzian overlap carries exactly `Kh·d^1.5`); force, moment about the
     /// wheelset centre and the weighted sums of the reference point are sums over the nodes, so they are
     /// continuous in the pose and the rail state. Waists are tracked while the nodes stream past.
-    fn strip_sums(&self, wf: &WheelFrames) -> StripSums {
+    /// `out` must be empty (no regions).
+    fn strip_sums(&self, wf: &WheelFrames, out: &mut StripSums) {
         let (kin, centre) = (&wf.kin, wf.centre);
         let chi = self.cfg.damping;
-        let mut out = StripSums { regs: [Region::default(); MAX_REGIONS], splits: [None; MAX_REGIONS], n_regs: 0, deepest: (0.0, 0.0) };
         let mut waists = Waists::default();
         let (regs, splits, n_regs, deepest) = (&mut out.regs, &mut out.splits, &mut out.n_regs, &mut out.deepest);
         self.geom.overlaps_in(&wf.frame, &wf.pose, false, |nd| {
@@ -579,14 +581,13 @@ impl ContactModel {
         if out.n_regs > 0 && waists.region < MAX_REGIONS - 1 {
             out.splits[waists.region] = waists.split();
         }
-        out
     }
 
     /// The regions that carry force (every node's damped force clamped at zero is no contact), at most
     /// [`MAX_POINTS`]: the region with the smallest force joins its nearer neighbour (sums add, so the
     /// normal forces and moments are unchanged; only the creep forces are computed for the joint region).
-    fn reported_regions(&self, sums: &StripSums) -> ([(Region, Option<Split>); MAX_REGIONS], usize) {
-        let mut list: [(Region, Option<Split>); MAX_REGIONS] = [(Region::default(), None); MAX_REGIONS];
+    /// They are written to the front of `list`; returns their number.
+    fn reported_regions(&self, sums: &StripSums, list: &mut [(Region, Option<Split>); MAX_REGIONS]) -> usize {
         let mut n_list = 0;
         for (r, sp) in sums.regs.iter().zip(sums.splits).take(sums.n_regs) {
             if r.f[1] != 0.0 || r.f[2] != 0.0 {
@@ -621,7 +622,7 @@ impl ContactModel {
             }
             n_list -= 1;
         }
-        (list, n_list)
+        n_list
     }
 
     /// Creepage and forces: each reported region as a contact point with its creep forces, in its slot
