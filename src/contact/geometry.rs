@@ -110,9 +110,11 @@ pub struct WheelRailGeometry {
     rail_kappa: Vec<f64>,
     /// Largest rail curvature, 1/m.
     rail_kappa_max: f64,
-    /// Coarse nodes: s, F, F' (contiguous, for the vectorised first pass).
-    coarse_s: Vec<f64>,
-    coarse_f: Vec<f64>,
+    /// `1/step²`, 1/m².
+    inv_h2: f64,
+    /// Coarse nodes: `l`, `r` and F' (contiguous, for the vectorised first pass).
+    coarse_l: Vec<f64>,
+    coarse_r: Vec<f64>,
     coarse_df: Vec<f64>,
 }
 
@@ -123,6 +125,10 @@ const RAIL_BIN: f64 = 0.5e-3;
 #[derive(Debug, Clone, Default)]
 struct Nodes {
     s: Vec<f64>,
+    /// Lateral distance of the node's circle from the wheelset centre along the axle, `tape_y + s`, m.
+    l: Vec<f64>,
+    /// Wheel radius at the node, `r0 + f`, m.
+    r: Vec<f64>,
     f: Vec<f64>,
     df: Vec<f64>,
     d2f: Vec<f64>,
@@ -146,7 +152,8 @@ const SAFETY: f64 = 2.0;
 /// Most coarse nodes in one visit (stack buffer; longer profiles get a longer stride).
 const MAX_COARSE: usize = 128;
 
-struct Frame {
+/// The wheelset's and the rail's frames of one evaluation (left-side frame).
+pub(crate) struct Frame {
     c: [f64; 3],
     a: [f64; 3],
     e1: [f64; 3],
@@ -157,6 +164,24 @@ struct Frame {
     origin: [f64; 2],
     eu: [f64; 2],
     eh: [f64; 2],
+}
+
+/// Sine and cosine of a pose's roll and yaw (formed once per wheel, shared by the geometry and the
+/// kinematics).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PoseTrig {
+    /// `roll.sin_cos()`.
+    pub roll: (f64, f64),
+    /// `yaw.sin_cos()`.
+    pub yaw: (f64, f64),
+}
+
+impl PoseTrig {
+    /// The sines and cosines of `p`'s roll and yaw.
+    #[inline]
+    pub fn new(p: &SidePose) -> Self {
+        Self { roll: p.roll.sin_cos(), yaw: p.yaw.sin_cos() }
+    }
 }
 
 /// A node evaluated against the rail.
@@ -188,6 +213,21 @@ impl Eval {
             self.o = self.v * self.cos_t;
         }
     }
+}
+
+/// Contact-locus point of the wheel circle at axial distance `l` with radius `r` and profile slope
+/// `df`, track frame (one formula for the coarse pass and the walk, so both give the same bits).
+#[inline(always)]
+fn locus_point(fr: &Frame, l: f64, r: f64, df: f64) -> [f64; 3] {
+    let x = (df * fr.ax_rm).clamp(-0.99, 0.99);
+    let sq = (1.0 - x * x).sqrt();
+    let sin_t = x * fr.cos_al - sq * fr.sin_al;
+    let cos_t = sq * fr.cos_al + x * fr.sin_al;
+    let mut p = [0.0; 3];
+    for k in 0..3 {
+        p[k] = fr.c[k] + l * fr.a[k] + r * (cos_t * fr.e1[k] + sin_t * fr.e2[k]);
+    }
+    p
 }
 
 impl WheelRailGeometry {
@@ -227,6 +267,8 @@ impl WheelRailGeometry {
             let (f, df, d2f) = wheel.profile.eval(s);
             let q = 1.0 + df * df;
             nodes.s.push(s);
+            nodes.l.push(tape_y + s);
+            nodes.r.push(r0 + f);
             nodes.f.push(f);
             nodes.df.push(df);
             nodes.d2f.push(d2f);
@@ -273,10 +315,10 @@ impl WheelRailGeometry {
                 margin_rail * kw + 2e-6
             })
             .collect();
-        let coarse_s = (0..n_coarse).map(|j| nodes.s[j * stride]).collect();
-        let coarse_f = (0..n_coarse).map(|j| nodes.f[j * stride]).collect();
+        let coarse_l = (0..n_coarse).map(|j| nodes.l[j * stride]).collect();
+        let coarse_r = (0..n_coarse).map(|j| nodes.r[j * stride]).collect();
         let coarse_df = (0..n_coarse).map(|j| nodes.df[j * stride]).collect();
-        Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, coarse_s, coarse_f, coarse_df }
+        Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, inv_h2: 1.0 / (NODE_STEP * NODE_STEP), coarse_l, coarse_r, coarse_df }
     }
 
     /// Largest rail curvature over the rail coordinates between `u0` and `u1` (one bin of padding), 1/m;
@@ -306,8 +348,14 @@ impl WheelRailGeometry {
     }
 
     fn frame(&self, p: &SidePose) -> Frame {
-        let (sf, cf) = p.roll.sin_cos();
-        let (sp, cp) = p.yaw.sin_cos();
+        self.frame_with(p, &PoseTrig::new(p))
+    }
+
+    /// The frames of pose `p` with its roll and yaw sines and cosines already formed (shared with the
+    /// kinematics of the contact model).
+    pub(crate) fn frame_with(&self, p: &SidePose, trig: &PoseTrig) -> Frame {
+        let (sf, cf) = trig.roll;
+        let (sp, cp) = trig.yaw;
         let a = [-sp * cf, cp * cf, sf];
         let e1 = [-sp * sf, cp * sf, -cf];
         let e2 = [cp, sp, 0.0];
@@ -327,18 +375,7 @@ impl WheelRailGeometry {
     /// Contact-locus point of node `i`, track frame.
     #[inline(always)]
     fn locus(&self, fr: &Frame, i: usize) -> [f64; 3] {
-        let (s, f, df) = (self.nodes.s[i], self.nodes.f[i], self.nodes.df[i]);
-        let r = self.r0 + f;
-        let x = (df * fr.ax_rm).clamp(-0.99, 0.99);
-        let sq = (1.0 - x * x).sqrt();
-        let sin_t = x * fr.cos_al - sq * fr.sin_al;
-        let cos_t = sq * fr.cos_al + x * fr.sin_al;
-        let l = self.tape_y + s;
-        let mut p = [0.0; 3];
-        for k in 0..3 {
-            p[k] = fr.c[k] + l * fr.a[k] + r * (cos_t * fr.e1[k] + sin_t * fr.e2[k]);
-        }
-        p
+        locus_point(fr, self.nodes.l[i], self.nodes.r[i], self.nodes.df[i])
     }
 
     #[inline(always)]
@@ -376,8 +413,12 @@ impl WheelRailGeometry {
     /// `exhaustive` every node above the rail is evaluated (the reference for the coarse-to-fine
     /// coverage); otherwise coarse intervals that cannot overlap are skipped. Returns the number of
     /// regions.
-    pub fn overlaps(&self, pose: &SidePose, exhaustive: bool, mut visit: impl FnMut(&NodeOverlap)) -> usize {
-        let fr = self.frame(pose);
+    pub fn overlaps(&self, pose: &SidePose, exhaustive: bool, visit: impl FnMut(&NodeOverlap)) -> usize {
+        self.overlaps_in(&self.frame(pose), pose, exhaustive, visit)
+    }
+
+    /// [`WheelRailGeometry::overlaps`] in the frames `fr` of `pose` (formed by the caller).
+    pub(crate) fn overlaps_in(&self, fr: &Frame, pose: &SidePose, exhaustive: bool, mut visit: impl FnMut(&NodeOverlap)) -> usize {
         let n = self.nodes.s.len();
         let m = self.stride;
         let n_coarse = (n - 1) / m + 1;
@@ -394,78 +435,61 @@ impl WheelRailGeometry {
             return 0;
         }
         let nc = (last - first + 1).min(MAX_COARSE);
-        // Coarse pass in two loops: the wheel points in the rail frame (straight-line arithmetic the
-        // compiler can vectorise), then the rail under them.
-        let mut cu = [0.0f64; MAX_COARSE];
-        let mut co = [0.0f64; MAX_COARSE];
-        {
-            let (ax, c1, c2) = (fr.ax_rm, fr.cos_al, fr.sin_al);
-            let (cy, cz, ay, az) = (fr.c[1] - fr.origin[0], fr.c[2] - fr.origin[1], fr.a[1], fr.a[2]);
-            let (e1y, e1z, e2y, e2z) = (fr.e1[1], fr.e1[2], fr.e2[1], fr.e2[2]);
-            let (euy, euz, ehy, ehz) = (fr.eu[0], fr.eu[1], fr.eh[0], fr.eh[1]);
-            let range = first..first + nc;
-            let (ss, sf, sd) = (&self.coarse_s[range.clone()], &self.coarse_f[range.clone()], &self.coarse_df[range]);
-            for (k, ((&s, &f), &df)) in ss.iter().zip(sf).zip(sd).enumerate() {
-                let r = self.r0 + f;
-                let x = (df * ax).clamp(-0.99, 0.99);
-                let sq = (1.0 - x * x).sqrt();
-                let sin_t = x * c1 - sq * c2;
-                let cos_t = sq * c1 + x * c2;
-                let l = self.tape_y + s;
-                let dy = cy + l * ay + r * (cos_t * e1y + sin_t * e2y);
-                let dz = cz + l * az + r * (cos_t * e1z + sin_t * e2z);
-                cu[k] = dy * euy + dz * euz;
-                co[k] = dy * ehy + dz * ehz;
-            }
-        }
-        // The vertical overlap and 1 + h'² (the overlap along the normal is their ratio's square root
-        // times the first; the refinement test below squares instead of dividing).
-        let mut cq = [0.0f64; MAX_COARSE];
-        for k in 0..nc {
-            let (h, dh, _) = self.rail.profile.eval(cu[k]);
-            co[k] = h - co[k];
-            cq[k] = 1.0 + dh * dh;
-        }
-        // Overlap along the normal above −M: v/√q > −M.
-        let close = |k: usize, m: f64| co[k] > 0.0 || co[k] * co[k] < m * m * cq[k];
+        // Overlap along the normal above −M: v/√q > −M, squared instead of divided (q = 1 + h'²).
+        let close = |cv: &CoarseEvals, k: usize, m: f64| cv.v[k] > 0.0 || cv.v[k] * cv.v[k] < m * m * (1.0 + cv.dh[k] * cv.dh[k]);
         // Walk: a three-node window (previous, current, next) so that each overlapping node's share of
         // the integral is formed from its neighbours. Nodes are visited in increasing order; a skipped
-        // coarse interval (whose nodes cannot overlap) breaks the window.
+        // coarse interval (whose nodes cannot overlap) breaks the window. The coarse pass runs in chunks
+        // of CHUNK nodes (small stack buffers), consecutive chunks sharing their end node; the coarse
+        // nodes at the ends of a refined interval are taken from it (the same formulas, so the same bits).
         let mut st = Walk { region: 0, in_region: false, regions: 0 };
         let mut prev = OFF;
         let mut cur: Option<(usize, Eval)> = None;
-        for k in 0..nc - 1 {
-            let j = first + k;
-            // The wheel's part of the margin first; the rail's only where that does not decide.
-            let near = |m: f64| close(k, m) || close(k + 1, m);
-            let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(cu[k], cu[k + 1])));
-            if !refine {
-                continue;
-            }
-            let i0 = j * m;
-            let i1 = ((j + 1) * m).min(n - 1);
-            for i in i0..=i1 {
-                if matches!(cur, Some((ci, _)) if i <= ci) {
+        let mut c0 = 0;
+        while c0 + 1 < nc {
+            let len = CHUNK.min(nc - c0);
+            let cv = CoarseEvals::new(self, fr, first + c0, len);
+            for kk in 0..len - 1 {
+                let j = first + c0 + kk;
+                // The wheel's part of the margin first; the rail's only where that does not decide.
+                let near = |m: f64| close(&cv, kk, m) || close(&cv, kk + 1, m);
+                let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(cv.u[kk], cv.u[kk + 1])));
+                if !refine {
                     continue;
                 }
-                let mut e = self.eval(&fr, i);
-                match cur {
-                    Some((ci, mut ce)) if ci + 1 == i => {
-                        self.step(&fr, &mut st, &mut prev, &mut ce, ci, &mut e, &mut visit);
-                        prev = ce;
+                let i0 = j * m;
+                let i1 = (j + 1) * m;
+                let start = match cur {
+                    Some((ci, _)) if ci >= i0 => ci + 1,
+                    _ => i0,
+                };
+                for i in start..=i1 {
+                    let mut e = if i == i0 {
+                        cv.eval(kk)
+                    } else if i == i1 {
+                        cv.eval(kk + 1)
+                    } else {
+                        self.eval(fr, i)
+                    };
+                    match cur {
+                        Some((ci, mut ce)) if ci + 1 == i => {
+                            self.step(fr, &mut st, &mut prev, &mut ce, ci, &mut e, &mut visit);
+                            prev = ce;
+                        }
+                        Some((ci, mut ce)) => {
+                            self.step(fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
+                            st.close();
+                            prev = OFF;
+                        }
+                        None => prev = OFF,
                     }
-                    Some((ci, mut ce)) => {
-                        self.step(&fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
-                        st.close();
-                        prev = OFF;
-                    }
-                    None => prev = OFF,
+                    cur = Some((i, e));
                 }
-                cur = Some((i, e));
             }
+            c0 += len - 1;
         }
         if let Some((ci, mut ce)) = cur {
-            self.step(&fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
+            self.step(fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
         }
         st.regions
     }
@@ -499,7 +523,7 @@ impl WheelRailGeometry {
         // Each interval to a neighbour: the linear interpolant's positive part, plus the parabola
         // correction B·t(h − t) integrated over the overlapping length, shared by the overlap weights.
         let mut area = 0.0;
-        let inv_h2 = 1.0 / (h * h);
+        let inv_h2 = self.inv_h2;
         for nb in [prev, next] {
             if nb.o > 0.0 {
                 // Whole interval overlapping: half the trapezoid, and the interval's parabola correction
@@ -548,12 +572,62 @@ impl WheelRailGeometry {
             wheel_point: p,
             rail_point: q,
             normal,
-            radius: self.r0 + nd.f[i],
+            radius: nd.r[i],
             a_curv: nd.a_curv[i],
             b_curv: b_local,
             wheel_slope: (nd.df[i], nd.d2f[i]),
             rail_slope: (c.dh, c.d2h),
         });
+    }
+}
+
+/// The coarse nodes of one visit evaluated against the rail (structure of arrays on the stack): the
+/// wheel point, the rail coordinates under it, the rail profile there.
+struct CoarseEvals {
+    p: [[f64; CHUNK]; 3],
+    u: [f64; CHUNK],
+    h: [f64; CHUNK],
+    dh: [f64; CHUNK],
+    d2h: [f64; CHUNK],
+    /// Vertical overlap `h − hp`, m (after the first loop: `hp`, the wheel point's height in the rail
+    /// frame).
+    v: [f64; CHUNK],
+}
+
+/// Coarse nodes per chunk of the coarse pass (`CoarseEvals`).
+const CHUNK: usize = 16;
+
+impl CoarseEvals {
+    /// Coarse nodes `first .. first + nc` (`nc ≤ CHUNK`) in the frames `fr`: in two loops, the wheel points in the rail
+    /// frame (straight-line arithmetic the compiler can vectorise), then the rail under them.
+    #[inline(always)]
+    fn new(g: &WheelRailGeometry, fr: &Frame, first: usize, nc: usize) -> Self {
+        let mut c = CoarseEvals { p: [[0.0; CHUNK]; 3], u: [0.0; CHUNK], h: [0.0; CHUNK], dh: [0.0; CHUNK], d2h: [0.0; CHUNK], v: [0.0; CHUNK] };
+        let range = first..first + nc;
+        let (sl, sr, sd) = (&g.coarse_l[range.clone()], &g.coarse_r[range.clone()], &g.coarse_df[range]);
+        for (k, ((&l, &r), &df)) in sl.iter().zip(sr).zip(sd).enumerate() {
+            let p = locus_point(fr, l, r, df);
+            let (u, hp) = WheelRailGeometry::to_rail(fr, &p);
+            c.p[0][k] = p[0];
+            c.p[1][k] = p[1];
+            c.p[2][k] = p[2];
+            c.u[k] = u;
+            c.v[k] = hp;
+        }
+        for k in 0..nc {
+            let (h, dh, d2h) = g.rail.profile.eval(c.u[k]);
+            c.h[k] = h;
+            c.dh[k] = dh;
+            c.d2h[k] = d2h;
+            c.v[k] = h - c.v[k];
+        }
+        c
+    }
+
+    /// Coarse node `k` as the walk's evaluation (as `WheelRailGeometry::eval` gives it).
+    #[inline(always)]
+    fn eval(&self, k: usize) -> Eval {
+        Eval { v: self.v[k], o: f64::NAN, u: self.u[k], h: self.h[k], dh: self.dh[k], d2h: self.d2h[k], cos_t: f64::NAN, p: [self.p[0][k], self.p[1][k], self.p[2][k]] }
     }
 }
 
