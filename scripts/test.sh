@@ -11,11 +11,11 @@ cargo run --release -p fmu-build
 echo "== cargo test --release --workspace"
 cargo test --release --workspace
 
-echo "== Python venv with pinned fmpy and pytest"
+echo "== Python venv with pinned fmpy, pytest and dask"
 if [[ ! -x .venv/bin/python ]]; then
   python3 -m venv .venv
 fi
-.venv/bin/python -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt
+.venv/bin/python -m pip install --quiet --disable-pip-version-check -r tests/python/requirements.txt -r tests/python/requirements-dask.txt
 
 echo "== pytest tests/python"
 set +e
