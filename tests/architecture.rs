@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 
 /// Layers, bottom to top, and the top-level modules in each.
 const LAYERS: &[(&str, &[&str])] = &[
-    ("interface types and data-file reading", &["interface", "input"]),
+    ("interface types and data-file reading", &["interface", "datafile"]),
     ("physics", &["profile", "contact", "track", "fem", "vehicle", "structure", "loads", "safety"]),
     ("adapters and solvers", &["fmi", "fmus", "master", "monolithic"]),
     ("drivers", &["run", "scenario", "bin"]),
