@@ -202,26 +202,11 @@ const PARAMS: [Param<BridgeParams>; 12] = [
     },
 ];
 
-/// The bridge unit's model description (a copy of the table built once): every variable with its
-/// vr, causality, unit, start value (from [`SimpleSpanParams::default`]) and description.
-pub fn description() -> ModelDescription {
-    table().clone()
-}
-
-/// The variable table, built once per process.
-fn table() -> &'static ModelDescription {
-    static TABLE: OnceLock<ModelDescription> = OnceLock::new();
-    TABLE.get_or_init(build_description)
-}
+table::variable_table!(build_description);
 
 fn build_description() -> ModelDescription {
     let p = BridgeParams::default();
-    let mut vars = vec![Variable::time(0)];
-    vars.extend(PARAMS.iter().map(|row| row.variable(&p)));
-    vars.extend([
-        Variable::input("ground.ay", VR_GROUND_AY, 0.0).unit("m/s2").describe("Lateral ground acceleration (uniform seismic excitation), m/s2"),
-        Variable::input("ground.az", VR_GROUND_AZ, 0.0).unit("m/s2").describe("Vertical ground acceleration (uniform seismic excitation), m/s2"),
-    ]);
+    let mut vars = table::leading_variables(&PARAMS, &p, VR_GROUND_AY, VR_GROUND_AZ);
     let mid = [("uy", "m", "Lateral displacement"), ("uz", "m", "Vertical displacement"), ("ay", "m/s2", "Lateral acceleration"), ("az", "m/s2", "Vertical acceleration")];
     for (q, (n, u, w)) in mid.iter().enumerate() {
         vars.push(
@@ -306,20 +291,7 @@ fn upper_first(s: &str) -> String {
 }
 
 fn units() -> Vec<UnitDefinition> {
-    vec![
-        UnitDefinition::new("s", &[("s", 1)]),
-        UnitDefinition::new("m", &[("m", 1)]),
-        UnitDefinition::new("rad", &[("rad", 1)]),
-        UnitDefinition::new("m/s", &[("m", 1), ("s", -1)]),
-        UnitDefinition::new("rad/s", &[("rad", 1), ("s", -1)]),
-        UnitDefinition::new("m/s2", &[("m", 1), ("s", -2)]),
-        UnitDefinition::new("Hz", &[("s", -1)]),
-        UnitDefinition::new("N", &[("kg", 1), ("m", 1), ("s", -2)]),
-        UnitDefinition::new("N.m", &[("kg", 1), ("m", 2), ("s", -2)]),
-        UnitDefinition::new("N.m2", &[("kg", 1), ("m", 3), ("s", -2)]),
-        UnitDefinition::new("kg/m", &[("kg", 1), ("m", -1)]),
-        UnitDefinition::new("kg.m2/m", &[("kg", 1), ("m", 1)]),
-    ]
+    table::unit_definitions(&["s", "m", "rad", "m/s", "rad/s", "m/s2", "Hz", "N", "N.m", "N.m2", "kg/m", "kg.m2/m"])
 }
 
 /// The inputs of the bridge unit.
@@ -496,45 +468,28 @@ fn lowest(freqs: Vec<f64>) -> [f64; MODES] {
     out
 }
 
-/// The value of a parameter or input `vr` (None for any other reference).
-fn settable_value(p: &BridgeParams, inputs: &BridgeInputs, vr: u32) -> Option<Value> {
-    if let Some(row) = table::find(&PARAMS, vr) {
-        return Some((row.get)(p));
-    }
-    let f = |x: f64| Some(Value::Float64(x));
-    match vr {
-        VR_GROUND_AY => f(inputs.ground.ay),
-        VR_GROUND_AZ => f(inputs.ground.az),
-        v if (vr_wind(1)..=vr_wind(SPANS)).contains(&v) => f(inputs.wind[(v - vr_wind(1)) as usize]),
-        _ => match layout::decode(vr, WHEELSETS)? {
-            (k, WheelsetVar::X) => f(inputs.loads[k - 1].x),
-            (k, WheelsetVar::Force(side, q)) => {
-                let r = &inputs.loads[k - 1].rails[side.index()];
-                f([r.fx, r.fy, r.fz, r.mx][q])
-            }
-            _ => None,
-        },
-    }
-}
-
-/// Store the parameter or input `vr`; `Ok(true)` for a parameter, `Ok(false)` for an input.
-fn apply_settable(p: &mut BridgeParams, inputs: &mut BridgeInputs, vr: u32, value: &Value) -> Result<bool, ModelError> {
-    if let Some(row) = table::find(&PARAMS, vr) {
-        (row.set)(p, value)?;
-        return Ok(true);
-    }
-    let slot = match vr {
+/// Where the unit keeps the value of its Float64 input `vr` (`None`: not an input).
+fn input_slot(inputs: &mut BridgeInputs, vr: u32) -> Option<&mut f64> {
+    Some(match vr {
         VR_GROUND_AY => &mut inputs.ground.ay,
         VR_GROUND_AZ => &mut inputs.ground.az,
         v if (vr_wind(1)..=vr_wind(SPANS)).contains(&v) => &mut inputs.wind[(v - vr_wind(1)) as usize],
-        _ => match layout::decode(vr, WHEELSETS) {
-            Some((k, WheelsetVar::X)) => &mut inputs.loads[k - 1].x,
-            Some((k, WheelsetVar::Force(side, q))) => rail_field(&mut inputs.loads[k - 1].rails[side.index()], q),
-            _ => return Err(ModelError::new(format!("vr {vr} is not settable"))),
+        _ => match layout::decode(vr, WHEELSETS)? {
+            (k, WheelsetVar::X) => &mut inputs.loads[k - 1].x,
+            (k, WheelsetVar::Force(side, q)) => rail_field(&mut inputs.loads[k - 1].rails[side.index()], q),
+            _ => return None,
         },
-    };
-    *slot = float(value)?;
-    Ok(false)
+    })
+}
+
+/// The value of a parameter or input (for `get` and the FMU state).
+fn settable_value(p: &BridgeParams, inputs: &BridgeInputs, vr: u32) -> Option<Value> {
+    table::settable_get(&PARAMS, p, inputs, vr, input_slot)
+}
+
+/// Store a checked parameter or input value; `Ok(true)` when it was a parameter.
+fn apply_settable(p: &mut BridgeParams, inputs: &mut BridgeInputs, vr: u32, value: &Value) -> Result<bool, ModelError> {
+    table::settable_set(&PARAMS, p, inputs, vr, value, input_slot)
 }
 
 impl FmuModel for BridgeModel {

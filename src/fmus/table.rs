@@ -6,7 +6,7 @@
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use crate::fmi::{Causality, ModelDescription, ModelError, Value, Variability, Variable};
+use crate::fmi::{Causality, ModelDescription, ModelError, UnitDefinition, Value, Variability, Variable};
 
 /// One parameter of a unit whose parameter struct is `P`.
 pub struct Param<P> {
@@ -42,6 +42,83 @@ impl<P> Param<P> {
 /// The row of `vr`, if it is a parameter of `table`.
 pub fn find<P>(table: &[Param<P>], vr: u32) -> Option<&Param<P>> {
     table.iter().find(|p| p.vr == vr)
+}
+
+/// The units of measure the units use, in the order their model descriptions list them.
+const UNIT_CATALOGUE: &[(&str, &[(&str, i32)])] = &[
+    ("s", &[("s", 1)]),
+    ("m", &[("m", 1)]),
+    ("rad", &[("rad", 1)]),
+    ("m/s", &[("m", 1), ("s", -1)]),
+    ("rad/s", &[("rad", 1), ("s", -1)]),
+    ("m/s2", &[("m", 1), ("s", -2)]),
+    ("Hz", &[("s", -1)]),
+    ("N", &[("kg", 1), ("m", 1), ("s", -2)]),
+    ("N.m", &[("kg", 1), ("m", 2), ("s", -2)]),
+    ("N.m2", &[("kg", 1), ("m", 3), ("s", -2)]),
+    ("kg/m", &[("kg", 1), ("m", -1)]),
+    ("kg.m2/m", &[("kg", 1), ("m", 1)]),
+];
+
+/// The unit definitions of the named units of measure, in catalogue order (a name missing from the
+/// catalogue is a programming error, caught by the model-description tests).
+pub fn unit_definitions(names: &[&str]) -> Vec<UnitDefinition> {
+    UNIT_CATALOGUE.iter().filter(|(n, _)| names.contains(n)).map(|(n, base)| UnitDefinition::new(n, base)).collect()
+}
+
+/// Defines a unit's `description()` (a copy of its variable table, the single source of truth) and
+/// `table()` (the table, built once per process by the given function).
+macro_rules! variable_table {
+    ($build:path) => {
+        /// The unit's model description: a copy of its variable table.
+        pub fn description() -> ModelDescription {
+            table().clone()
+        }
+
+        /// The variable table, built once per process.
+        fn table() -> &'static ModelDescription {
+            static TABLE: OnceLock<ModelDescription> = OnceLock::new();
+            TABLE.get_or_init($build)
+        }
+    };
+}
+pub(crate) use variable_table;
+
+/// The first variables of every unit: the independent variable `time` (vr 0), the unit's parameter
+/// rows (start values from `defaults`), and the ground-acceleration inputs of INTERFACE.md.
+pub fn leading_variables<P>(params: &[Param<P>], defaults: &P, vr_ay: u32, vr_az: u32) -> Vec<Variable> {
+    let mut vars = vec![Variable::time(0)];
+    vars.extend(params.iter().map(|row| row.variable(defaults)));
+    vars.extend([
+        Variable::input("ground.ay", vr_ay, 0.0).unit("m/s2").describe("Lateral ground acceleration (uniform seismic excitation), m/s2"),
+        Variable::input("ground.az", vr_az, 0.0).unit("m/s2").describe("Vertical ground acceleration (uniform seismic excitation), m/s2"),
+    ]);
+    vars
+}
+
+/// Where a unit keeps the value of one of its Float64 inputs (`None`: `vr` is not one of them).
+pub type InputSlot<I> = for<'a> fn(&'a mut I, u32) -> Option<&'a mut f64>;
+
+/// The value of a settable variable: a parameter row's field, or the input's slot in `inputs`.
+pub fn settable_get<P, I: Clone>(params: &[Param<P>], p: &P, inputs: &I, vr: u32, slot: InputSlot<I>) -> Option<Value> {
+    if let Some(row) = find(params, vr) {
+        return Some((row.get)(p));
+    }
+    // The slot function is written once, for writing; reading goes through a copy of the inputs
+    // (a few hundred numbers), so that the two can never disagree on where a variable lives.
+    let mut copy = inputs.clone();
+    slot(&mut copy, vr).map(|x| Value::Float64(*x))
+}
+
+/// Store a (checked) value of a settable variable; `Ok(true)` when it was a parameter.
+pub fn settable_set<P, I>(params: &[Param<P>], p: &mut P, inputs: &mut I, vr: u32, value: &Value, slot: InputSlot<I>) -> Result<bool, ModelError> {
+    if let Some(row) = find(params, vr) {
+        (row.set)(p, value)?;
+        return Ok(true);
+    }
+    let field = slot(inputs, vr).ok_or_else(|| ModelError::new(format!("vr {vr} is not settable")))?;
+    *field = float(value)?;
+    Ok(false)
 }
 
 /// The variables a unit's FMU state carries as values, in table order: every parameter and input.

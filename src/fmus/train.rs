@@ -217,24 +217,12 @@ const PARAMS: [Param<TrainUnitParams>; 12] = [
 const FORCE_UNITS: [&str; 4] = ["N", "N", "N", "N.m"];
 const MOTION_UNITS: [&str; 6] = ["m", "m", "rad", "m/s", "m/s", "rad/s"];
 
-/// The train unit's model description (a copy of the table built once).
-pub fn description() -> ModelDescription {
-    table().clone()
-}
-
-/// The variable table, built once per process.
-fn table() -> &'static ModelDescription {
-    static TABLE: OnceLock<ModelDescription> = OnceLock::new();
-    TABLE.get_or_init(build_description)
-}
+table::variable_table!(build_description);
 
 fn build_description() -> ModelDescription {
     let p = TrainUnitParams::default();
-    let mut vars = vec![Variable::time(0)];
-    vars.extend(PARAMS.iter().map(|row| row.variable(&p)));
+    let mut vars = table::leading_variables(&PARAMS, &p, VR_GROUND_AY, VR_GROUND_AZ);
     vars.extend([
-        Variable::input("ground.ay", VR_GROUND_AY, 0.0).unit("m/s2").describe("Lateral ground acceleration (uniform seismic excitation), m/s2"),
-        Variable::input("ground.az", VR_GROUND_AZ, 0.0).unit("m/s2").describe("Vertical ground acceleration (uniform seismic excitation), m/s2"),
         Variable::output("train.Q0", VR_Q0).unit("N").describe("Static wheel load of car 1, N"),
         Variable::output("max.nadal", VR_MAX_NADAL).describe("Largest Nadal factor of any wheel since t = 0, 1"),
         Variable::output("max.prudhomme", VR_MAX_PRUDHOMME).describe("Largest Prud'homme factor of any wheelset since t = 0, 1"),
@@ -313,16 +301,7 @@ fn build_description() -> ModelDescription {
 }
 
 fn units() -> Vec<UnitDefinition> {
-    vec![
-        UnitDefinition::new("s", &[("s", 1)]),
-        UnitDefinition::new("m", &[("m", 1)]),
-        UnitDefinition::new("rad", &[("rad", 1)]),
-        UnitDefinition::new("m/s", &[("m", 1), ("s", -1)]),
-        UnitDefinition::new("rad/s", &[("rad", 1), ("s", -1)]),
-        UnitDefinition::new("m/s2", &[("m", 1), ("s", -2)]),
-        UnitDefinition::new("N", &[("kg", 1), ("m", 1), ("s", -2)]),
-        UnitDefinition::new("N.m", &[("kg", 1), ("m", 2), ("s", -2)]),
-    ]
+    table::unit_definitions(&["s", "m", "rad", "m/s", "rad/s", "m/s2", "N", "N.m"])
 }
 
 /// Build the contact law for a train: the contact library with the train file's profiles, or the
@@ -498,43 +477,27 @@ impl TrainUnit {
     }
 }
 
-/// The value of a parameter or input `vr` (None for any other reference).
-fn settable_value(p: &TrainUnitParams, inputs: &TrainInputs, vr: u32) -> Option<Value> {
-    if let Some(row) = table::find(&PARAMS, vr) {
-        return Some((row.get)(p));
-    }
-    let f = |x: f64| Some(Value::Float64(x));
-    match vr {
-        VR_GROUND_AY => f(inputs.ground.ay),
-        VR_GROUND_AZ => f(inputs.ground.az),
-        v if (vr_wind(1)..=vr_wind(CARS)).contains(&v) => f(inputs.wind[(v - vr_wind(1)) as usize]),
-        _ => match layout::decode(vr, WHEELSETS)? {
-            (k, WheelsetVar::Motion(side, q)) => {
-                let m = &inputs.rails[k - 1][side.index()];
-                f([m.uy, m.uz, m.rx, m.vy, m.vz, m.wx][q])
-            }
-            _ => None,
-        },
-    }
-}
-
-/// Store the parameter or input `vr`; `Ok(true)` for a parameter, `Ok(false)` for an input.
-fn apply_settable(p: &mut TrainUnitParams, inputs: &mut TrainInputs, vr: u32, value: &Value) -> Result<bool, ModelError> {
-    if let Some(row) = table::find(&PARAMS, vr) {
-        (row.set)(p, value)?;
-        return Ok(true);
-    }
-    let slot = match vr {
+/// Where the unit keeps the value of its Float64 input `vr` (`None`: not an input).
+fn input_slot(inputs: &mut TrainInputs, vr: u32) -> Option<&mut f64> {
+    Some(match vr {
         VR_GROUND_AY => &mut inputs.ground.ay,
         VR_GROUND_AZ => &mut inputs.ground.az,
         v if (vr_wind(1)..=vr_wind(CARS)).contains(&v) => &mut inputs.wind[(v - vr_wind(1)) as usize],
-        _ => match layout::decode(vr, WHEELSETS) {
-            Some((k, WheelsetVar::Motion(side, q))) => motion_field(&mut inputs.rails[k - 1][side.index()], q),
-            _ => return Err(ModelError::new(format!("vr {vr} is not settable"))),
+        _ => match layout::decode(vr, WHEELSETS)? {
+            (k, WheelsetVar::Motion(side, q)) => motion_field(&mut inputs.rails[k - 1][side.index()], q),
+            _ => return None,
         },
-    };
-    *slot = float(value)?;
-    Ok(false)
+    })
+}
+
+/// The value of a parameter or input (for `get` and the FMU state).
+fn settable_value(p: &TrainUnitParams, inputs: &TrainInputs, vr: u32) -> Option<Value> {
+    table::settable_get(&PARAMS, p, inputs, vr, input_slot)
+}
+
+/// Store a checked parameter or input value; `Ok(true)` when it was a parameter.
+fn apply_settable(p: &mut TrainUnitParams, inputs: &mut TrainInputs, vr: u32, value: &Value) -> Result<bool, ModelError> {
+    table::settable_set(&PARAMS, p, inputs, vr, value, input_slot)
 }
 
 fn motion_field(m: &mut RailMotion, q: usize) -> &mut f64 {
