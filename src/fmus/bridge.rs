@@ -348,6 +348,10 @@ pub struct BridgeModel {
     max_az_v1: f64,
     /// `initialize` has run: inputs set now are end-of-step values.
     initialized: bool,
+    /// Before initialization: the structure may not yet be in static equilibrium under the inputs (they
+    /// were set, or it was rebuilt, since it last was); it is put there before it is read (the coupled
+    /// static start, see [`crate::master::initialize`]).
+    static_due: bool,
     /// Rail motion per (wheelset, side), computed on the first Get after the span moved: the six
     /// outputs of a rail share one shape-function evaluation.
     motion_cache: Vec<Option<RailMotion>>,
@@ -364,6 +368,8 @@ struct BridgeUnitState<S> {
     max_az_v1: f64,
     /// `initialize` has run.
     initialized: bool,
+    /// The structure is still to be put in static equilibrium under the inputs.
+    static_due: bool,
     /// The structure's own state, when it is built and current.
     structure: Option<S>,
 }
@@ -382,6 +388,7 @@ impl BridgeModel {
             freqs: [0.0; MODES],
             max_az_v1: 0.0,
             initialized: false,
+            static_due: false,
             motion_cache: vec![None; 2 * WHEELSETS],
         }
     }
@@ -432,6 +439,19 @@ impl BridgeModel {
             self.freqs = lowest(s.frequencies(MODES));
             self.span = Some(s);
             self.built_from = Some(self.params.clone());
+            self.static_due = !self.initialized;
+            self.moved();
+        }
+        if self.static_due && !self.initialized {
+            let s = self.span.as_mut().expect("built above");
+            s.set_current_wind(&self.inputs.wind);
+            match s.set_static_inputs(&self.inputs.loads, self.inputs.ground) {
+                // A model without a static solve starts from rest under the inputs (set_current_inputs
+                // has held them), as before the static start.
+                Ok(()) | Err(StructureError::StaticStartUnsupported { .. }) => {}
+                Err(e) => return Err(ModelError::new(format!("static equilibrium under the inputs: {}", Self::structure_error(e)))),
+            }
+            self.static_due = false;
             self.moved();
         }
         Ok(self.span.as_mut().expect("built above"))
@@ -540,6 +560,7 @@ fn apply_settable(p: &mut BridgeParams, inputs: &mut BridgeInputs, vr: u32, valu
 impl FmuModel for BridgeModel {
     fn set(&mut self, vr: u32, value: &Value) -> Result<(), ModelError> {
         let is_param = apply_settable(&mut self.params, &mut self.inputs, vr, value)?;
+        self.static_due |= !is_param && !self.initialized;
         if !is_param && !self.initialized && !self.stale() {
             // Before initialization an input is the value at the start time.
             if let Some(s) = self.span.as_mut() {
@@ -618,7 +639,7 @@ impl FmuModel for BridgeModel {
             (Some(s), false) => Some(s.save_state()),
             _ => None,
         };
-        table::encode(&BridgeUnitState { settable, max_az_v1: self.max_az_v1, initialized: self.initialized, structure })
+        table::encode(&BridgeUnitState { settable, max_az_v1: self.max_az_v1, initialized: self.initialized, static_due: self.static_due, structure })
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
@@ -661,6 +682,7 @@ impl FmuModel for BridgeModel {
         self.max_az_v1 = st.max_az_v1;
         self.span = span;
         self.initialized = st.initialized;
+        self.static_due = st.static_due;
         self.moved();
         Ok(())
     }

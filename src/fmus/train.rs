@@ -354,6 +354,11 @@ pub struct TrainUnit {
     inputs: TrainInputs,
     model: Option<TrainModel>,
     stale: bool,
+    /// Inputs were set before initialization: the built model is put in static equilibrium on them
+    /// (re-solved, not rebuilt) before it is read; the coupled static start, see
+    /// [`crate::master::initialize`]. A model waiting for it is not saved in the FMU state (a restore
+    /// rebuilds it on the restored inputs instead).
+    resettle: bool,
     initialized: bool,
     start_time: f64,
 }
@@ -371,6 +376,7 @@ impl TrainUnit {
             inputs: TrainInputs::zeros(WHEELSETS, CARS),
             model: None,
             stale: true,
+            resettle: false,
             initialized: false,
             start_time: 0.0,
         }
@@ -388,7 +394,7 @@ impl TrainUnit {
     /// The train model built at initialization, for solvers that advance it in process (the
     /// monolithic reference); the unit's outputs are read from it afterwards.
     pub fn model_mut(&mut self) -> Option<&mut TrainModel> {
-        if self.stale {
+        if self.stale || self.resettle {
             return None;
         }
         self.model.as_mut()
@@ -481,6 +487,14 @@ impl TrainUnit {
             let m = self.build()?;
             self.model = Some(m);
             self.stale = false;
+            self.resettle = false;
+        }
+        if self.resettle {
+            let model = self.model.as_ref().expect("built above");
+            let inputs = self.model_inputs(model);
+            let model = self.model.as_mut().expect("built above");
+            model.initialize(inputs).map_err(|e| ModelError::new(format!("static equilibrium on the rail inputs: {e}")))?;
+            self.resettle = false;
         }
         Ok(self.model.as_ref().expect("built above"))
     }
@@ -565,10 +579,13 @@ struct TrainUnitState {
 impl FmuModel for TrainUnit {
     fn set(&mut self, vr: u32, value: &Value) -> Result<(), ModelError> {
         let is_param = apply_settable(&mut self.params, &mut self.inputs, vr, value)?;
-        if is_param || !self.initialized {
-            // A parameter rebuilds the model. Before initialization an input is the value at the start
-            // time: the static equilibrium is found for it.
+        if is_param {
+            // A parameter rebuilds the model.
             self.stale = true;
+        } else if !self.initialized {
+            // Before initialization an input is the value at the start time: the static equilibrium
+            // is found again for it.
+            self.resettle = true;
         }
         Ok(())
     }
@@ -649,7 +666,7 @@ impl FmuModel for TrainUnit {
         let settable = table::settable(table())
             .map(|v| settable_value(&self.params, &self.inputs, v.vr).expect("every settable variable has a value"))
             .collect();
-        let model = match (&self.model, self.stale) {
+        let model = match (&self.model, self.stale || self.resettle) {
             (Some(m), false) => Some(m.save_state()),
             _ => None,
         };
@@ -672,6 +689,8 @@ impl FmuModel for TrainUnit {
         self.start_time = st.start_time;
         self.inputs = inputs;
         self.initialized = st.initialized;
+        // A model saved was settled on the inputs saved; one waiting for it was not saved (rebuilt below).
+        self.resettle = false;
         match st.model {
             Some(s) => {
                 if rebuild || self.stale {

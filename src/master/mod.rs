@@ -3,6 +3,7 @@
 pub mod archive;
 pub mod coupling;
 pub mod description;
+pub mod initialize;
 pub mod loader;
 pub mod predict;
 pub mod system;

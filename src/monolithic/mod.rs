@@ -28,6 +28,8 @@ use crate::master::predict::Extrapolator;
 use nalgebra::{DMatrix, DVector};
 use std::time::Instant;
 
+mod static_start;
+
 /// Errors of the monolithic solve.
 #[derive(Debug, thiserror::Error)]
 pub enum MonolithicError {
@@ -193,14 +195,18 @@ fn since(t0: Instant) -> f64 {
 
 impl MonolithicSolver {
     /// A solver for an initialised train (static equilibrium on undeformed rails) and a structure at
-    /// rest, both at t = 0: the structure is given the train's static loads as its current inputs, so
-    /// that the first step starts from them, as the co-simulation does.
-    pub fn new<S: StructuralModel + ?Sized>(train: &TrainModel, structure: &mut S, opts: MonolithicOptions) -> Result<Self, MonolithicError> {
+    /// rest, both at t = 0: both are first brought to the coupled static equilibrium (the train on the
+    /// structure deflected under it, as the co-simulation's [`crate::master::initialize`]; skipped for
+    /// a structure without [`StructuralModel::set_static_inputs`], which starts from rest as before),
+    /// and the structure is given the train's static loads as its current inputs, so that the first
+    /// step starts from them, as the co-simulation does.
+    pub fn new<S: StructuralModel + ?Sized>(train: &mut TrainModel, structure: &mut S, opts: MonolithicOptions) -> Result<Self, MonolithicError> {
         let n = train.wheelset_count();
         let slots = structure.n_wheelsets();
         if slots < n {
             return Err(MonolithicError::Setup(format!("the structure takes {slots} wheelsets but the train has {n}")));
         }
+        static_start::settle_on_structure(train, structure, &opts)?;
         let mut forces = vec![0.0; n * 2 * PER_RAIL];
         forces_of(train, &mut forces);
         structure.set_current_inputs(&loads_from(train, slots, 0.0, &forces), GroundAcceleration::default());
@@ -396,8 +402,8 @@ pub struct Monolithic<S: StructuralModel> {
 impl<S: StructuralModel> Monolithic<S> {
     /// Couple an initialised train (static equilibrium on undeformed rails) and a structure at rest,
     /// both at t = 0 (see [`MonolithicSolver::new`]).
-    pub fn new(train: TrainModel, mut structure: S, opts: MonolithicOptions) -> Result<Self, MonolithicError> {
-        let solver = MonolithicSolver::new(&train, &mut structure, opts)?;
+    pub fn new(mut train: TrainModel, mut structure: S, opts: MonolithicOptions) -> Result<Self, MonolithicError> {
+        let solver = MonolithicSolver::new(&mut train, &mut structure, opts)?;
         Ok(Self { train, structure, solver })
     }
 

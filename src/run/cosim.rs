@@ -4,6 +4,7 @@
 use super::driver::{drive, CoupledSystem, DriveConfig, Progress, RunError, RunSummary, StepReport};
 use super::record::Recorded;
 use crate::master::coupling::{Coupler, CouplingOptions, TimeSplit};
+use crate::master::initialize::static_start;
 use crate::master::loader::LogSink;
 use crate::master::system::{connect, connections_by_name, read_connections, Connection, FmuUnit, SetupError};
 use std::path::{Path, PathBuf};
@@ -186,8 +187,8 @@ impl CoupledSystem for CoSimulation {
         let Stage::Setup([mut train, mut bridge]) = std::mem::replace(&mut self.stage, Stage::Taken) else {
             return Err(RunError::Setup("the co-simulation was started twice".into()));
         };
-        // Exchange the initial interface once: the train's positions and static forces go to the bridge.
-        train.send_outputs(&mut bridge)?;
+        // The coupled static start: the train standing on the flexible track (see `master::initialize`).
+        static_start(&mut train, &mut bridge, self.n_f, &self.names_x, &self.coupling).map_err(|e| RunError::Setup(e.to_string()))?;
         for u in [&mut train, &mut bridge] {
             u.instance.exit_initialization()?;
         }

@@ -80,4 +80,11 @@ pub enum StructureError {
         /// Time of the step that failed, s.
         time: f64,
     },
+    /// The model cannot put itself in static equilibrium under its inputs (the coupled static
+    /// start); callers fall back on the start from rest with the loads applied.
+    #[error("static start not supported by the {model} model")]
+    StaticStartUnsupported {
+        /// The kind of model, e.g. a type name.
+        model: String,
+    },
 }

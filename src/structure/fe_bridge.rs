@@ -1109,6 +1109,10 @@ impl StructuralModel for FeBridge {
         self.core.set_current_inputs(&self.layout, loads, ground)
     }
 
+    fn set_static_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) -> Result<(), StructureError> {
+        self.core.set_static_inputs(&self.layout, loads, ground)
+    }
+
     /// Normal to the deck, positive blowing towards +y; missing spans read 0.
     fn set_current_wind(&mut self, u: &[f64]) {
         self.core.set_current_wind(u)

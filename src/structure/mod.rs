@@ -9,6 +9,8 @@ mod error;
 pub mod fe_bridge;
 pub mod model;
 pub mod simple_span;
+#[cfg(test)]
+mod static_state_tests;
 
 pub use bridge_file::{BridgeDefinition, BridgeFileError};
 pub use error::StructureError;

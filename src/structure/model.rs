@@ -180,6 +180,17 @@ pub trait StructuralModel: std::fmt::Debug + Send {
     /// reported by the next [`step`](Self::step).
     fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration);
 
+    /// Hold these inputs for the current time (as [`set_current_inputs`](Self::set_current_inputs))
+    /// and put the model in static equilibrium under them and the crosswind set by
+    /// [`set_current_wind`](Self::set_current_wind): `K·u = f` with the load vector the steps use,
+    /// `v = 0`, `a` consistent (zero to round-off). Used for the coupled static start (a train standing
+    /// on the structure before the first step). The default refuses with
+    /// [`StructureError::StaticStartUnsupported`]; the bridge unit and the monolithic reference then
+    /// start the model from rest with the loads applied, as [`set_current_inputs`](Self::set_current_inputs) does.
+    fn set_static_inputs(&mut self, _loads: &[WheelsetLoad], _ground: GroundAcceleration) -> Result<(), StructureError> {
+        Err(StructureError::StaticStartUnsupported { model: std::any::type_name::<Self>().to_string() })
+    }
+
     /// Crosswind per span at the current time, m/s (initialization). Missing spans read 0. Models
     /// without a wind model ignore it (the default).
     fn set_current_wind(&mut self, _u: &[f64]) {}

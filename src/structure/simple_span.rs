@@ -391,6 +391,10 @@ impl StructuralModel for SimpleSpanBridge {
         self.core.set_current_inputs(&self.layout, loads, ground)
     }
 
+    fn set_static_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) -> Result<(), StructureError> {
+        self.core.set_static_inputs(&self.layout, loads, ground)
+    }
+
     /// Over the step the wheelset inputs and the ground acceleration are interpolated linearly.
     fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
         self.core.step(&self.layout, h, loads_end, ground_end)
