@@ -181,12 +181,15 @@ pub trait StructuralModel: std::fmt::Debug + Send {
     fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration);
 
     /// Hold these inputs for the current time (as [`set_current_inputs`](Self::set_current_inputs))
-    /// and put the model in static equilibrium under them and the crosswind set by
-    /// [`set_current_wind`](Self::set_current_wind): `K·u = f` with the load vector the steps use,
-    /// `v = 0`, `a` consistent (zero to round-off). Used for the coupled static start (a train standing
-    /// on the structure before the first step). The default refuses with
+    /// and put the model in static equilibrium under its static loads: the wheel loads and the
+    /// crosswind set by [`set_current_wind`](Self::set_current_wind), `K·u = f` with the load vector
+    /// the steps use; `v = 0`, `a` consistent with all the inputs. The ground acceleration is held but
+    /// left out of the static loads (ground motion starts from rest, as in a time-history analysis),
+    /// so without it `a = 0` to round-off. Used for the coupled static start (a train standing on the
+    /// structure before the first step). The default refuses with
     /// [`StructureError::StaticStartUnsupported`]; the bridge unit and the monolithic reference then
-    /// start the model from rest with the loads applied, as [`set_current_inputs`](Self::set_current_inputs) does.
+    /// start the model from rest with the loads applied, as
+    /// [`set_current_inputs`](Self::set_current_inputs) does.
     fn set_static_inputs(&mut self, _loads: &[WheelsetLoad], _ground: GroundAcceleration) -> Result<(), StructureError> {
         Err(StructureError::StaticStartUnsupported { model: std::any::type_name::<Self>().to_string() })
     }

@@ -56,3 +56,18 @@ fn the_span_midspan_deflection_under_two_axles_is_the_beam_formula() {
     assert!((got / expected - 1.0).abs() < 1e-9, "midspan {got} vs {expected}");
     assert!(b.midspan().az.abs() < 1e-9 && b.rail_motion(0, Side::Left).vz == 0.0);
 }
+
+#[test]
+fn a_ground_acceleration_at_the_start_is_not_a_static_load() {
+    // Ground motion starts from rest: with no wheel on the span the static start is the start from
+    // rest exactly (u = v = 0, a from the ground inertia as set_current_inputs gives it).
+    let p = SimpleSpanParams::default();
+    let g = GroundAcceleration { ay: 0.3, az: -0.1 };
+    let off = [WheelsetLoad { x: -50.0, rails: [RailLoad { fx: 0.0, fy: 0.0, fz: -7e4, mx: 0.0 }; 2] }];
+    let mut a = SimpleSpanBridge::new(&p, 1).unwrap();
+    a.set_static_inputs(&off, g).unwrap();
+    let mut b = SimpleSpanBridge::new(&p, 1).unwrap();
+    b.set_current_inputs(&off, g);
+    assert_eq!(a.save_state(), b.save_state());
+    assert!(a.save_state().u.iter().all(|&x| x == 0.0) && a.midspan().ay != 0.0);
+}

@@ -121,10 +121,12 @@ impl SteppingCore {
     }
 
     /// See [`super::StructuralModel::set_static_inputs`]: hold the inputs for the current time and
-    /// put the model in static equilibrium under them, `K·u = f` with `f` the load vector the steps
-    /// use (wheel loads, ground inertia, the crosswind held for `t`), `v = 0` and the consistent
-    /// `a = M⁻¹·(f − K·u)`, zero to round-off. `K` is factorised with the solver of the mass factor
-    /// (the band solver for a modal model). Zero loads give `u = v = a = 0` exactly.
+    /// put the model in static equilibrium under its static loads, `K·u = f_s` with `f_s` the load
+    /// vector the steps use for the wheel loads and the crosswind held for `t` (the ground acceleration
+    /// left out: ground motion starts from rest), `v = 0`, and the acceleration made consistent with
+    /// all the inputs as [`set_current_inputs`](Self::set_current_inputs) does (zero to round-off
+    /// without ground acceleration). `K` is factorised with the solver of the mass factor (the band
+    /// solver for a modal model). No static load gives `u = v = 0` exactly, as a model just built.
     pub(crate) fn set_static_inputs(&mut self, map: &impl LoadMap, loads: &[WheelsetLoad], ground: GroundAcceleration) -> Result<(), StructureError> {
         for (k, slot) in self.loads.iter_mut().enumerate() {
             *slot = loads.get(k).copied().unwrap_or_default();
@@ -132,35 +134,30 @@ impl SteppingCore {
         self.ground = ground;
         check_inputs(&self.loads, ground, &self.wind)?;
         let mut f = vec![0.0; self.u.len()];
-        map.load_vector(&self.loads, ground, &self.wind, &mut f);
+        map.load_vector(&self.loads, GroundAcceleration::default(), &self.wind, &mut f);
         if f.iter().all(|&x| x == 0.0) {
-            // No load on the model: exactly at rest (positive zeros, as a model just built).
-            for x in self.u.iter_mut().chain(&mut self.v).chain(&mut self.a) {
-                *x = 0.0;
+            // No static load on the model: exactly at rest (positive zeros, as a model just built).
+            self.u.iter_mut().chain(&mut self.v).for_each(|x| *x = 0.0);
+        } else {
+            let kind = match self.mass_factor {
+                SpdFactor::Band(_) => SolverKind::Band,
+                SpdFactor::Sparse(_) => SolverKind::Sparse,
+            };
+            let factor = SpdFactor::factor(kind, &self.sys.k).map_err(|source| StructureError::Singular {
+                dof: failed_equation(&source).map_or_else(String::new, |i| map.equation_label(i)),
+                source,
+            })?;
+            factor.solve_in_place(&mut f);
+            if f.iter().any(|x| !x.is_finite()) {
+                return Err(StructureError::NonFiniteSolution { time: self.time });
             }
-            return Ok(());
+            self.u = f;
+            self.v.iter_mut().for_each(|x| *x = 0.0);
         }
-        let kind = match self.mass_factor {
-            SpdFactor::Band(_) => SolverKind::Band,
-            SpdFactor::Sparse(_) => SolverKind::Sparse,
-        };
-        let factor = SpdFactor::factor(kind, &self.sys.k).map_err(|source| StructureError::Singular {
-            dof: failed_equation(&source).map_or_else(String::new, |i| map.equation_label(i)),
-            source,
-        })?;
-        let mut u = f.clone();
-        factor.solve_in_place(&mut u);
-        let ku = self.sys.k.mul_vec(&u);
-        for (fi, kui) in f.iter_mut().zip(&ku) {
-            *fi -= kui;
-        }
-        self.mass_factor.solve_in_place(&mut f);
-        if u.iter().chain(&f).any(|x| !x.is_finite()) {
+        self.set_current_inputs(map, loads, ground);
+        if self.a.iter().any(|x| !x.is_finite()) {
             return Err(StructureError::NonFiniteSolution { time: self.time });
         }
-        self.u = u;
-        self.v.iter_mut().for_each(|x| *x = 0.0);
-        self.a = f;
         Ok(())
     }
 
