@@ -124,40 +124,9 @@ pub enum ContactError {
     Equilibrium(String),
 }
 
-/// Side of the track. `Left` is the rail at `y > 0`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Side {
-    /// Rail at y > 0.
-    Left,
-    /// Rail at y < 0.
-    Right,
-}
-
-impl Side {
-    /// Both sides, in index order.
-    pub const BOTH: [Side; 2] = [Side::Left, Side::Right];
-    /// Array index: left 0, right 1.
-    pub fn index(self) -> usize {
-        match self {
-            Side::Left => 0,
-            Side::Right => 1,
-        }
-    }
-    /// +1 for left, −1 for right: the mirror factor onto the left side.
-    pub fn sign(self) -> f64 {
-        match self {
-            Side::Left => 1.0,
-            Side::Right => -1.0,
-        }
-    }
-    /// "left" or "right".
-    pub fn name(self) -> &'static str {
-        match self {
-            Side::Left => "left",
-            Side::Right => "right",
-        }
-    }
-}
+/// Side of the track: the coupling interface's own type (`Left` is the rail at `y > 0`; `sign()` is
+/// the mirror factor onto the left side).
+pub use crate::interface::Side;
 
 /// Which part of the wheel a contact point is on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
