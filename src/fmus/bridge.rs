@@ -586,9 +586,7 @@ impl FmuModel for BridgeModel {
     }
 
     fn save_state(&self) -> Vec<u8> {
-        let settable = table::settable(table())
-            .map(|v| settable_value(&self.params, &self.inputs, v.vr).expect("every settable variable has a value"))
-            .collect();
+        let settable = table::settable_values(table(), &PARAMS, &self.params, &self.inputs, input_slot);
         // The structure's own state only when it is current (a stale one is rebuilt on demand anyway).
         let structure = match (&self.span, self.stale()) {
             (Some(s), false) => Some(s.save_state()),

@@ -110,6 +110,18 @@ pub fn settable_get<P, I: Clone>(params: &[Param<P>], p: &P, inputs: &I, vr: u32
     slot(&mut copy, vr).map(|x| Value::Float64(*x))
 }
 
+/// Every settable value of `desc` in table order (the FMU state's list), reading the inputs through
+/// one copy for all of them rather than one per variable.
+pub fn settable_values<P, I: Clone>(desc: &ModelDescription, params: &[Param<P>], p: &P, inputs: &I, slot: InputSlot<I>) -> Vec<Value> {
+    let mut copy = inputs.clone();
+    settable(desc)
+        .map(|v| match find(params, v.vr) {
+            Some(row) => (row.get)(p),
+            None => Value::Float64(*slot(&mut copy, v.vr).expect("every settable variable is a parameter or an input")),
+        })
+        .collect()
+}
+
 /// Store a (checked) value of a settable variable; `Ok(true)` when it was a parameter.
 pub fn settable_set<P, I>(params: &[Param<P>], p: &mut P, inputs: &mut I, vr: u32, value: &Value, slot: InputSlot<I>) -> Result<bool, ModelError> {
     if let Some(row) = find(params, vr) {

@@ -626,9 +626,7 @@ impl FmuModel for TrainUnit {
     }
 
     fn save_state(&self) -> Vec<u8> {
-        let settable = table::settable(table())
-            .map(|v| settable_value(&self.params, &self.inputs, v.vr).expect("every settable variable has a value"))
-            .collect();
+        let settable = table::settable_values(table(), &PARAMS, &self.params, &self.inputs, input_slot);
         let model = match (&self.model, self.stale || self.resettle) {
             (Some(m), false) => Some(m.save_state()),
             _ => None,
