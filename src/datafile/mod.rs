@@ -1,4 +1,5 @@
-//! Checked reading of data files: trains, bridges, profile tables, aerodynamic tables.
+//! Checked reading of data files: trains, bridges, profile tables, aerodynamic tables, recorded
+//! accelerograms.
 //!
 //! This module sits at the bottom of the layers, beside [`crate::interface`]: the physics modules that
 //! read files use it, and it uses nothing of the crate. It has three parts:
@@ -9,6 +10,7 @@
 //! - [`resolve`]: the one rule by which a file named in a parameter or a data file is found
 //!   (a *name* only in the resources folder the caller gives, a *path* as given).
 
+pub mod accelerogram;
 mod fields;
 mod resource;
 

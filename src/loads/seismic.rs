@@ -141,8 +141,16 @@ pub struct AccelerogramSpec {
     pub spectrum: ElasticSpectrum,
     /// Total duration, s. Default 20 s.
     pub duration: f64,
-    /// Time step, s. Default 0.01 s (Nyquist 50 Hz, above every mode that matters for bridges and cars).
+    /// Time step, s. Default 0.0025 s: with [`Self::samples_per_period`] = 10 the record carries content
+    /// up to 40 Hz (T = 0.025 s), above every mode that matters for bridges and cars, and its response
+    /// spectrum is the same whether the samples are read linearly or band-limited (see there).
     pub dt: f64,
+    /// Samples per period of the highest generated component: the components stop at
+    /// `1/(samples_per_period·dt)`. Default 10. Read linearly between samples (as the run's signal
+    /// reader does), a sinusoid of frequency f keeps the fraction sinc²(f·dt) of its amplitude against
+    /// its band-limited reading: 0.967 at 10 samples per period, 0.57 at the 2.5 of 0.8 × Nyquist.
+    /// With fewer samples per period the short-period spectrum depends on how the record is read.
+    pub samples_per_period: f64,
     /// Rise time of the intensity envelope (quadratic build-up), s. Default 2 s.
     pub rise: f64,
     /// Duration of the stationary strong-motion part, s. Default 10 s: EN 1998-1 §3.2.3.1.2 asks for
@@ -162,7 +170,7 @@ pub struct AccelerogramSpec {
 impl AccelerogramSpec {
     /// Defaults for a target spectrum.
     pub fn new(spectrum: ElasticSpectrum, seed: u64) -> Self {
-        Self { spectrum, duration: 20.0, dt: 0.01, rise: 2.0, strong: 10.0, decay: 0.5, seed, iterations: 30, period_range: (0.04, 3.0) }
+        Self { spectrum, duration: 20.0, dt: 0.0025, samples_per_period: 10.0, rise: 2.0, strong: 10.0, decay: 0.5, seed, iterations: 30, period_range: (0.04, 3.0) }
     }
 
     /// Check the parameters.
@@ -173,7 +181,13 @@ impl AccelerogramSpec {
         check("rise", self.rise >= 0.0, "a rise time ≥ 0 s", self.rise)?;
         check("strong", self.strong > 0.0 && self.rise + self.strong <= self.duration, "a strong-motion duration > 0 with rise + strong ≤ duration", self.strong)?;
         check("decay", self.decay >= 0.0, "a decay constant ≥ 0 1/s", self.decay)?;
-        check("period_range.0", self.period_range.0 > 2.0 * self.dt, "a shortest period > 2·dt", self.period_range.0)?;
+        check("samples_per_period", self.samples_per_period >= 2.0, "at least 2 samples per period (Nyquist)", self.samples_per_period)?;
+        check(
+            "period_range.0",
+            self.period_range.0 >= self.samples_per_period * self.dt,
+            "a shortest period ≥ samples_per_period·dt (content there must be resolved by the samples)",
+            self.period_range.0,
+        )?;
         check("period_range.1", self.period_range.1 > self.period_range.0, "a longest period > the shortest", self.period_range.1)
     }
 
@@ -272,11 +286,11 @@ pub fn generate(spec: &AccelerogramSpec) -> Result<Accelerogram, SeismicError> {
     spec.validate()?;
     let n = (spec.duration / spec.dt).round() as usize + 1;
     let (t_lo, t_hi) = spec.period_range;
-    // Components at frequencies from 1/(2 T_hi) to the lesser of 1/(0.5 T_lo) and 0.8·Nyquist.
+    // Components at frequencies from 1/(2 T_hi) to the lesser of 1/(0.5 T_lo) and 1/(samples_per_period·dt).
     // A frequency spacing of a quarter of 1/duration resolves the long-period end of the spectrum.
     let df = 0.5 / spec.duration;
     let f_lo = 0.5 / t_hi;
-    let f_hi = (2.0 / t_lo).min(0.4 / spec.dt);
+    let f_hi = (2.0 / t_lo).min(1.0 / (spec.samples_per_period * spec.dt));
     let freqs: Vec<f64> = (1..).map(|k| k as f64 * df).skip_while(|&f| f < f_lo).take_while(|&f| f <= f_hi).collect();
     let mut rng = spec.seed ^ 0x5DEE_CE66_D1CE_4E5B;
     let phases: Vec<f64> = freqs.iter().map(|_| 2.0 * std::f64::consts::PI * splitmix(&mut rng)).collect();
@@ -310,12 +324,18 @@ pub fn generate(spec: &AccelerogramSpec) -> Result<Accelerogram, SeismicError> {
     // period, so that neighbouring periods are controlled independently.
     let comp_periods: Vec<f64> = freqs.iter().map(|&f| (1.0 / f).clamp(t_lo, t_hi)).collect();
     let comp_target: Vec<f64> = comp_periods.iter().map(|&t| spec.spectrum.se(t)).collect();
+    // The components above 1/T_lo share the clamped period T_lo: its response is computed once.
+    let n_short = comp_periods.iter().filter(|&&t| t == t_lo).count();
+    let distinct: Vec<f64> = comp_periods.iter().copied().filter(|&t| t != t_lo).chain((n_short > 0).then_some(t_lo)).collect();
     let mut acc = synth(&amp);
     let misfit = |ach: &[f64]| ach.iter().zip(&target).map(|(a, t)| (a / t - 1.0).abs()).fold(0.0, f64::max);
     let mut achieved = response_spectrum(&acc, spec.dt, &check_periods, spec.spectrum.xi);
     let mut best = (misfit(&achieved), acc.clone(), achieved.clone());
     for _ in 0..spec.iterations {
-        let comp_achieved = response_spectrum(&acc, spec.dt, &comp_periods, spec.spectrum.xi);
+        let at_distinct = response_spectrum(&acc, spec.dt, &distinct, spec.spectrum.xi);
+        let at_short = at_distinct.last().copied().unwrap_or(0.0);
+        let mut rest = at_distinct.iter();
+        let comp_achieved: Vec<f64> = comp_periods.iter().map(|&t| if t == t_lo { at_short } else { *rest.next().unwrap_or(&at_short) }).collect();
         for ((a, t), c) in amp.iter_mut().zip(&comp_target).zip(&comp_achieved) {
             *a *= (t / c.max(1e-12)).powf(0.8);
         }
@@ -346,6 +366,58 @@ pub fn generate_set(spec: &AccelerogramSpec, count: usize) -> Result<(Vec<Accele
         range = (range.0.min(r), range.1.max(r));
     }
     Ok((records, range))
+}
+
+/// Largest |a| of samples, m/s².
+pub fn peak(acc: &[f64]) -> f64 {
+    acc.iter().fold(0.0, |m, a| m.max(a.abs()))
+}
+
+/// Factor that scales a record to the peak ground acceleration `pga` (m/s²): `pga / max|a|`.
+pub fn pga_scale_factor(acc: &[f64], pga: f64) -> Result<f64, SeismicError> {
+    check("pga", pga >= 0.0, "a target PGA ≥ 0 m/s²", pga)?;
+    let p = peak(acc);
+    check("record peak", p > 0.0, "a record with a non-zero sample", p)?;
+    Ok(pga / p)
+}
+
+/// Periods at which a spectrum is averaged over the band `[from, to]` (s): 40 periods spaced evenly in
+/// log T, both ends included.
+pub const BAND_PERIODS: usize = 40;
+
+/// Factor that scales a record (sampled at `dt`) so that the mean of its 5 %-damped (the target's ξ)
+/// pseudo-acceleration spectrum over the period band `band` equals the mean of the target spectrum over
+/// the same periods ([`BAND_PERIODS`] periods evenly spaced in log T). The band must lie at or above
+/// 10·dt, where the record's spectrum does not depend on how its samples are read.
+pub fn spectrum_scale_factor(acc: &[f64], dt: f64, target: &ElasticSpectrum, band: (f64, f64)) -> Result<f64, SeismicError> {
+    target.validate()?;
+    check("dt", dt > 0.0, "a time step > 0 s", dt)?;
+    check("band.from", band.0 >= 10.0 * dt, "a shortest period ≥ 10 × the record's time step", band.0)?;
+    check("band.to", band.1 > band.0, "a longest period > the shortest", band.1)?;
+    let periods = log_periods(band.0, band.1, BAND_PERIODS);
+    let got: f64 = response_spectrum(acc, dt, &periods, target.xi).iter().sum();
+    check("record spectrum", got > 0.0, "a record with a non-zero response spectrum over the band", got)?;
+    let want: f64 = periods.iter().map(|&t| target.se(t)).sum();
+    Ok(want / got)
+}
+
+/// Time (s from the record's start) at which the record's Arias intensity ∫a² dt (trapezoidal) reaches
+/// `fraction` of its total: the start (5 %) and end (95 %) of its significant duration
+/// (Trifunac & Brady). 0 for a record without motion.
+pub fn arias_time(acc: &[f64], dt: f64, fraction: f64) -> f64 {
+    let total: f64 = acc.windows(2).map(|w| 0.5 * dt * (w[0] * w[0] + w[1] * w[1])).sum();
+    if !(total > 0.0) {
+        return 0.0;
+    }
+    let mut sum = 0.0;
+    for (i, w) in acc.windows(2).enumerate() {
+        let inc = 0.5 * dt * (w[0] * w[0] + w[1] * w[1]);
+        if sum + inc >= fraction * total {
+            return (i as f64 + (fraction * total - sum) / inc) * dt;
+        }
+        sum += inc;
+    }
+    (acc.len() - 1) as f64 * dt
 }
 
 #[cfg(test)]

@@ -8,6 +8,11 @@
 //!
 //! A wheel carrying less than [`LIFT_LOAD`] is lifted: its Nadal factor is reported as 0 (it has no
 //! flange force to climb with) while its unloading shows the lift.
+//!
+//! [`derailment`]: flange climb, lateral displacement beyond the flange and wheel lift, from the
+//! wheel–rail relative displacements.
+
+pub mod derailment;
 
 /// Below this vertical load (N) a wheel counts as lifted for the Nadal factor.
 pub const LIFT_LOAD: f64 = 1.0;

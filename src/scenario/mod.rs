@@ -4,13 +4,15 @@
 //! Every field is documented on its struct; units are SI except where the name says otherwise
 //! (`speed_kmh`). Unknown keys are errors that name the file and the key.
 
-use crate::loads::seismic::{generate, AccelerogramSpec, ElasticSpectrum};
+use crate::datafile::accelerogram::{is_at2, read_accelerogram, AccelerationUnit, RecordedAccelerogram};
+use crate::loads::seismic::{arias_time, generate, pga_scale_factor, spectrum_scale_factor, AccelerogramSpec, ElasticSpectrum};
 use crate::loads::wind::ChineseHat;
 use crate::vehicle::TrainDefinition;
 use serde::Deserialize;
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// Errors of a scenario file.
 #[derive(Debug, thiserror::Error)]
@@ -54,6 +56,14 @@ pub enum ScenarioError {
         name: String,
         /// The paths tried.
         looked: String,
+    },
+    /// A recorded accelerogram cannot be read or is malformed (the message names its file and line).
+    #[error("{file}: earthquake.record: {message}")]
+    Record {
+        /// The scenario file.
+        file: String,
+        /// What is wrong, where.
+        message: String,
     },
     /// Writing a generated signal failed.
     #[error("{path}: cannot write the generated signal: {source}")]
@@ -111,11 +121,14 @@ pub struct BridgeSection {
     pub length: Option<f64>,
 }
 
-/// Uniform lateral (or vertical) ground motion from a spectrum-compatible accelerogram.
+/// Uniform lateral (or vertical) ground motion: a spectrum-compatible accelerogram generated for the
+/// EN 1998-1 target, or a recorded one (`record`) scaled to `ag`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EarthquakeSection {
-    /// Design ground acceleration a_g, m/s².
+    /// Intensity, m/s²: the design ground acceleration a_g of the EN 1998-1 target spectrum (a generated
+    /// record, or a record scaled with `scale_to_spectrum`), or the PGA a record is scaled to
+    /// (`scale_to_pga`).
     pub ag: f64,
     /// EN 1998-1 spectrum type, 1 or 2 (ground A, recommended values). Default 1.
     #[serde(default = "one_u8")]
@@ -123,19 +136,64 @@ pub struct EarthquakeSection {
     /// Direction: "y" (lateral, the seed study) or "z". Default "y".
     #[serde(default = "default_direction")]
     pub direction: String,
-    /// Seed of the record. Default 1.
-    #[serde(default = "one_u64")]
-    pub seed: u64,
-    /// Record duration, s. Default 20 s.
-    #[serde(default = "default_duration")]
-    pub duration: f64,
+    /// Seed of a generated record. Default 1. Not with `record`.
+    pub seed: Option<u64>,
+    /// Duration of a generated record, s. Default 20 s. Not with `record`.
+    pub duration: Option<f64>,
     /// Start of the record in the analysis, s. Default 0 (already shaking when the train enters).
     #[serde(default)]
     pub delay: f64,
-    /// Place the train so that its first wheelset enters the bridge when the record's stationary
-    /// strong motion starts (`delay` + the 2 s build-up of the envelope). Default false.
+    /// Place the train so that its first wheelset enters the bridge when the record's strong motion
+    /// starts: `delay` + the 2 s build-up of a generated record's envelope, or `delay` + the time at
+    /// which a recorded accelerogram reaches 5 % of its Arias intensity. Default false.
     #[serde(default)]
     pub strong_motion_on_bridge: bool,
+    /// A recorded accelerogram instead of a generated one: a PEER NGA `.AT2` file (in g) or a two-column
+    /// CSV `time, acceleration` (units in `record_units`). A relative path is taken from the scenario
+    /// file's folder. Needs `scale_to_pga = true` or `scale_to_spectrum`.
+    pub record: Option<String>,
+    /// Units of a CSV record: "g" or "m/s2" (required for a CSV; an AT2 file is in g: "g" or nothing).
+    pub record_units: Option<String>,
+    /// Scale the record so that its peak ground acceleration is `ag`. Default false.
+    #[serde(default)]
+    pub scale_to_pga: bool,
+    /// Scale the record so that the mean of its 5 %-damped spectrum over the periods `from`–`to` (s)
+    /// equals the mean of the EN 1998-1 target (`spectrum_type`, `ag`) over the same periods.
+    pub scale_to_spectrum: Option<PeriodBand>,
+    /// The record read from `record` (filled when the scenario is read; not a key of the file).
+    #[serde(skip)]
+    pub loaded: Option<Arc<RecordedAccelerogram>>,
+}
+
+/// A band of periods, s.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PeriodBand {
+    /// Shortest period, s.
+    pub from: f64,
+    /// Longest period, s.
+    pub to: f64,
+}
+
+impl EarthquakeSection {
+    /// Seed of a generated record (default 1).
+    pub fn seed(&self) -> u64 {
+        self.seed.unwrap_or(1)
+    }
+
+    /// Duration of a generated record, s (default 20 s).
+    pub fn duration(&self) -> f64 {
+        self.duration.unwrap_or_else(default_duration)
+    }
+
+    /// The EN 1998-1 target spectrum for `ag` and `spectrum_type`.
+    pub fn spectrum(&self) -> ElasticSpectrum {
+        if self.spectrum_type == 2 {
+            ElasticSpectrum::type2_ground_a(self.ag)
+        } else {
+            ElasticSpectrum::type1_ground_a(self.ag)
+        }
+    }
 }
 
 /// A Chinese-hat crosswind gust on the cars and the spans.
@@ -156,9 +214,38 @@ pub struct WindSection {
     /// Distance between car centres, m. Default 25 m.
     #[serde(default = "default_car_spacing")]
     pub car_spacing: f64,
-    /// Ramp of the mean wind when the train enters and leaves the bridge, s. Default 1 s.
+    /// Rise (and fall) time of the wind when the train enters (and leaves) the bridge, s: the whole
+    /// wind, mean and gust, is multiplied by a ramp from 0 to 1 starting when the first wheelset
+    /// enters and from 1 to 0 starting when the last wheelset leaves. Default 1 s (an assumption: the
+    /// seed paper gives no time).
     #[serde(default = "one_f64")]
     pub ramp: f64,
+    /// Amplitude (peak) factor A of the gust, û = ū·(1 + A·I). Default 2.84 (with the default I, the
+    /// seed paper's ratio û/ū = 34/20 = 1.70; not confirmed against EN 14067-6).
+    pub amplitude_factor: Option<f64>,
+    /// Turbulence intensity I of the gust. Default 0.2465 (back-solved from the seed paper's 1.70).
+    pub turbulence_intensity: Option<f64>,
+    /// Decay length L_s of the gust along the track, m. Default 150 m (an assumption).
+    pub decay_length: Option<f64>,
+    /// Decay time τ of the gust, s: a factor exp(−|t − t_p|/τ), t_p the time car 1 passes the peak.
+    /// Default none: the gust is frozen in time (the structure of EN 14067-6's model as published
+    /// secondary sources describe it); the factor has no published support.
+    pub decay_time: Option<f64>,
+}
+
+impl WindSection {
+    /// The gust with the section's constants (defaults of [`ChineseHat::new`] for those not given),
+    /// peaking at `peak_x` at `peak_t`, without ramps.
+    pub fn gust(&self, peak_x: f64, peak_t: f64) -> ChineseHat {
+        let d = ChineseHat::new(self.mean, peak_x, peak_t);
+        ChineseHat {
+            amplitude_factor: self.amplitude_factor.unwrap_or(d.amplitude_factor),
+            turbulence_intensity: self.turbulence_intensity.unwrap_or(d.turbulence_intensity),
+            decay_length: self.decay_length.unwrap_or(d.decay_length),
+            decay_time: self.decay_time.unwrap_or(d.decay_time),
+            ..d
+        }
+    }
 }
 
 /// The coupling and the output.
@@ -215,6 +302,10 @@ pub struct Scenario {
     /// Label of the file the scenario came from (for errors); not a key of the file.
     #[serde(skip)]
     pub source: String,
+    /// Folder relative paths in the scenario are taken from (the scenario file's); the current folder
+    /// when none. Not a key of the file.
+    #[serde(skip)]
+    pub base_dir: Option<PathBuf>,
 }
 
 fn default_train_unit() -> PathBuf {
@@ -224,18 +315,23 @@ fn default_bridge_unit() -> PathBuf {
     "dist/bridge.fmu".into()
 }
 const DEFAULT_X_START: f64 = -10.0;
-/// Build-up of the envelope of a generated record before its stationary strong motion, s
-/// ([`AccelerogramSpec::new`]'s `rise`).
+/// Start of the strong motion in the analysis, s: `delay` plus the build-up of a generated record's
+/// envelope before its stationary part ([`AccelerogramSpec::new`]'s `rise`), or plus the time at which a
+/// recorded accelerogram reaches 5 % of its Arias intensity.
 fn strong_motion_start(e: &EarthquakeSection) -> f64 {
-    e.delay + AccelerogramSpec::new(ElasticSpectrum::type1_ground_a(1.0), 1).rise
+    match &e.loaded {
+        Some(r) => e.delay + arias_time(&r.acc, r.dt, STRONG_MOTION_ARIAS_FRACTION),
+        None => e.delay + AccelerogramSpec::new(ElasticSpectrum::type1_ground_a(1.0), 1).rise,
+    }
 }
+
+/// Fraction of the Arias intensity at which a recorded accelerogram's strong motion starts (the start
+/// of the 5–95 % significant duration).
+pub const STRONG_MOTION_ARIAS_FRACTION: f64 = 0.05;
 fn one() -> i64 {
     1
 }
 fn one_u8() -> u8 {
-    1
-}
-fn one_u64() -> u64 {
     1
 }
 fn one_usize() -> usize {
@@ -266,6 +362,13 @@ fn default_track() -> TrackSection {
     TrackSection { irregularity_peak: 0.0, seed: 1 }
 }
 
+/// A ground-acceleration history: equally spaced samples from the record's start.
+#[derive(Debug, Clone)]
+struct GroundMotion {
+    dt: f64,
+    acc: Vec<f64>,
+}
+
 /// What a prepared scenario hands the master.
 #[derive(Debug, Clone)]
 pub struct Prepared {
@@ -278,19 +381,41 @@ pub struct Prepared {
 }
 
 impl Scenario {
-    /// Parse a scenario; `file` labels the errors.
+    /// Parse a scenario; `file` labels the errors; relative paths are taken from the current folder.
     pub fn parse(text: &str, file: &str) -> Result<Self, ScenarioError> {
+        Self::parse_in(text, file, None)
+    }
+
+    /// Parse a scenario whose relative paths (`earthquake.record`) are taken from `dir` (the current
+    /// folder when `None`); `file` labels the errors. A record file is read and checked here.
+    pub fn parse_in(text: &str, file: &str, dir: Option<&Path>) -> Result<Self, ScenarioError> {
         let mut s: Scenario = toml::from_str(text).map_err(|e| ScenarioError::Parse { file: file.into(), message: e.to_string() })?;
         s.source = file.to_string();
+        s.base_dir = dir.map(Path::to_path_buf);
         s.validate(file)?;
+        s.load_record()?;
         Ok(s)
     }
 
-    /// Read a scenario file.
+    /// Read a scenario file (relative paths in it are taken from its folder).
     pub fn read(path: &Path) -> Result<Self, ScenarioError> {
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: file.clone(), source })?;
-        Self::parse(&text, &file)
+        Self::parse_in(&text, &file, Some(path.parent().unwrap_or(Path::new("."))))
+    }
+
+    /// Read the recorded accelerogram `earthquake.record` names, if any, into `earthquake.loaded`.
+    fn load_record(&mut self) -> Result<(), ScenarioError> {
+        let Some(e) = &mut self.earthquake else { return Ok(()) };
+        let Some(name) = &e.record else { return Ok(()) };
+        let path = match &self.base_dir {
+            Some(d) if Path::new(name).is_relative() => d.join(name),
+            _ => PathBuf::from(name),
+        };
+        let unit = e.record_units.as_deref().and_then(AccelerationUnit::parse).unwrap_or(AccelerationUnit::G);
+        let rec = read_accelerogram(&path, unit).map_err(|err| ScenarioError::Record { file: self.source.clone(), message: err.to_string() })?;
+        e.loaded = Some(Arc::new(rec));
+        Ok(())
     }
 
     /// Check every value (also after a sweep changed some); `file` labels the errors.
@@ -342,6 +467,12 @@ impl Scenario {
             if !(e.delay >= 0.0 && e.delay.is_finite()) {
                 return bad("earthquake.delay", "a delay ≥ 0 s", e.delay.to_string());
             }
+            if let Some(d) = e.duration {
+                if !(d > 0.0 && d.is_finite()) {
+                    return bad("earthquake.duration", "a duration > 0 s", d.to_string());
+                }
+            }
+            Self::validate_record(e, file)?;
         }
         if let Some(w) = &self.wind {
             if !(w.mean >= 0.0 && w.mean < 100.0) {
@@ -358,6 +489,19 @@ impl Scenario {
             if w.peak_span == 0 {
                 return bad("wind.peak_span", "a span number between 1 and the number of spans", w.peak_span.to_string());
             }
+            if !(w.ramp >= 0.0 && w.ramp.is_finite()) {
+                return bad("wind.ramp", "a ramp time ≥ 0 s", w.ramp.to_string());
+            }
+            if let Err(e) = w.gust(0.0, 0.0).validate() {
+                let key = match e.name {
+                    "amplitude_factor" => "wind.amplitude_factor",
+                    "turbulence_intensity" => "wind.turbulence_intensity",
+                    "decay_length" => "wind.decay_length",
+                    "decay_time" => "wind.decay_time",
+                    _ => "wind",
+                };
+                return bad(key, e.expected, e.value.to_string());
+            }
         }
         self.run.algorithm.parse::<crate::master::coupling::Algorithm>().map_err(|e| ScenarioError::Value {
             file: file.into(),
@@ -366,6 +510,44 @@ impl Scenario {
             value: e,
         })?;
         Ok(())
+    }
+
+    /// The keys of a recorded accelerogram: all or none, consistent with each other.
+    fn validate_record(e: &EarthquakeSection, file: &str) -> Result<(), ScenarioError> {
+        let bad = |key, expected, value: String| Err(ScenarioError::Value { file: file.into(), key, expected, value });
+        let Some(record) = &e.record else {
+            let stray = [("earthquake.record_units", e.record_units.is_some()), ("earthquake.scale_to_pga", e.scale_to_pga), ("earthquake.scale_to_spectrum", e.scale_to_spectrum.is_some())];
+            return match stray.iter().find(|(_, given)| *given) {
+                Some((key, _)) => bad(key, "earthquake.record (it applies to a recorded accelerogram only)", "no record".into()),
+                None => Ok(()),
+            };
+        };
+        if record.trim().is_empty() {
+            return bad("earthquake.record", "the path of an .AT2 or .csv file", "an empty name".into());
+        }
+        if let Some(seed) = e.seed {
+            return bad("earthquake.seed", "no seed with earthquake.record (a seed sets a generated record)", seed.to_string());
+        }
+        if let Some(d) = e.duration {
+            return bad("earthquake.duration", "no duration with earthquake.record (the record has its own)", d.to_string());
+        }
+        match (e.scale_to_pga, &e.scale_to_spectrum) {
+            (true, Some(_)) => return bad("earthquake.scale_to_spectrum", "one of scale_to_pga and scale_to_spectrum, not both", "both".into()),
+            (false, None) => return bad("earthquake.record", "scale_to_pga = true or scale_to_spectrum = { from, to } with it", "neither".into()),
+            (_, Some(b)) if !(b.from > 0.0 && b.to > b.from && b.to.is_finite()) => {
+                return bad("earthquake.scale_to_spectrum", "periods 0 < from < to in s", format!("from = {}, to = {}", b.from, b.to));
+            }
+            _ => {}
+        }
+        let at2 = is_at2(Path::new(record));
+        match e.record_units.as_deref() {
+            None if !at2 => bad("earthquake.record_units", "\"g\" or \"m/s2\" for a CSV record", "nothing".into()),
+            Some(u) if AccelerationUnit::parse(u).is_none() => bad("earthquake.record_units", "\"g\" or \"m/s2\"", format!("\"{u}\"")),
+            Some(u) if at2 && AccelerationUnit::parse(u) != Some(AccelerationUnit::G) => {
+                bad("earthquake.record_units", "\"g\" or nothing for an AT2 file (AT2 files are in g)", format!("\"{u}\""))
+            }
+            _ => Ok(()),
+        }
     }
 
     /// Train speed, m/s.
@@ -467,13 +649,7 @@ impl Scenario {
             move |source| ScenarioError::Write { path: p.clone(), source }
         };
         if let Some(e) = &self.earthquake {
-            let spectrum = if e.spectrum_type == 1 { ElasticSpectrum::type1_ground_a(e.ag) } else { ElasticSpectrum::type2_ground_a(e.ag) };
-            let rec = generate(&AccelerogramSpec { duration: e.duration, ..AccelerogramSpec::new(spectrum, e.seed) }).map_err(|err| ScenarioError::Value {
-                file: self.source.clone(),
-                key: "earthquake",
-                expected: "valid accelerogram settings",
-                value: err.to_string(),
-            })?;
+            let rec = self.ground_motion(e)?;
             let path = workdir.join("earthquake.csv");
             let mut w = std::io::BufWriter::new(std::fs::File::create(&path).map_err(write_err(&path))?);
             let col = if e.direction == "y" { "ground.ay" } else { "ground.az" };
@@ -505,7 +681,7 @@ impl Scenario {
             let gust = ChineseHat {
                 ramp_in: (t_enter, t_enter + wd.ramp),
                 ramp_out: (t_leave, t_leave + wd.ramp),
-                ..ChineseHat::new(wd.mean, peak_x, (peak_x - car_x(1, 0.0)) / v)
+                ..wd.gust(peak_x, (peak_x - car_x(1, 0.0)) / v)
             };
             let path = workdir.join("wind.csv");
             let mut text = String::from("time");
@@ -533,6 +709,28 @@ impl Scenario {
             inputs.push(path);
         }
         Ok(Prepared { set, inputs, stop })
+    }
+
+    /// The ground acceleration of the earthquake (time step, samples in m/s²): the generated record, or
+    /// the recorded one scaled to `ag`.
+    fn ground_motion(&self, e: &EarthquakeSection) -> Result<GroundMotion, ScenarioError> {
+        let value_err = |key: &'static str, expected: &'static str| {
+            let file = self.source.clone();
+            move |err: crate::loads::seismic::SeismicError| ScenarioError::Value { file: file.clone(), key, expected, value: err.to_string() }
+        };
+        let Some(rec) = &e.loaded else {
+            if e.record.is_some() {
+                return Err(ScenarioError::Record { file: self.source.clone(), message: "the record was not read (the scenario was not read by Scenario::parse)".into() });
+            }
+            let spec = AccelerogramSpec { duration: e.duration(), ..AccelerogramSpec::new(e.spectrum(), e.seed()) };
+            let g = generate(&spec).map_err(value_err("earthquake", "valid accelerogram settings"))?;
+            return Ok(GroundMotion { dt: g.dt, acc: g.acc });
+        };
+        let factor = match &e.scale_to_spectrum {
+            Some(b) => spectrum_scale_factor(&rec.acc, rec.dt, &e.spectrum(), (b.from, b.to)).map_err(value_err("earthquake.scale_to_spectrum", "a period band the record resolves"))?,
+            None => pga_scale_factor(&rec.acc, e.ag).map_err(value_err("earthquake.record", "a record with motion"))?,
+        };
+        Ok(GroundMotion { dt: rec.dt, acc: rec.acc.iter().map(|a| a * factor).collect() })
     }
 
     /// Distance from the first to the last wheelset of the scenario's train, m, from its train file.

@@ -223,7 +223,7 @@ impl Sweep {
             (Some(v), None) => return r.err("base", format!("expected the path of a scenario file but got {v}")),
             (None, Some(toml::Value::Table(t))) => {
                 let text = toml::to_string(t).map_err(|e| SweepError::Key { file: file.into(), key: "scenario".into(), problem: e.to_string() })?;
-                Scenario::parse(&text, &format!("{file} [scenario]"))?
+                Scenario::parse_in(&text, &format!("{file} [scenario]"), Some(dir))?
             }
             (None, Some(v)) => return r.err("scenario", format!("expected a table (the inline base scenario) but got {v}")),
             (Some(_), Some(_)) => return r.err("base", "give either base (a path) or [scenario] (inline), not both"),
@@ -246,6 +246,9 @@ impl Sweep {
         let intensity = Self::intensity_axis(&r, &axes, &base)?;
         if axes.get("speed_kmh").is_none() && intensity.is_none() {
             return r.err("axes", "no axis: expected speed_kmh, earthquake.ag, earthquake.return_period or wind.mean");
+        }
+        if records > 1 && base.earthquake.as_ref().is_some_and(|e| e.record.is_some()) {
+            return r.err("records", "expected 1 with a recorded accelerogram (earthquake.record is one record; give one sweep per record)");
         }
         if records > 1 && base.earthquake.is_none() && base.track.irregularity_peak == 0.0 {
             return r.err("records", "several records need an [earthquake] or irregular track (track.irregularity_peak > 0) in the base scenario");
@@ -329,7 +332,7 @@ impl Sweep {
     /// Seed of the base scenario's record (earthquake seed, else track seed).
     fn base_seed(&self) -> u64 {
         match &self.base.earthquake {
-            Some(e) => e.seed,
+            Some(e) => e.seed(),
             None => self.base.track.seed.max(0) as u64,
         }
     }
@@ -396,7 +399,11 @@ impl Sweep {
             }
         }
         match &mut s.earthquake {
-            Some(e) if self.base.earthquake.is_some() => e.seed = seed,
+            Some(e) if self.base.earthquake.is_some() => {
+                if e.record.is_none() {
+                    e.seed = Some(seed);
+                }
+            }
             _ if self.base.earthquake.is_none() => s.track.seed = seed as i64,
             _ => {}
         }
@@ -433,7 +440,7 @@ mod tests {
         let p = s.point(7).unwrap();
         assert_eq!((p.speed_kmh, p.intensity, p.record, p.seed), (250.0, 1.05, 1, 6));
         let sc = s.scenario(&p).unwrap();
-        assert_eq!((sc.train.speed_kmh, sc.earthquake.as_ref().unwrap().ag, sc.earthquake.as_ref().unwrap().seed), (250.0, 1.05, 6));
+        assert_eq!((sc.train.speed_kmh, sc.earthquake.as_ref().unwrap().ag, sc.earthquake.as_ref().unwrap().seed()), (250.0, 1.05, 6));
         assert!(s.scenario(&s.point(0).unwrap()).unwrap().earthquake.is_none());
         assert!(s.point(12).is_none());
     }

@@ -23,8 +23,9 @@ pub struct AccelerogramArgs {
     /// Duration, s.
     #[arg(long, default_value_t = 20.0)]
     pub duration: f64,
-    /// Time step, s.
-    #[arg(long, default_value_t = 0.01)]
+    /// Time step, s (content up to 1/(10·dt), so that the spectrum does not depend on how the samples
+    /// are read).
+    #[arg(long, default_value_t = 0.0025)]
     pub dt: f64,
     /// Seed of the random phases.
     #[arg(long, default_value_t = 1)]
@@ -110,10 +111,10 @@ pub struct GustArgs {
     /// Spatial decay length of the gust, m.
     #[arg(long, default_value_t = 150.0)]
     pub decay_length: f64,
-    /// Temporal decay constant of the gust, s.
-    #[arg(long, default_value_t = 2.0)]
+    /// Temporal decay constant of the gust, s (default: none, the gust is frozen in time).
+    #[arg(long, default_value_t = f64::INFINITY)]
     pub decay_time: f64,
-    /// Ramp time of the mean wind when the train enters and leaves the bridge, s.
+    /// Ramp time of the wind (mean and gust) when the train enters and leaves the bridge, s.
     #[arg(long, default_value_t = 1.0)]
     pub ramp: f64,
     /// Time step of the signal, s.
@@ -176,7 +177,7 @@ pub fn gust(a: GustArgs) -> anyhow::Result<()> {
     }
     w.flush()?;
     println!("Chinese-hat gust: mean {} m/s, peak {:.1} m/s at x = {peak_x} m, t = {peak_t:.3} s (car 1 there)", a.mean, gust.peak());
-    println!("  mean wind from t = {t_enter:.3} s (train enters) to {t_leave:.3} s (train has left), ramps of {} s", a.ramp);
+    println!("  wind from t = {t_enter:.3} s (train enters) to {t_leave:.3} s (train has left), ramps of {} s", a.ramp);
     println!("  written: {} ({} cars, {} spans, until t = {stop:.3} s)", a.out.display(), a.cars, a.spans.len());
     Ok(())
 }
