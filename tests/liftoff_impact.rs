@@ -1,0 +1,107 @@
+//! Lift-off and landing against the Hertz impact solution: a car standing in static equilibrium on
+//! rigid rails whose rails drop by h at t = 0; every wheelset leaves its rails, falls and lands.
+//!
+//! Closed form (per wheelset; two wheels, each N = kh·δ^1.5). In static equilibrium each wheel
+//! carries q0 and is compressed δ0 = (q0/kh)^(2/3); the wheelset's weight and the primary preload
+//! together are F0 = 2·q0. When the rails drop, the wheel is released at rest, h − δ0 above the rail,
+//! and falls under F0 minus the primary spring's loss of preload k_p·s (s its fall; the bogie above
+//! hardly moves in the few milliseconds: the fall of 1 mm changes the primary force by 1 % of F0,
+//! there is no primary damping in the test car). Work–energy from release to the deepest compression
+//! d (velocity zero again):
+//!
+//! `F0·S − ½·k_p·S² = 2·(2/5)·kh·d^(5/2)`,  `S = h − δ0 + d`,  peak wheel force `F_max = kh·d^(3/2)`.
+//!
+//! Without gravity and preload during the compression (the textbook Hertz impact, ½·m·v² =
+//! (2/5)·K·d^(5/2) with v = √(2·(F0/m)·(h − δ0))) the peak is lower; both are printed.
+//! The train model is stepped at 1, 0.5 and 0.25 ms; the peak is the largest step-end wheel force of
+//! the first landing, and the first flight lasts the free-fall time √(2·(h − δ0)·m_w/F0).
+
+use railbridge::interface::RailMotion;
+use railbridge::vehicle::definition::TrainDefinition;
+use railbridge::vehicle::{ConicalContact, TrainInputs, TrainModel, TrainSettings};
+use std::sync::Arc;
+
+const H: f64 = 0.001;
+
+fn closed_form(q0: f64, kh: f64, kp: f64) -> (f64, f64) {
+    let d0 = (q0 / kh).powf(2.0 / 3.0);
+    let f0 = 2.0 * q0;
+    let g = |d: f64| {
+        let s = H - d0 + d;
+        f0 * s - 0.5 * kp * s * s - 0.8 * kh * d.powf(2.5)
+    };
+    // g > 0 at d = 0, < 0 for large d: bisection.
+    let (mut lo, mut hi) = (0.0, 0.01);
+    for _ in 0..200 {
+        let m = 0.5 * (lo + hi);
+        if g(m) > 0.0 { lo = m } else { hi = m }
+    }
+    let d = 0.5 * (lo + hi);
+    (kh * d.powf(1.5), d0)
+}
+
+fn drop_peak(step: f64) -> (f64, f64, f64, f64) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/drop_car.toml");
+    let def = TrainDefinition::from_file(&path).unwrap();
+    let law = Arc::new(ConicalContact::typical(0.43, 0.75, 0.15));
+    let settings = TrainSettings { speed: 10.0, max_step: step, ..Default::default() };
+    let mut m = TrainModel::new(def, settings, law, None, vec![None]).unwrap();
+    let n = m.wheelsets().len();
+    m.initialize(TrainInputs::zeros(n, 1)).unwrap();
+    let q0 = m.q0(0);
+    let mut inp = TrainInputs::zeros(n, 1);
+    for r in inp.rails.iter_mut() {
+        *r = [RailMotion { uz: -H, ..Default::default() }; 2];
+    }
+    // The first flight: from the first step end without contact to the first with contact again; the
+    // peak of the first landing (before the wheel leaves the rail again).
+    let (mut peak, mut t_peak, mut t) = (0.0f64, 0.0, 0.0);
+    let (mut off, mut on) = (None, None);
+    let steps = (0.012 / step).round() as usize;
+    for _ in 0..steps {
+        m.step(step, inp.clone()).unwrap();
+        t += step;
+        let q = m.wheelsets()[0].q[0];
+        match (off, on) {
+            (None, _) if q <= 0.0 => off = Some(t),
+            (Some(_), None) if q > 0.0 => on = Some(t),
+            (Some(_), Some(_)) if q <= 0.0 => break,
+            _ => {}
+        }
+        if on.is_some() && q > peak {
+            peak = q;
+            t_peak = t;
+        }
+    }
+    let flight = on.unwrap_or(f64::NAN) - off.unwrap_or(f64::NAN);
+    (peak, q0, t_peak, flight)
+}
+
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
+fn landing_peak_against_the_hertz_impact_solution() {
+    let kh = ConicalContact::typical(0.43, 0.75, 0.15).kh;
+    let kp = 2.0 * 5.9e5;
+    let mut rows = Vec::new();
+    let wheelset_mass = 1780.0;
+    for step in [1e-3, 5e-4, 2.5e-4] {
+        let (peak, q0, t_peak, lifted) = drop_peak(step);
+        let (f_max, d0) = closed_form(q0, kh, kp);
+        // Free fall of h − δ0 under F0 = 2·q0 on the wheelset's mass (the spring's loss, 1 %, left out).
+        let t_fall = (2.0 * (H - d0) * wheelset_mass / (2.0 * q0)).sqrt();
+        assert!((lifted - t_fall).abs() <= step + 0.02 * t_fall, "step {step}: flight {lifted} s vs free fall {t_fall} s");
+        // Textbook form: the fall's kinetic energy alone into the Hertz springs.
+        let ke = 2.0 * q0 * (H - d0) - 0.5 * kp * (H - d0).powi(2);
+        let f_textbook = kh * (ke / (0.8 * kh)).powf(0.4).powf(1.5);
+        eprintln!(
+            "step {:.2} ms: peak {:.1} kN at {:.2} ms (flight {:.2} ms); closed form {:.1} kN (without gravity during the compression {:.1} kN); ratio {:.3}; q0 {:.1} kN",
+            step * 1e3, peak / 1e3, t_peak * 1e3, lifted * 1e3, f_max / 1e3, f_textbook / 1e3, peak / f_max, q0 / 1e3
+        );
+        rows.push((step, peak / f_max));
+    }
+    // Measured: 0.797, 0.933, 0.974 of the closed form at 1, 0.5, 0.25 ms (step-end sampling of a
+    // 2.3 ms impact). The error falls with the step, and at 0.25 ms is within 5 %.
+    assert!(rows.windows(2).all(|w| (1.0 - w[1].1).abs() < (1.0 - w[0].1).abs()), "{rows:?}");
+    let (_, finest) = rows[2];
+    assert!((finest - 1.0).abs() < 0.05, "0.25 ms: {finest:.3} of the closed form");
+}
