@@ -47,7 +47,7 @@ fn spread(spec: &AccelerogramSpec) -> [f64; 4] {
 /// the spectrum read band-limited agrees with the spectrum read linearly within 2 % at every period
 /// from 0.04 to 3 s (measured: at most 1.2 %; the former records at 0.01 s with content up to
 /// 0.8 × Nyquist differed by up to 23.5 % for these seeds), and the band-limited reading stays
-/// within the ±25 % single-record band around the EN 1998-1 target (measured 0.850–1.142).
+/// within the ±25 % single-record band around the EN 1998-1 target (measured 0.847–1.137).
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
 fn spectrum_does_not_depend_on_how_the_samples_are_read() {

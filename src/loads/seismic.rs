@@ -114,17 +114,19 @@ impl SdofStepper {
 
 /// Pseudo-acceleration response spectrum ω²·max|u| of `acc` (sampled at `dt`), m/s², at each period.
 pub fn response_spectrum(acc: &[f64], dt: f64, periods: &[f64], xi: f64) -> Vec<f64> {
+    let slopes: Vec<f64> = acc.windows(2).map(|w| (w[1] - w[0]) / dt).collect();
     periods
         .iter()
         .map(|&t| {
             let w = 2.0 * std::f64::consts::PI / t;
             let st = SdofStepper::new(w, xi, dt);
             let (mut u, mut v, mut umax) = (0.0f64, 0.0f64, 0.0f64);
-            for i in 0..acc.len().saturating_sub(1) {
-                let s = (acc[i + 1] - acc[i]) / dt;
-                let p = &st.phi;
-                let un = p[(0, 0)] * u + p[(0, 1)] * v + p[(0, 2)] * acc[i] + p[(0, 3)] * s;
-                let vn = p[(1, 0)] * u + p[(1, 1)] * v + p[(1, 2)] * acc[i] + p[(1, 3)] * s;
+            let p = &st.phi;
+            let (p00, p01, p02, p03) = (p[(0, 0)], p[(0, 1)], p[(0, 2)], p[(0, 3)]);
+            let (p10, p11, p12, p13) = (p[(1, 0)], p[(1, 1)], p[(1, 2)], p[(1, 3)]);
+            for (&a, &s) in acc.iter().zip(&slopes) {
+                let un = p00 * u + p01 * v + p02 * a + p03 * s;
+                let vn = p10 * u + p11 * v + p12 * a + p13 * s;
                 u = un;
                 v = vn;
                 umax = umax.max(u.abs());
@@ -300,18 +302,29 @@ pub fn generate(spec: &AccelerogramSpec) -> Result<Accelerogram, SeismicError> {
     let check_periods = log_periods(t_lo, t_hi, 80);
     let target: Vec<f64> = check_periods.iter().map(|&t| spec.spectrum.se(t)).collect();
     let env: Vec<f64> = (0..n).map(|i| spec.envelope(i as f64 * spec.dt)).collect();
-    // Sine tables per component are recomputed by recurrence for speed: sin(ωt+φ) stepping by ω·dt.
+    // Sine tables per component are recomputed by recurrence for speed: sin(ωt+φ) stepping by ω·dt,
+    // eight components at a time (independent recurrences the compiler keeps in vector registers;
+    // the padding of the last block has zero amplitude).
     let synth = |amp: &[f64]| -> Vec<f64> {
+        const B: usize = 8;
         let mut acc = vec![0.0; n];
-        for ((&f, &a), &p) in freqs.iter().zip(amp).zip(&phases) {
-            let w = 2.0 * std::f64::consts::PI * f;
-            let (c, s) = ((w * spec.dt).cos(), (w * spec.dt).sin());
-            let (mut sn, mut cs) = (p.sin(), p.cos());
+        for start in (0..freqs.len()).step_by(B) {
+            let (mut a, mut c, mut s, mut sn, mut cs) = ([0.0; B], [1.0; B], [0.0; B], [0.0; B], [1.0; B]);
+            for j in 0..B.min(freqs.len() - start) {
+                let k = start + j;
+                let w = 2.0 * std::f64::consts::PI * freqs[k];
+                (a[j], c[j], s[j], sn[j], cs[j]) = (amp[k], (w * spec.dt).cos(), (w * spec.dt).sin(), phases[k].sin(), phases[k].cos());
+            }
             for x in acc.iter_mut() {
-                *x += a * sn;
-                let ns = sn * c + cs * s;
-                cs = cs * c - sn * s;
-                sn = ns;
+                let mut t = [0.0; B];
+                for j in 0..B {
+                    t[j] = a[j] * sn[j];
+                    let ns = sn[j] * c[j] + cs[j] * s[j];
+                    cs[j] = cs[j] * c[j] - sn[j] * s[j];
+                    sn[j] = ns;
+                }
+                // A pairwise sum: no chain of dependent additions across the block.
+                *x += ((t[0] + t[1]) + (t[2] + t[3])) + ((t[4] + t[5]) + (t[6] + t[7]));
             }
         }
         for (x, e) in acc.iter_mut().zip(&env) {
@@ -321,26 +334,43 @@ pub fn generate(spec: &AccelerogramSpec) -> Result<Accelerogram, SeismicError> {
         acc
     };
     // Each component is corrected by the ratio of target to achieved spectral acceleration at its own
-    // period, so that neighbouring periods are controlled independently.
+    // period, so that neighbouring periods are controlled independently. The achieved spectrum is
+    // computed on a log grid four times finer than the checked periods (1.4 % spacing over 0.04–3 s,
+    // well inside the ±5 % half-power band of a 5 %-damped oscillator) and interpolated in log–log to
+    // each component's period; the checked periods are every fourth grid period, so one spectrum per
+    // iteration serves both the misfit and the next correction.
     let comp_periods: Vec<f64> = freqs.iter().map(|&f| (1.0 / f).clamp(t_lo, t_hi)).collect();
     let comp_target: Vec<f64> = comp_periods.iter().map(|&t| spec.spectrum.se(t)).collect();
-    // The components above 1/T_lo share the clamped period T_lo: its response is computed once.
-    let n_short = comp_periods.iter().filter(|&&t| t == t_lo).count();
-    let distinct: Vec<f64> = comp_periods.iter().copied().filter(|&t| t != t_lo).chain((n_short > 0).then_some(t_lo)).collect();
+    const REFINE: usize = 4;
+    let grid = log_periods(t_lo, t_hi, REFINE * (check_periods.len() - 1) + 1);
+    let on_checked = |on_grid: &[f64]| -> Vec<f64> { on_grid.iter().step_by(REFINE).copied().collect() };
+    let at_components = |on_grid: &[f64]| -> Vec<f64> {
+        let span = (t_hi / t_lo).ln();
+        let last = grid.len() - 1;
+        comp_periods
+            .iter()
+            .map(|&t| {
+                let x = ((t / t_lo).ln() / span * last as f64).clamp(0.0, last as f64);
+                let i = (x.floor() as usize).min(last - 1);
+                let f = x - i as f64;
+                let (a, b) = (on_grid[i].max(1e-300).ln(), on_grid[i + 1].max(1e-300).ln());
+                (a + f * (b - a)).exp()
+            })
+            .collect()
+    };
     let mut acc = synth(&amp);
     let misfit = |ach: &[f64]| ach.iter().zip(&target).map(|(a, t)| (a / t - 1.0).abs()).fold(0.0, f64::max);
-    let mut achieved = response_spectrum(&acc, spec.dt, &check_periods, spec.spectrum.xi);
+    let mut on_grid = response_spectrum(&acc, spec.dt, &grid, spec.spectrum.xi);
+    let mut achieved = on_checked(&on_grid);
     let mut best = (misfit(&achieved), acc.clone(), achieved.clone());
     for _ in 0..spec.iterations {
-        let at_distinct = response_spectrum(&acc, spec.dt, &distinct, spec.spectrum.xi);
-        let at_short = at_distinct.last().copied().unwrap_or(0.0);
-        let mut rest = at_distinct.iter();
-        let comp_achieved: Vec<f64> = comp_periods.iter().map(|&t| if t == t_lo { at_short } else { *rest.next().unwrap_or(&at_short) }).collect();
+        let comp_achieved = at_components(&on_grid);
         for ((a, t), c) in amp.iter_mut().zip(&comp_target).zip(&comp_achieved) {
             *a *= (t / c.max(1e-12)).powf(0.8);
         }
         acc = synth(&amp);
-        achieved = response_spectrum(&acc, spec.dt, &check_periods, spec.spectrum.xi);
+        on_grid = response_spectrum(&acc, spec.dt, &grid, spec.spectrum.xi);
+        achieved = on_checked(&on_grid);
         let m = misfit(&achieved);
         if m < best.0 {
             best = (m, acc.clone(), achieved.clone());
@@ -474,12 +504,14 @@ mod tests {
         // The seed paper's strongest event, T = 310 years: a_g = 1.42 m/s², type 1, ground A.
         let spec = AccelerogramSpec::new(ElasticSpectrum::type1_ground_a(1.42), 7);
         let (set, (lo, hi)) = generate_set(&spec, 5).unwrap();
+        eprintln!("mean of 5 records / target: {lo:.3}..{hi:.3}");
         // EN 1998-1 §3.2.3.1.2: the mean of the set nowhere below 90 % of the target; we also bound the
         // (conservative) overshoot of the mean at +15 %.
         assert!(lo >= 0.90 && hi <= 1.15, "mean achieved/target between {lo:.3} and {hi:.3}");
         for a in &set {
             // Single records: within ±25 % at every checked period (isolated beating peaks).
             let (l, h) = a.ratio_range();
+            eprintln!("single record / target: {l:.3}..{h:.3}");
             assert!(l >= 0.75 && h <= 1.25, "single record between {l:.3} and {h:.3}");
             // The zero-period value (PGA) near a_g·S: within 25 % for a single record.
             let pga = a.pga();
