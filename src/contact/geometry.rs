@@ -184,37 +184,6 @@ impl PoseTrig {
     }
 }
 
-/// A node evaluated against the rail.
-#[derive(Clone, Copy)]
-struct Eval {
-    /// Vertical overlap (rail frame), m: positive where the normal overlap is.
-    v: f64,
-    /// Overlap, m (−∞: a node that is not there or was not visited, beyond the wheel profile's ends or
-    /// across a skipped interval, where nothing overlaps).
-    o: f64,
-    u: f64,
-    h: f64,
-    dh: f64,
-    d2h: f64,
-    cos_t: f64,
-    /// The wheel point, track frame.
-    p: [f64; 3],
-}
-
-const OFF: Eval = Eval { v: f64::NEG_INFINITY, o: f64::NEG_INFINITY, u: 0.0, h: 0.0, dh: 0.0, d2h: 0.0, cos_t: 1.0, p: [0.0; 3] };
-
-impl Eval {
-    /// The overlap along the normal and cos θ, formed only for the nodes that need them (overlapping
-    /// nodes and their neighbours): a square root and a division saved on every other node.
-    #[inline(always)]
-    fn settle(&mut self) {
-        if self.o.is_nan() {
-            self.cos_t = 1.0 / (1.0 + self.dh * self.dh).sqrt();
-            self.o = self.v * self.cos_t;
-        }
-    }
-}
-
 /// Contact-locus point of the wheel circle at axial distance `l` with radius `r` and profile slope
 /// `df`, track frame (one formula for the coarse pass and the walk, so both give the same bits).
 #[inline(always)]
@@ -384,19 +353,6 @@ impl WheelRailGeometry {
         (d[0] * fr.eu[0] + d[1] * fr.eu[1], d[0] * fr.eh[0] + d[1] * fr.eh[1])
     }
 
-    /// Node `i` against the rail.
-    #[inline(always)]
-    fn eval(&self, fr: &Frame, i: usize) -> Eval {
-        let p = self.locus(fr, i);
-        let (up, hp) = Self::to_rail(fr, &p);
-        // Beyond the ends of the rail profile (cropped where it is steeper than 1:6: the gauge face below
-        // the contact zone, the field side) the rail continues straight, with its end slope (the
-        // spline's linear extension): a flange pressed that deep keeps its overlap, so that no node
-        // loses its force at the crop.
-        let (h, dh, d2h) = self.rail.profile.eval(up);
-        Eval { v: h - hp, o: f64::NAN, u: up, h, dh, d2h, cos_t: f64::NAN, p }
-    }
-
     /// Deepest overlap of any node (m, negative: the smallest gap) and the number of overlapping nodes,
     /// for a quick look (the benchmark's "search" part).
     pub fn locate(&self, pose: &SidePose) -> (f64, usize) {
@@ -437,14 +393,14 @@ impl WheelRailGeometry {
         let nc = (last - first + 1).min(MAX_COARSE);
         // Overlap along the normal above −M: v/√q > −M, squared instead of divided (q = 1 + h'²).
         let close = |cv: &CoarseEvals, k: usize, m: f64| cv.v[k] > 0.0 || cv.v[k] * cv.v[k] < m * m * (1.0 + cv.dh[k] * cv.dh[k]);
-        // Walk: a three-node window (previous, current, next) so that each overlapping node's share of
-        // the integral is formed from its neighbours. Nodes are visited in increasing order; a skipped
-        // coarse interval (whose nodes cannot overlap) breaks the window. The coarse pass runs in chunks
-        // of CHUNK nodes (small stack buffers), consecutive chunks sharing their end node; the coarse
-        // nodes at the ends of a refined interval are taken from it (the same formulas, so the same bits).
+        // Walk: the refined intervals, consecutive ones forming a run of fine nodes (a skipped coarse
+        // interval, whose nodes cannot overlap, ends the run). The fine nodes of a run are collected in a
+        // small buffer (structure of arrays); each node's share of the integral is formed from its
+        // neighbours once both are known. The coarse pass runs in chunks of CHUNK nodes (small stack
+        // buffers), consecutive chunks sharing their end node; the coarse nodes at the ends of a refined
+        // interval are taken from it (the same formulas, so the same bits).
         let mut st = Walk { region: 0, in_region: false, regions: 0 };
-        let mut prev = OFF;
-        let mut cur: Option<(usize, Eval)> = None;
+        let mut run = Run::default();
         let mut c0 = 0;
         while c0 + 1 < nc {
             let len = CHUNK.min(nc - c0);
@@ -455,86 +411,119 @@ impl WheelRailGeometry {
                 let near = |m: f64| close(&cv, kk, m) || close(&cv, kk + 1, m);
                 let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(cv.u[kk], cv.u[kk + 1])));
                 if !refine {
+                    if run.n > 0 {
+                        self.flush(fr, &mut st, &mut run, true, &mut visit);
+                    }
                     continue;
                 }
                 let i0 = j * m;
-                let i1 = (j + 1) * m;
-                let start = match cur {
-                    Some((ci, _)) if ci >= i0 => ci + 1,
-                    _ => i0,
-                };
-                for i in start..=i1 {
-                    let mut e = if i == i0 {
-                        cv.eval(kk)
-                    } else if i == i1 {
-                        cv.eval(kk + 1)
-                    } else {
-                        self.eval(fr, i)
-                    };
-                    match cur {
-                        Some((ci, mut ce)) if ci + 1 == i => {
-                            self.step(fr, &mut st, &mut prev, &mut ce, ci, &mut e, &mut visit);
-                            prev = ce;
-                        }
-                        Some((ci, mut ce)) => {
-                            self.step(fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
-                            st.close();
-                            prev = OFF;
-                        }
-                        None => prev = OFF,
-                    }
-                    cur = Some((i, e));
+                if run.n == 0 {
+                    // A new run (otherwise its last node is this interval's first, pushed as the end of
+                    // the previous interval).
+                    run.first = i0;
+                    run.prev_o = f64::NEG_INFINITY;
+                    run.push_coarse(&cv, kk);
                 }
+                for i in i0 + 1..i0 + m {
+                    if run.n == FINE {
+                        self.flush(fr, &mut st, &mut run, false, &mut visit);
+                    }
+                    let p = self.locus(fr, i);
+                    let (up, hp) = Self::to_rail(fr, &p);
+                    // Beyond the ends of the rail profile (cropped where it is steeper than 1:6: the gauge
+                    // face below the contact zone, the field side) the rail continues straight, with its
+                    // end slope (the spline's linear extension): a flange pressed that deep keeps its
+                    // overlap, so that no node loses its force at the crop.
+                    let (h, dh, d2h) = self.rail.profile.eval(up);
+                    run.push(p, up, h, dh, d2h, h - hp);
+                }
+                if run.n == FINE {
+                    self.flush(fr, &mut st, &mut run, false, &mut visit);
+                }
+                run.push_coarse(&cv, kk + 1);
             }
             c0 += len - 1;
         }
-        if let Some((ci, mut ce)) = cur {
-            self.step(fr, &mut st, &mut prev, &mut ce, ci, &mut OFF.clone(), &mut visit);
+        if run.n > 0 {
+            self.flush(fr, &mut st, &mut run, true, &mut visit);
         }
         st.regions
     }
 
-    /// One node of the walk: closes or opens a region and completes an overlapping node.
-    #[allow(clippy::too_many_arguments)]
+    /// Completes the nodes of the run buffer whose neighbours are known: all of them at the end of the
+    /// run (`last`, the node after the last is off the walk), otherwise all but the last, which is moved
+    /// to the front of the buffer (its predecessor's overlap is kept).
     #[inline(always)]
-    fn step(&self, fr: &Frame, st: &mut Walk, prev: &mut Eval, c: &mut Eval, i: usize, next: &mut Eval, visit: &mut impl FnMut(&NodeOverlap)) {
-        if !(c.v > 0.0) {
+    fn flush(&self, fr: &Frame, st: &mut Walk, run: &mut Run, last: bool, visit: &mut impl FnMut(&NodeOverlap)) {
+        let n = run.n;
+        // The overlap along the normal and cos θ of the new nodes (a loop the compiler can vectorise).
+        for k in run.settled..n {
+            let c = 1.0 / (1.0 + run.dh[k] * run.dh[k]).sqrt();
+            run.cos_t[k] = c;
+            run.o[k] = run.v[k] * c;
+        }
+        let done = if last { n } else { n - 1 };
+        for k in 0..done {
+            if !(run.v[k] > 0.0) {
+                st.close();
+                continue;
+            }
+            if !st.in_region {
+                st.in_region = true;
+                st.regions += 1;
+            }
+            let prev = if k == 0 { run.prev_o } else { run.o[k - 1] };
+            let next = if k + 1 < n { run.o[k + 1] } else { f64::NEG_INFINITY };
+            self.finish(fr, run, k, prev, next, st.region, visit);
+        }
+        if last {
             st.close();
-            return;
+            run.n = 0;
+            run.settled = 0;
+        } else {
+            run.prev_o = run.o[n - 2];
+            run.first += n - 1;
+            run.v[0] = run.v[n - 1];
+            run.o[0] = run.o[n - 1];
+            run.cos_t[0] = run.cos_t[n - 1];
+            run.u[0] = run.u[n - 1];
+            run.h[0] = run.h[n - 1];
+            run.dh[0] = run.dh[n - 1];
+            run.d2h[0] = run.d2h[n - 1];
+            for q in 0..3 {
+                run.p[q][0] = run.p[q][n - 1];
+            }
+            run.n = 1;
+            run.settled = 1;
         }
-        prev.settle();
-        c.settle();
-        next.settle();
-        if !st.in_region {
-            st.in_region = true;
-            st.regions += 1;
-        }
-        self.finish(fr, prev, c, i, next, st.region, visit);
     }
 
-    /// Completes an overlapping node: its share of the overlap integral and its points.
+    /// Completes an overlapping node (slot `k` of the run, overlaps `o_prev`, `o_next` of its neighbours,
+    /// −∞ where off the walk): its share of the overlap integral and its points.
     #[allow(clippy::too_many_arguments)]
-    #[inline]
-    fn finish(&self, fr: &Frame, prev: &Eval, c: &Eval, i: usize, next: &Eval, region: usize, visit: &mut impl FnMut(&NodeOverlap)) {
+    #[inline(always)]
+    fn finish(&self, fr: &Frame, run: &Run, k: usize, o_prev: f64, o_next: f64, region: usize, visit: &mut impl FnMut(&NodeOverlap)) {
         let h = self.step;
         let nd = &self.nodes;
-        let b_rail = -c.d2h * c.cos_t * c.cos_t * c.cos_t;
+        let i = run.first + k;
+        let (co, cos_t, dh, d2h) = (run.o[k], run.cos_t[k], run.dh[k], run.d2h[k]);
+        let b_rail = -d2h * cos_t * cos_t * cos_t;
         let b_local = 0.5 * (nd.b_wheel[i] + b_rail);
         // Each interval to a neighbour: the linear interpolant's positive part, plus the parabola
         // correction B·t(h − t) integrated over the overlapping length, shared by the overlap weights.
         let mut area = 0.0;
         let inv_h2 = self.inv_h2;
-        for nb in [prev, next] {
-            if nb.o > 0.0 {
+        for nb in [o_prev, o_next] {
+            if nb > 0.0 {
                 // Whole interval overlapping: half the trapezoid, and the interval's parabola correction
                 // h³·B/6 in proportion to the overlaps, with the node's own B (so that the share is
                 // h³·B_i/6 when the neighbour's overlap vanishes, as below).
                 // B is capped at (o_i + o_j)/h²: only where the overlaps are smaller than the parabola's
                 // bulge B·h²/4 does the cap act, and it makes the formula meet the one below as o_j → 0.
-                let share = c.o / (c.o + nb.o);
-                let b = b_local.min((c.o + nb.o) * inv_h2);
-                area += 0.5 * h * c.o + share * h * h * h * b / 6.0;
-            } else if nb.o > f64::NEG_INFINITY {
+                let share = co / (co + nb);
+                let b = b_local.min((co + nb) * inv_h2);
+                area += 0.5 * h * co + share * h * h * h * b / 6.0;
+            } else if nb > f64::NEG_INFINITY {
                 // Overlap ends inside the interval. With B > 0: the parabola through both nodes with
                 // curvature −2B, o(t) = o_i + p·t − B·t², p = (o_j − o_i)/h + B·h, integrated up to its
                 // root (exact for a parabolic overlap; equal to the whole-interval formula above when
@@ -544,30 +533,31 @@ impl WheelRailGeometry {
                 // (p ≤ 0): a lobe between two nodes is counted from when a node overlaps, starting
                 // from zero (continuous birth).
                 if b_local > 0.0 {
-                    let b = b_local.min((c.o - nb.o) * inv_h2);
-                    let p = ((nb.o - c.o) / h + b * h).min(0.0);
-                    let disc = (p * p + 4.0 * b * c.o).sqrt();
-                    let t = 2.0 * c.o / (disc - p);
-                    area += t * (c.o + t * (0.5 * p - t * b / 3.0));
+                    let b = b_local.min((co - nb) * inv_h2);
+                    let p = ((nb - co) / h + b * h).min(0.0);
+                    let disc = (p * p + 4.0 * b * co).sqrt();
+                    let t = 2.0 * co / (disc - p);
+                    area += t * (co + t * (0.5 * p - t * b / 3.0));
                 } else {
-                    let t = h * c.o / (c.o - nb.o);
-                    area += 0.5 * c.o * t + t * t * t * b_local / 6.0;
+                    let t = h * co / (co - nb);
+                    area += 0.5 * co * t + t * t * t * b_local / 6.0;
                 }
             }
             // (Off the rail beyond: the rail ends, so does the overlap.)
         }
         let area = area.max(0.0);
-        let p = c.p;
-        let q = [p[0], fr.origin[0] + c.u * fr.eu[0] + c.h * fr.eh[0], fr.origin[1] + c.u * fr.eu[1] + c.h * fr.eh[1]];
-        let (nu, nh) = (-c.dh * c.cos_t, c.cos_t);
+        let p = [run.p[0][k], run.p[1][k], run.p[2][k]];
+        let (u, hh) = (run.u[k], run.h[k]);
+        let q = [p[0], fr.origin[0] + u * fr.eu[0] + hh * fr.eh[0], fr.origin[1] + u * fr.eu[1] + hh * fr.eh[1]];
+        let (nu, nh) = (-dh * cos_t, cos_t);
         let normal = [0.0, nu * fr.eu[0] + nh * fr.eh[0], nu * fr.eu[1] + nh * fr.eh[1]];
         visit(&NodeOverlap {
             region,
             index: i,
             s: nd.s[i],
             arc: i as f64 * h,
-            u: c.u,
-            overlap: c.o,
+            u,
+            overlap: co,
             area,
             wheel_point: p,
             rail_point: q,
@@ -576,8 +566,62 @@ impl WheelRailGeometry {
             a_curv: nd.a_curv[i],
             b_curv: b_local,
             wheel_slope: (nd.df[i], nd.d2f[i]),
-            rail_slope: (c.dh, c.d2h),
+            rail_slope: (dh, d2h),
         });
+    }
+}
+
+/// Fine nodes per run buffer ([`Run`]).
+const FINE: usize = 16;
+
+/// The fine nodes of the run being walked (structure of arrays): slot `k` is grid node `first + k`.
+struct Run {
+    first: usize,
+    /// Filled slots.
+    n: usize,
+    /// Slots whose `o` and `cos_t` are formed.
+    settled: usize,
+    /// Overlap of the node before slot 0 (−∞ where the run starts there).
+    prev_o: f64,
+    /// Vertical overlap (rail frame), m: positive where the normal overlap is.
+    v: [f64; FINE],
+    /// Overlap along the rail normal, m.
+    o: [f64; FINE],
+    cos_t: [f64; FINE],
+    u: [f64; FINE],
+    h: [f64; FINE],
+    dh: [f64; FINE],
+    d2h: [f64; FINE],
+    /// The wheel points, track frame.
+    p: [[f64; FINE]; 3],
+}
+
+impl Default for Run {
+    fn default() -> Self {
+        Self { first: 0, n: 0, settled: 0, prev_o: f64::NEG_INFINITY, v: [0.0; FINE], o: [0.0; FINE], cos_t: [0.0; FINE], u: [0.0; FINE], h: [0.0; FINE], dh: [0.0; FINE], d2h: [0.0; FINE], p: [[0.0; FINE]; 3] }
+    }
+}
+
+impl Run {
+    /// Appends a node (the buffer must have room).
+    #[inline(always)]
+    fn push(&mut self, p: [f64; 3], u: f64, h: f64, dh: f64, d2h: f64, v: f64) {
+        let k = self.n;
+        self.p[0][k] = p[0];
+        self.p[1][k] = p[1];
+        self.p[2][k] = p[2];
+        self.u[k] = u;
+        self.h[k] = h;
+        self.dh[k] = dh;
+        self.d2h[k] = d2h;
+        self.v[k] = v;
+        self.n = k + 1;
+    }
+
+    /// Appends coarse node `k` of `cv`.
+    #[inline(always)]
+    fn push_coarse(&mut self, cv: &CoarseEvals, k: usize) {
+        self.push([cv.p[0][k], cv.p[1][k], cv.p[2][k]], cv.u[k], cv.h[k], cv.dh[k], cv.d2h[k], cv.v[k]);
     }
 }
 
@@ -624,11 +668,6 @@ impl CoarseEvals {
         c
     }
 
-    /// Coarse node `k` as the walk's evaluation (as `WheelRailGeometry::eval` gives it).
-    #[inline(always)]
-    fn eval(&self, k: usize) -> Eval {
-        Eval { v: self.v[k], o: f64::NAN, u: self.u[k], h: self.h[k], dh: self.dh[k], d2h: self.d2h[k], cos_t: f64::NAN, p: [self.p[0][k], self.p[1][k], self.p[2][k]] }
-    }
 }
 
 struct Walk {

@@ -512,9 +512,8 @@ impl ContactModel {
             let kind = if sums.deepest.1 >= self.cfg.flange_split { PointKind::Tread } else { PointKind::Flange };
             return Err(ContactError::Penetration { side: inp.side.name(), kind: kind.name(), penetration_mm: sums.deepest.0 * 1e3, max_mm: self.cfg.max_penetration * 1e3 });
         }
-        let mut list: [(Region, Option<Split>); MAX_REGIONS] = [(Region::default(), None); MAX_REGIONS];
-        let n_list = self.reported_regions(&sums, &mut list);
-        self.assemble(&wf, inp.law, &list[..n_list], wc);
+        let n_list = self.reported_regions(&mut sums);
+        self.assemble(&wf, inp.law, &sums.regs[..n_list], &sums.splits[..n_list], wc);
         Ok(())
     }
 
@@ -586,19 +585,25 @@ impl ContactModel {
     /// The regions that carry force (every node's damped force clamped at zero is no contact), at most
     /// [`MAX_POINTS`]: the region with the smallest force joins its nearer neighbour (sums add, so the
     /// normal forces and moments are unchanged; only the creep forces are computed for the joint region).
-    /// They are written to the front of `list`; returns their number.
-    fn reported_regions(&self, sums: &StripSums, list: &mut [(Region, Option<Split>); MAX_REGIONS]) -> usize {
+    /// They are compacted in place to the front of `sums` (no copies of the region array); returns their
+    /// number.
+    fn reported_regions(&self, sums: &mut StripSums) -> usize {
         let mut n_list = 0;
-        for (r, sp) in sums.regs.iter().zip(sums.splits).take(sums.n_regs) {
+        for k in 0..sums.n_regs {
+            let r = &sums.regs[k];
             if r.f[1] != 0.0 || r.f[2] != 0.0 {
-                list[n_list] = (*r, sp);
+                if k != n_list {
+                    sums.regs[n_list] = sums.regs[k];
+                    sums.splits[n_list] = sums.splits[k];
+                }
                 n_list += 1;
             }
         }
+        let (regs, splits) = (&mut sums.regs, &mut sums.splits);
         while n_list > MAX_POINTS {
             let fm = |r: &Region| r.f[1].hypot(r.f[2]);
             let (mut i_min, mut f_min) = (0, f64::INFINITY);
-            for (i, (r, _)) in list.iter().take(n_list).enumerate() {
+            for (i, r) in regs.iter().take(n_list).enumerate() {
                 if fm(r) < f_min {
                     (i_min, f_min) = (i, fm(r));
                 }
@@ -606,19 +611,21 @@ impl ContactModel {
             let sc = |r: &Region| r.ws / r.w;
             let j = if i_min == 0 {
                 1
-            } else if i_min == n_list - 1 || (sc(&list[i_min].0) - sc(&list[i_min - 1].0)).abs() <= (sc(&list[i_min + 1].0) - sc(&list[i_min].0)).abs() {
+            } else if i_min == n_list - 1 || (sc(&regs[i_min]) - sc(&regs[i_min - 1])).abs() <= (sc(&regs[i_min + 1]) - sc(&regs[i_min])).abs() {
                 i_min - 1
             } else {
                 i_min + 1
             };
             // The joint region keeps the two parts' creep forces (β = 0), as while they were reported
             // separately.
-            let (left, right) = if j < i_min { (list[j].0, list[i_min].0) } else { (list[i_min].0, list[j].0) };
+            let (left, right) = if j < i_min { (regs[j], regs[i_min]) } else { (regs[i_min], regs[j]) };
             let mut joint = left;
             joint.absorb(&right);
-            list[j] = (joint, Some(Split { left, right_omax: right.omax, beta: 0.0 }));
+            regs[j] = joint;
+            splits[j] = Some(Split { left, right_omax: right.omax, beta: 0.0 });
             for i in i_min..n_list - 1 {
-                list[i] = list[i + 1];
+                regs[i] = regs[i + 1];
+                splits[i] = splits[i + 1];
             }
             n_list -= 1;
         }
@@ -629,12 +636,12 @@ impl ContactModel {
     /// (0 the tread point with the largest normal force, 1 the flange point with the largest, 2 or any
     /// free slot the others); the wheel's force and moment, and the rail load (the opposite force, its
     /// moment about the rail reference point), mapped back to the track frame.
-    fn assemble(&self, wf: &WheelFrames, law: CreepLaw, list: &[(Region, Option<Split>)], wc: &mut WheelContact) {
+    fn assemble(&self, wf: &WheelFrames, law: CreepLaw, regs: &[Region], splits: &[Option<Split>], wc: &mut WheelContact) {
         let (sg, centre, rail_ref) = (wf.sg, wf.centre, wf.kin.rail_ref);
         let mut f_tot = [0.0; 3];
         let mut m_tot = [0.0; 3];
         let mut pts: [Option<ContactPoint>; MAX_POINTS] = [None; MAX_POINTS];
-        for (k, (r, split)) in list.iter().enumerate() {
+        for (k, (r, split)) in regs.iter().zip(splits).enumerate() {
             let (pt, f, m) = self.point(sg, r, split.as_ref(), &wf.kin, law, centre);
             for i in 0..3 {
                 f_tot[i] += f[i];
@@ -642,7 +649,7 @@ impl ContactModel {
             }
             pts[k] = Some(pt);
         }
-        let n_list = list.len();
+        let n_list = regs.len();
         let mut order: [usize; MAX_POINTS] = [0, 1, 2];
         order[..n_list].sort_by(|&a, &b| {
             let (p, q) = (pts[a].as_ref().unwrap(), pts[b].as_ref().unwrap());
