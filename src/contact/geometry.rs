@@ -296,14 +296,15 @@ impl WheelRailGeometry {
     fn rail_kappa_between(&self, u0: f64, u1: f64) -> f64 {
         let lo = self.rail.profile.range().0;
         let n = self.rail_kappa.len() as f64;
-        let b0 = ((u0.min(u1) - lo) / RAIL_BIN - 1.0).floor().clamp(0.0, n);
-        let b1 = ((u0.max(u1) - lo) / RAIL_BIN + 1.0).ceil().clamp(0.0, n);
+        // Truncation of the clamped (non-negative) bin coordinates: `floor` for the first bin, at least
+        // `ceil` for the end (no library calls for floor and ceil on the baseline target).
+        let b0 = ((u0.min(u1) - lo) / RAIL_BIN - 1.0).clamp(0.0, n) as usize;
+        let b1 = ((u0.max(u1) - lo) / RAIL_BIN + 2.0).clamp(0.0, n) as usize;
         let mut k = 0.0f64;
-        for b in b0 as usize..b1 as usize {
+        for b in b0..b1 {
             k = k.max(self.rail_kappa[b]);
         }
         k
-
     }
 
     /// Number of grid nodes on the wheel profile.
@@ -370,11 +371,11 @@ impl WheelRailGeometry {
     /// coverage); otherwise coarse intervals that cannot overlap are skipped. Returns the number of
     /// regions.
     pub fn overlaps(&self, pose: &SidePose, exhaustive: bool, visit: impl FnMut(&NodeOverlap)) -> usize {
-        self.overlaps_in(&self.frame(pose), pose, exhaustive, visit)
+        self.overlaps_in(&self.frame(pose), pose, exhaustive, &mut Visitor(visit))
     }
 
     /// [`WheelRailGeometry::overlaps`] in the frames `fr` of `pose` (formed by the caller).
-    pub(crate) fn overlaps_in(&self, fr: &Frame, pose: &SidePose, exhaustive: bool, mut visit: impl FnMut(&NodeOverlap)) -> usize {
+    pub(crate) fn overlaps_in(&self, fr: &Frame, pose: &SidePose, exhaustive: bool, visit: &mut impl NodeSink) -> usize {
         let n = self.nodes.s.len();
         let m = self.stride;
         let n_coarse = (n - 1) / m + 1;
@@ -412,7 +413,7 @@ impl WheelRailGeometry {
                 let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(cv.u[kk], cv.u[kk + 1])));
                 if !refine {
                     if run.n > 0 {
-                        self.flush(fr, &mut st, &mut run, true, &mut visit);
+                        self.flush(fr, &mut st, &mut run, true, visit);
                     }
                     continue;
                 }
@@ -426,7 +427,7 @@ impl WheelRailGeometry {
                 }
                 for i in i0 + 1..i0 + m {
                     if run.n == FINE {
-                        self.flush(fr, &mut st, &mut run, false, &mut visit);
+                        self.flush(fr, &mut st, &mut run, false, visit);
                     }
                     let p = self.locus(fr, i);
                     let (up, hp) = Self::to_rail(fr, &p);
@@ -438,14 +439,14 @@ impl WheelRailGeometry {
                     run.push(p, up, h, dh, d2h, h - hp);
                 }
                 if run.n == FINE {
-                    self.flush(fr, &mut st, &mut run, false, &mut visit);
+                    self.flush(fr, &mut st, &mut run, false, visit);
                 }
                 run.push_coarse(&cv, kk + 1);
             }
             c0 += len - 1;
         }
         if run.n > 0 {
-            self.flush(fr, &mut st, &mut run, true, &mut visit);
+            self.flush(fr, &mut st, &mut run, true, visit);
         }
         st.regions
     }
@@ -454,7 +455,7 @@ impl WheelRailGeometry {
     /// run (`last`, the node after the last is off the walk), otherwise all but the last, which is moved
     /// to the front of the buffer (its predecessor's overlap is kept).
     #[inline(always)]
-    fn flush(&self, fr: &Frame, st: &mut Walk, run: &mut Run, last: bool, visit: &mut impl FnMut(&NodeOverlap)) {
+    fn flush(&self, fr: &Frame, st: &mut Walk, run: &mut Run, last: bool, visit: &mut impl NodeSink) {
         let n = run.n;
         // The overlap along the normal and cos θ of the new nodes (a loop the compiler can vectorise).
         for k in run.settled..n {
@@ -502,7 +503,7 @@ impl WheelRailGeometry {
     /// −∞ where off the walk): its share of the overlap integral and its points.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn finish(&self, fr: &Frame, run: &Run, k: usize, o_prev: f64, o_next: f64, region: usize, visit: &mut impl FnMut(&NodeOverlap)) {
+    fn finish(&self, fr: &Frame, run: &Run, k: usize, o_prev: f64, o_next: f64, region: usize, visit: &mut impl NodeSink) {
         let h = self.step;
         let nd = &self.nodes;
         let i = run.first + k;
@@ -551,7 +552,7 @@ impl WheelRailGeometry {
         let q = [p[0], fr.origin[0] + u * fr.eu[0] + hh * fr.eh[0], fr.origin[1] + u * fr.eu[1] + hh * fr.eh[1]];
         let (nu, nh) = (-dh * cos_t, cos_t);
         let normal = [0.0, nu * fr.eu[0] + nh * fr.eh[0], nu * fr.eu[1] + nh * fr.eh[1]];
-        visit(&NodeOverlap {
+        visit.node(&NodeOverlap {
             region,
             index: i,
             s: nd.s[i],
@@ -568,6 +569,23 @@ impl WheelRailGeometry {
             wheel_slope: (nd.df[i], nd.d2f[i]),
             rail_slope: (dh, d2h),
         });
+    }
+}
+
+/// Receiver of the overlapping nodes of a walk, in the order of increasing `s`. A trait rather than a
+/// closure so that its method can be inlined into the walk (the node is then never written to memory).
+pub(crate) trait NodeSink {
+    /// One overlapping node.
+    fn node(&mut self, nd: &NodeOverlap);
+}
+
+/// A closure as a [`NodeSink`] (the public [`WheelRailGeometry::overlaps`]).
+struct Visitor<F>(F);
+
+impl<F: FnMut(&NodeOverlap)> NodeSink for Visitor<F> {
+    #[inline(always)]
+    fn node(&mut self, nd: &NodeOverlap) {
+        (self.0)(nd)
     }
 }
 

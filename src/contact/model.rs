@@ -1,7 +1,7 @@
 //! The contact model: configuration → profiles and tables; one evaluation per wheelset; equilibrium
 //! searches and the equivalent conicity.
 
-use super::geometry::{Frame, PoseTrig, SidePose, WheelRailGeometry};
+use super::geometry::{Frame, NodeOverlap, NodeSink, PoseTrig, SidePose, WheelRailGeometry};
 use super::*;
 use crate::profile::{RailProfile, WheelProfile};
 use std::sync::Arc;
@@ -293,6 +293,72 @@ struct StripSums {
     deepest: (f64, f64),
 }
 
+/// The strip sums being formed while the walk streams the overlapping nodes past
+/// ([`ContactModel::strip_sums`]).
+struct Sums<'a> {
+    model: &'a ContactModel,
+    kin: &'a Kinematics,
+    centre: [f64; 3],
+    chi: f64,
+    waists: Waists,
+    out: &'a mut StripSums,
+}
+
+impl NodeSink for Sums<'_> {
+    #[inline(always)]
+    fn node(&mut self, nd: &NodeOverlap) {
+        let (kin, centre, chi) = (self.kin, self.centre, self.chi);
+        let waists = &mut self.waists;
+        let out = &mut *self.out;
+        let r = nd.region.min(MAX_REGIONS - 1);
+        if nd.region != waists.region || out.n_regs == 0 {
+            if out.n_regs > 0 && waists.region < MAX_REGIONS - 1 {
+                out.splits[waists.region] = waists.split();
+            }
+            *waists = Waists { region: nd.region, ..Default::default() };
+        }
+        out.n_regs = out.n_regs.max(r + 1);
+        let acc = &mut out.regs[r];
+        waists.node(nd.overlap, acc);
+        let k = self.model.stiffness.at(nd.a_curv, nd.b_curv);
+        let fel = k * nd.area;
+        let q = nd.rail_point;
+        let n = nd.normal;
+        let fnode = if chi > 0.0 {
+            let dv = kin.slip(q);
+            let rate = -(dv[1] * n[1] + dv[2] * n[2]);
+            (fel * (1.0 + chi * rate)).max(0.0)
+        } else {
+            fel
+        };
+        let f = [0.0, fnode * n[1], fnode * n[2]];
+        let rc = [q[0] - centre[0], q[1] - centre[1], q[2] - centre[2]];
+        let m = cross(rc, f);
+        let o = nd.overlap;
+        let w = o * o * o.sqrt();
+        for i in 0..3 {
+            acc.f[i] += f[i];
+            acc.m[i] += m[i];
+            acc.wq[i] += w * q[i];
+        }
+        acc.fel[1] += fel * n[1];
+        acc.fel[2] += fel * n[2];
+        acc.w += w;
+        acc.ws += w * nd.s;
+        acc.wu += w * nd.u;
+        acc.wr += w * nd.radius;
+        acc.wa += w * nd.a_curv;
+        acc.wb += w * nd.b_curv;
+        acc.area += nd.area;
+        acc.area_l += nd.area * nd.arc;
+        acc.area_l2 += nd.area * nd.arc * nd.arc;
+        acc.omax = acc.omax.max(o);
+        if o > out.deepest.0 {
+            out.deepest = (o, nd.s);
+        }
+    }
+}
+
 /// Rigid-body velocities of the wheelset and the rail (left-side frame).
 struct Kinematics {
     /// Wheelset angular velocity, rad/s.
@@ -525,58 +591,9 @@ impl ContactModel {
     /// continuous in the pose and the rail state. Waists are tracked while the nodes stream past.
     /// `out` must be empty (no regions).
     fn strip_sums(&self, wf: &WheelFrames, out: &mut StripSums) {
-        let (kin, centre) = (&wf.kin, wf.centre);
-        let chi = self.cfg.damping;
-        let mut waists = Waists::default();
-        let (regs, splits, n_regs, deepest) = (&mut out.regs, &mut out.splits, &mut out.n_regs, &mut out.deepest);
-        self.geom.overlaps_in(&wf.frame, &wf.pose, false, |nd| {
-            let r = nd.region.min(MAX_REGIONS - 1);
-            if nd.region != waists.region || *n_regs == 0 {
-                if *n_regs > 0 && waists.region < MAX_REGIONS - 1 {
-                    splits[waists.region] = waists.split();
-                }
-                waists = Waists { region: nd.region, ..Default::default() };
-            }
-            *n_regs = (*n_regs).max(r + 1);
-            let acc = &mut regs[r];
-            waists.node(nd.overlap, acc);
-            let k = self.stiffness.at(nd.a_curv, nd.b_curv);
-            let fel = k * nd.area;
-            let q = nd.rail_point;
-            let n = nd.normal;
-            let fnode = if chi > 0.0 {
-                let dv = kin.slip(q);
-                let rate = -(dv[1] * n[1] + dv[2] * n[2]);
-                (fel * (1.0 + chi * rate)).max(0.0)
-            } else {
-                fel
-            };
-            let f = [0.0, fnode * n[1], fnode * n[2]];
-            let rc = [q[0] - centre[0], q[1] - centre[1], q[2] - centre[2]];
-            let m = cross(rc, f);
-            let o = nd.overlap;
-            let w = o * o * o.sqrt();
-            for i in 0..3 {
-                acc.f[i] += f[i];
-                acc.m[i] += m[i];
-                acc.wq[i] += w * q[i];
-            }
-            acc.fel[1] += fel * n[1];
-            acc.fel[2] += fel * n[2];
-            acc.w += w;
-            acc.ws += w * nd.s;
-            acc.wu += w * nd.u;
-            acc.wr += w * nd.radius;
-            acc.wa += w * nd.a_curv;
-            acc.wb += w * nd.b_curv;
-            acc.area += nd.area;
-            acc.area_l += nd.area * nd.arc;
-            acc.area_l2 += nd.area * nd.arc * nd.arc;
-            acc.omax = acc.omax.max(o);
-            if o > deepest.0 {
-                *deepest = (o, nd.s);
-            }
-        });
+        let mut sink = Sums { model: self, kin: &wf.kin, centre: wf.centre, chi: self.cfg.damping, waists: Waists::default(), out };
+        self.geom.overlaps_in(&wf.frame, &wf.pose, false, &mut sink);
+        let (waists, out) = (sink.waists, sink.out);
         if out.n_regs > 0 && waists.region < MAX_REGIONS - 1 {
             out.splits[waists.region] = waists.split();
         }

@@ -18,6 +18,8 @@ pub struct UniformSpline {
     /// Per interval: y0, y1, m0·h²/6, m1·h²/6, (y1 − y0)/h, m0·h/6, m1·h/6, m0, m1 — everything one
     /// evaluation needs, in one cache line and behind one bounds check.
     seg: Vec<[f64; 9]>,
+    /// Value and slope at the first and the last node (the linear extensions beyond the grid).
+    ends: [f64; 4],
 }
 
 impl UniformSpline {
@@ -45,7 +47,11 @@ impl UniformSpline {
         let seg = (0..n - 1)
             .map(|i| [y[i], y[i + 1], m[i] * h2_6, m[i + 1] * h2_6, (y[i + 1] - y[i]) / h, m[i] * h_6, m[i + 1] * h_6, m[i], m[i + 1]])
             .collect();
-        Self { x0, h, inv_h: 1.0 / h, t_last: (n - 1) as f64, y, seg }
+        let mut sp = Self { x0, h, inv_h: 1.0 / h, t_last: (n - 1) as f64, y, seg, ends: [0.0; 4] };
+        let (y0, d0, _) = sp.eval_in(0, 0.0);
+        let (y1, d1, _) = sp.eval_in(sp.seg.len() - 1, 1.0);
+        sp.ends = [y0, d0, y1, d1];
+        sp
     }
 
     /// First abscissa, in the unit of the data.
@@ -83,20 +89,21 @@ impl UniformSpline {
     pub fn eval(&self, x: f64) -> (f64, f64, f64) {
         let t = (x - self.x0) * self.inv_h;
         if t >= 0.0 && t < self.t_last {
-            let i = t as usize;
-            return self.eval_in(i, t - i as f64);
+            // Through i32 (one conversion instruction each way on x86-64; the grid has far fewer than
+            // 2³¹ nodes, and the integer is exact either way, so the result is the same).
+            let k = t as i32;
+            return self.eval_in(k as usize, t - k as f64);
         }
         self.eval_outside(x, t)
     }
 
     #[cold]
     fn eval_outside(&self, x: f64, t: f64) -> (f64, f64, f64) {
+        let [y0, d0, y1, d1] = self.ends;
         if !(t >= 0.0) {
             // Left of the grid (or NaN): linear extension.
-            let (y0, d0, _) = self.eval_in(0, 0.0);
             (y0 + d0 * (x - self.x0), d0, 0.0)
         } else {
-            let (y1, d1, _) = self.eval_in(self.seg.len() - 1, 1.0);
             (y1 + d1 * (x - self.x_max()), d1, 0.0)
         }
     }
@@ -106,8 +113,8 @@ impl UniformSpline {
     pub fn value(&self, x: f64) -> f64 {
         let t = (x - self.x0) * self.inv_h;
         if t >= 0.0 && t < self.t_last {
-            let i = t as usize;
-            let u = t - i as f64;
+            let k = t as i32;
+            let (i, u) = (k as usize, t - k as f64);
             let v = 1.0 - u;
             let c = &self.seg[i];
             v * c[0] + u * c[1] + (v * v * v - v) * c[2] + (u * u * u - u) * c[3]
