@@ -27,7 +27,8 @@ impl UniformSpline {
     /// `x0 + i·h`. Needs at least 3 values and `h > 0`; the callers check both.
     pub fn natural(x0: f64, h: f64, y: Vec<f64>) -> Self {
         let n = y.len();
-        debug_assert!(n >= 3 && h > 0.0);
+        // (Below 2³¹ nodes, so that the interval index can pass through i32 in `eval` and `value`.)
+        debug_assert!(n >= 3 && h > 0.0 && n < i32::MAX as usize);
         // Tridiagonal system for the interior second derivatives: m[i-1] + 4 m[i] + m[i+1] = 6/h² Δ²y.
         let mut m = vec![0.0; n];
         let mut c = vec![0.0; n];
