@@ -265,13 +265,42 @@ fn mutate(text: &str, rng: &mut Rng) -> String {
     }
 }
 
+/// Longest a mutant's run may take: every base run takes well under a second of simulated work, so a
+/// run still going after this is one that a mutated size or time made unbounded.
+const RUN_GUARD: std::time::Duration = std::time::Duration::from_secs(120);
+
 /// Runs `railbridge ARGS` and checks the outcome: success (0), or exit status 1 with `file` named
-/// on standard error (1); otherwise a description of the violation.
+/// on standard error (1); otherwise a description of the violation (a panic, a signal, a message
+/// without the file, or a run not finished within [`RUN_GUARD`]).
 fn check_run(args: &[&str], file: &Path) -> Result<usize, String> {
-    let out = Command::new(env!("CARGO_BIN_EXE_railbridge")).args(args).env("RUST_BACKTRACE", "0").output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let scratch = file.with_extension("stderr");
+    let err = std::fs::File::create(&scratch).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_railbridge"))
+        .args(args)
+        .env("RUST_BACKTRACE", "0")
+        .stdout(std::process::Stdio::null())
+        .stderr(err)
+        .spawn()
+        .unwrap();
+    let started = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if started.elapsed() > RUN_GUARD {
+            let _ = child.kill();
+            let _ = child.wait();
+            break None;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    };
+    let stderr = std::fs::read_to_string(&scratch).unwrap_or_default();
+    let _ = std::fs::remove_file(&scratch);
     let name = file.file_name().unwrap().to_string_lossy();
-    match out.status.code() {
+    let Some(status) = status else {
+        return Err(format!("{}: still running after {RUN_GUARD:?} (unbounded): {}", file.display(), stderr.trim()));
+    };
+    match status.code() {
         Some(0) => Ok(0),
         Some(1) if stderr.contains(&*name) => Ok(1),
         Some(1) => Err(format!("{}: exit 1 without naming the file: {}", file.display(), stderr.trim())),
@@ -322,6 +351,145 @@ fn mutated_files_never_panic_and_name_the_file() {
     eprintln!("{} mutants accepted, {} refused with status 1 naming the file, {} violations", exits[0], exits[1], failures.len());
     // The mutations reach the checks: most mutants are refused.
     assert!(exits[1] > exits[0], "{exits:?}");
+    assert!(failures.is_empty(), "{} of the mutants failed:\n{}", failures.len(), failures.join("\n\n"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn dist(name: &str) -> PathBuf {
+    let p = repo().join("dist").join(name);
+    assert!(p.is_file(), "{} is missing: run `cargo run --release -p fmu-build` first (scripts/test.sh does)", p.display());
+    p
+}
+
+/// The scenario of the mutants: one car on the v1 span for 5 ms, every section of a scenario file
+/// given (train, track, bridge, earthquake, wind, run), the units by absolute path.
+fn base_scenario() -> String {
+    format!(
+        r#"description = "mutant base: 1 car, v1 span, earthquake and gust, 5 ms"
+
+[train]
+unit = "{}"
+file = "shinkansen"
+speed_kmh = 300.0
+x_start = -5.0
+
+[track]
+irregularity_peak = 0.0025
+seed = 3
+
+[bridge]
+unit = "{}"
+length = 21.0
+
+[earthquake]
+ag = 1.05
+spectrum_type = 1
+direction = "y"
+seed = 2
+duration = 15.0
+delay = 0.5
+
+[wind]
+mean = 20.0
+spans = [21.0]
+peak_span = 1
+cars = 1
+car_spacing = 25.0
+ramp = 0.5
+
+[run]
+step = 0.001
+stop = 0.005
+algorithm = "iqn-ils"
+output_interval = 0.0
+continue_on_divergence = true
+"#,
+        dist("train.fmu").display(),
+        dist("bridge.fmu").display()
+    )
+}
+
+/// The sweep of the mutants: the base scenario inline, two speeds, two return periods and their PGA
+/// table, two records (8 points; listed only).
+fn base_sweep() -> String {
+    let scenario = base_scenario().replace("\n[", "\n[scenario.").replacen("description = ", "[scenario]\ndescription = ", 1);
+    format!("description = \"mutant sweep\"\nrecords = 2\n\n{scenario}\n[axes]\nspeed_kmh = [250, 300]\nearthquake.return_period = [95, 310]\npga_table = {{ return_period = [95, 150, 225, 310], ag = [0.862, 1.05, 1.25, 1.42] }}\n")
+}
+
+/// An input signal CSV: time and both ground accelerations, 5 rows.
+const BASE_INPUT: &str = "time,ground.ay,ground.az\n0,0,0\n0.001,0.05,0.01\n0.002,0.1,0.02\n0.003,0.15,0.01\n0.005,0.2,0\n";
+
+/// A connection file: the first wheelset's coupling variables by name, one way and back.
+const BASE_CONNECTIONS: &str = "[[connection]]\nfrom = \"train.wheelset[1].x\"\nto = \"bridge.wheelset[1].x\"\n\n[[connection]]\nfrom = \"train.wheelset[1].left.Fz\"\nto = \"bridge.wheelset[1].left.Fz\"\n\n[[connection]]\nfrom = \"bridge.wheelset[1].left.uz\"\nto = \"train.wheelset[1].left.uz\"\n\n[[connection]]\nfrom = \"bridge.wheelset[2].right.vz\"\nto = \"train.wheelset[2].right.vz\"\n";
+
+/// `railbridge` never panics, aborts or runs unbounded on a mutated scenario file, sweep file, input
+/// signal CSV, connection file, results CSV (`plot`) or sweep table (`chart`): every run ends with
+/// status 0 or 1 with a message naming the file. 40 mutants per kind of file (20 of the scenario and
+/// connection files, whose runs load both units) from a fixed seed (the
+/// results CSV is a real one written first by a short monolithic run, the sweep table a real one in
+/// tests/data); a failing mutant is kept in the scratch folder.
+#[test]
+fn mutated_scenarios_sweeps_and_csv_files_never_panic_and_name_the_file() {
+    let dir = scratch("mutants2");
+    let out_dir = dir.join("out");
+    let out_csv = dir.join("out.csv");
+    let (out_d, out_c) = (out_dir.to_str().unwrap().to_string(), out_csv.to_str().unwrap().to_string());
+    // The real results file the plot mutants start from.
+    let results = dir.join("results.csv");
+    let o = Command::new(env!("CARGO_BIN_EXE_railbridge"))
+        .args(["monolithic", "--set", "x_start=-2", "--stop", "0.01", "--out", results.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let kinds: Vec<(&str, String, &str)> = vec![
+        ("scenario", base_scenario(), "toml"),
+        ("sweep", base_sweep(), "toml"),
+        ("input", BASE_INPUT.to_string(), "csv"),
+        ("connections", BASE_CONNECTIONS.to_string(), "toml"),
+        ("results", std::fs::read_to_string(&results).unwrap(), "csv"),
+        ("points", std::fs::read_to_string(repo().join("tests/data/sweep_points.csv")).unwrap(), "csv"),
+    ];
+    let mut rng = Rng(0x5eed_5678);
+    let mut failures = Vec::new();
+    let mut exits = [0usize; 2];
+    for (kind, text, ext) in &kinds {
+        // The unmutated file runs; the runs that load both units (slow to start) get fewer mutants.
+        let n = if matches!(*kind, "scenario" | "connections") { 20 } else { 40 };
+        for i in 0..=n {
+            let name = if i == 0 { format!("{kind}_base.{ext}") } else { format!("{kind}_{i}_mutant.{ext}") };
+            // The chart reads DIR/points.csv: one folder per mutant.
+            let file = if *kind == "points" {
+                let d = dir.join(format!("chart_{i}"));
+                std::fs::create_dir_all(&d).unwrap();
+                d.join("points.csv")
+            } else {
+                dir.join(&name)
+            };
+            std::fs::write(&file, if i == 0 { text.clone() } else { mutate(text, &mut rng) }).unwrap();
+            let f = file.to_str().unwrap().to_string();
+            let parent = file.parent().unwrap().to_str().unwrap().to_string();
+            let stem = dir.join("plot").to_str().unwrap().to_string();
+            let (train, bridge) = (dist("train.fmu").display().to_string(), dist("bridge.fmu").display().to_string());
+            let args: Vec<&str> = match *kind {
+                "scenario" => vec!["run", &f, "--out", &out_d, "--no-plot"],
+                "sweep" => vec!["sweep", &f, "--list", "--out", &out_d],
+                "input" => vec!["monolithic", "--input", &f, "--set", "x_start=-2", "--stop", "0.004", "--out", &out_c],
+                "connections" => vec!["cosim", "--train", &train, "--bridge", &bridge, "--connections", &f, "--stop", "0.002", "--out", &out_c],
+                "results" => vec!["plot", &f, "--signal", "max.nadal", "--signal", "bogie[1].unloading", "--out", &stem],
+                _ => vec!["chart", &parent],
+            };
+            match check_run(&args, &file) {
+                Err(v) => failures.push(v),
+                Ok(code) if i == 0 => assert_eq!(code, 0, "the unmutated {kind} file is refused: {}", file.display()),
+                Ok(code) => {
+                    exits[code] += 1;
+                    let _ = std::fs::remove_file(&file);
+                }
+            }
+        }
+    }
+    eprintln!("{} mutants accepted, {} refused with status 1 naming the file, {} violations", exits[0], exits[1], failures.len());
+    assert!(exits[1] > exits[0] / 2, "{exits:?}");
     assert!(failures.is_empty(), "{} of the mutants failed:\n{}", failures.len(), failures.join("\n\n"));
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -1,10 +1,7 @@
 //! The coupled static start (issue 12, item 8): a train started on the bridge model stands in static
-//! equilibrium on the flexible track, so that no safety maximum comes from the start.
+//! equilibrium on the flexible track, so that no safety maximum comes from the start (the transient
+//! after it, at low speed and at 300 km/h: tests/start_transient.rs).
 //!
-//! - On the Alverca viaduct (2-car train, smooth track, 18 km/h) started at the first abutment, on the
-//!   approach track and mid-viaduct, every safety factor stays within 0.01 of its value at t = 0 over
-//!   the first 0.2 s, through the co-simulation master with the packaged units (dist/*.fmu, made by
-//!   `cargo run --release -p fmu-build`) and through the monolithic run.
 //! - On the v1 span the initial midspan deflection under the train's static axle loads is the beam
 //!   formula, and the rail deflection the train stands on is the span's under those loads.
 //! - The units' Initialization Mode semantics: the bridge unit answers the static deflection under the
@@ -16,24 +13,10 @@ use railbridge::fmus::bridge::{self, BridgeModel as BridgeUnit};
 use railbridge::fmus::train::{self, TrainUnit};
 use railbridge::interface::Side;
 use railbridge::master::coupling::CouplingOptions;
-use railbridge::monolithic::MonolithicOptions;
 use railbridge::run::cosim::{run, RunConfig};
-use railbridge::run::monolithic::{run_monolithic, MonolithicConfig};
-use railbridge::run::DriveConfig;
 use railbridge::structure::SimpleSpanParams;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
-
-/// Running speed of the start checks, m/s: slow enough (18 km/h) that the dynamics of the moving loads
-/// stay far below the limit, so that what is checked is the start itself. (At 300 km/h the same track
-/// gives bogie unloading fluctuations of 0.03 from t = 0.3 s on, long after the start: the rail on
-/// discrete sleepers and the deck respond to the moving loads; a start at rest leaves about 0.08 in the
-/// first milliseconds there, as the structure starts without the velocities of the moving loads'
-/// quasi-static deflection, which the interface does not give the bridge unit in Initialization Mode.
-/// Before the static start a train was dropped onto the track: 0.96 at any speed.)
-const SPEED: f64 = 5.0;
-/// Largest change of any safety factor from its value at t = 0 over the first 0.2 s (issue 12).
-const LIMIT: f64 = 0.01;
 
 fn dist(name: &str) -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("dist").join(name);
@@ -56,106 +39,6 @@ fn read_csv(p: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let mut lines = text.lines();
     let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
     (head, lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect())
-}
-
-/// Every safety factor of the 2-car train (8 wheelsets, 4 bogies), and the rail sag under wheelset 1.
-fn safety_record() -> Vec<String> {
-    let mut r = Vec::new();
-    for k in 1..=8 {
-        r.push(format!("train.wheelset[{k}].left.nadal"));
-        r.push(format!("train.wheelset[{k}].right.nadal"));
-        r.push(format!("train.wheelset[{k}].prudhomme"));
-    }
-    for b in 1..=4 {
-        r.push(format!("train.bogie[{b}].unloading"));
-    }
-    r.push("bridge.wheelset[1].left.uz".into());
-    r
-}
-
-fn alverca_set(x_start: f64) -> Vec<(String, String)> {
-    [
-        ("train.file", "shinkansen_2car".to_string()),
-        ("speed", SPEED.to_string()),
-        ("x_start", x_start.to_string()),
-        ("irregularity.peak", "0".to_string()),
-        ("bridge.file", "alverca".to_string()),
-    ]
-    .into_iter()
-    .map(|(a, b)| (a.to_string(), b))
-    .collect()
-}
-
-/// Largest |factor(t) − factor(0)| over the run, with its column and time; and the rail sag at t = 0.
-fn deviation(head: &[String], rows: &[Vec<f64>]) -> (f64, String, f64, f64) {
-    let mut worst = (0.0, String::new(), 0.0);
-    let sag = head.iter().position(|h| h == "bridge.wheelset[1].left.uz").unwrap();
-    for j in (1..head.len()).filter(|&j| j != sag) {
-        for r in rows {
-            let d = (r[j] - rows[0][j]).abs();
-            assert!(d.is_finite(), "{} at t = {}: {}", head[j], r[0], r[j]);
-            if d > worst.0 {
-                worst = (d, head[j].clone(), r[0]);
-            }
-        }
-    }
-    (worst.0, worst.1, worst.2, rows[0][sag])
-}
-
-/// x_start: on the first abutment, on the approach track (wheelsets 1 and 2 on the modelled track,
-/// the rest on the rigid embankment), and mid-viaduct (the whole train on the spans).
-const STARTS: [f64; 3] = [0.0, -3.0, 105.0];
-
-#[test]
-#[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
-fn a_train_started_on_alverca_shows_no_start_transient_in_cosimulation() {
-    let d = tmp("cosim");
-    for x in STARTS {
-        let out = d.join(format!("x{x}.csv"));
-        let cfg = RunConfig {
-            train: dist("train.fmu"),
-            bridge: dist("bridge.fmu"),
-            set: alverca_set(x),
-            inputs: vec![],
-            connections: None,
-            coupling: CouplingOptions::default(),
-            step: 0.001,
-            stop: 0.2,
-            record: safety_record(),
-            output_interval: 0.0,
-            out: out.clone(),
-            log: Arc::new(|_, _, _, _| {}),
-            progress: None,
-        };
-        run(&cfg).map_err(|(e, _)| e.to_string()).unwrap();
-        let (head, rows) = read_csv(&out);
-        let (dev, col, t, sag) = deviation(&head, &rows);
-        eprintln!("co-simulation, x_start = {x} m: largest change of a safety factor {dev:.5} ({col} at t = {t:.3} s); rail sag under wheelset 1 at t = 0: {:.3} mm", -sag * 1e3);
-        // The train does stand on the flexible track ...
-        assert!(sag < -1e-4, "x_start = {x}: rail under wheelset 1 at {sag} m");
-        // ... and starts from rest there.
-        assert!(dev <= LIMIT, "x_start = {x} m: {col} changed by {dev} at t = {t} s");
-    }
-}
-
-#[test]
-#[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
-fn a_train_started_on_alverca_shows_no_start_transient_in_the_monolithic_run() {
-    let d = tmp("mono");
-    for x in STARTS {
-        let out = d.join(format!("x{x}.csv"));
-        let cfg = MonolithicConfig {
-            resources: resources(),
-            options: MonolithicOptions::default(),
-            run: DriveConfig { set: alverca_set(x), inputs: vec![], step: 0.001, stop: 0.2, record: safety_record(), output_interval: 0.0, out: out.clone(), progress: None },
-        };
-        run_monolithic(&cfg).map_err(|(e, _)| e.to_string()).unwrap();
-        let (head, rows) = read_csv(&out);
-        let (dev, col, t, sag) = deviation(&head, &rows);
-        eprintln!("monolithic, x_start = {x} m: largest change of a safety factor {dev:.5} ({col} at t = {t:.3} s); rail sag under wheelset 1 at t = 0: {:.3} mm", -sag * 1e3);
-        assert!(sag < -1e-4, "x_start = {x}: rail under wheelset 1 at {sag} m");
-        assert!(dev <= LIMIT, "x_start = {x} m: {col} changed by {dev} at t = {t} s");
-    }
 }
 
 /// Deflection (positive down) at `x` of a simply supported beam (span `l`, stiffness `ei`) under a
