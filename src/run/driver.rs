@@ -195,6 +195,16 @@ impl Inputs {
         Ok(Self(signals))
     }
 
+    /// The signal columns that are not zero at t = 0, as `file: column = value`, if any.
+    fn nonzero_at_start(&self) -> Option<String> {
+        let list: Vec<String> = self
+            .0
+            .iter()
+            .flat_map(|(s, _)| (0..s.columns.len()).filter(|&c| s.value(c, 0.0) != 0.0).map(move |c| format!("{}: {} = {}", s.file, s.columns[c].0, s.value(c, 0.0))))
+            .collect();
+        (!list.is_empty()).then(|| list.join(", "))
+    }
+
     fn apply(&self, system: &mut dyn CoupledSystem, t: f64) -> Result<(), RunError> {
         for (s, ids) in &self.0 {
             for (c, &id) in ids.iter().enumerate() {
@@ -226,7 +236,14 @@ fn prepare(system: &mut dyn CoupledSystem, cfg: &DriveConfig) -> Result<(Inputs,
     system.initialize()?;
     let inputs = Inputs::resolve(system, &cfg.inputs)?;
     inputs.apply(system, 0.0)?;
-    system.start()?;
+    // A start refused over the inputs names the signals that are not zero at t = 0, with their files.
+    system.start().map_err(|e| match e {
+        RunError::Setup(m) => match inputs.nonzero_at_start() {
+            Some(list) => RunError::Setup(format!("{m} (not zero at t = 0: {list})")),
+            None => RunError::Setup(m),
+        },
+        e => e,
+    })?;
     let labels = system.labels();
     let rec = record::resolve(&cfg.record, labels, |u, n| system.float64(u, n), |u| system.outputs(u)).map_err(RunError::Setup)?;
     let recorder = Recorder::create(&cfg.out, &rec).map_err(|source| RunError::Io { path: cfg.out.display().to_string(), source })?;

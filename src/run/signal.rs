@@ -14,6 +14,11 @@ pub struct Signal {
     pub columns: Vec<(String, Vec<f64>)>,
 }
 
+/// Largest magnitude of a signal value: every input a unit takes from a signal is a ground
+/// acceleration (m/s², 10 g is 98) or a wind speed (m/s); beyond this it is a mistake, which the units
+/// would only report later as an unphysical state, without the file.
+pub const MAX_SIGNAL: f64 = 1000.0;
+
 fn setup(m: String) -> RunError {
     RunError::Setup(m)
 }
@@ -50,6 +55,9 @@ impl Signal {
                 let v: f64 = f.trim().parse().map_err(|_| setup(format!("{file}:{}: column {}: expected a number but found \"{}\"", i + 1, names[j], f.trim())))?;
                 if !v.is_finite() {
                     return Err(setup(format!("{file}:{}: column {}: expected a finite number but found {v}", i + 1, names[j])));
+                }
+                if j > 0 && v.abs() > MAX_SIGNAL {
+                    return Err(setup(format!("{file}:{}: column {}: expected a value within ±{MAX_SIGNAL} but found {v}", i + 1, names[j])));
                 }
                 if j == 0 {
                     if let Some(&last) = time.last() {

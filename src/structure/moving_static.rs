@@ -122,9 +122,10 @@ mod tests {
         let after = s.save_state();
         assert_eq!(after.u, before.u, "the displacements stay static");
         assert_eq!((after.loads, after.time), (before.loads, before.time));
-        // Under the load (inside an element: Hermitian interpolation of the nodal velocities).
+        // Under the load, inside an element: the Hermitian interpolation of the nodal velocities misses
+        // the loaded element's own bending, of relative size (element / span)² = 0.25 %.
         let under = s.rail_motion(0, Side::Left).vz;
-        assert!((under / rate(6.0) - 1.0).abs() <= 1e-3, "{under} vs {}", rate(6.0));
+        assert!((under / rate(6.0) - 1.0).abs() <= 1e-2, "{under} vs {}", rate(6.0));
         assert!(after.a.iter().all(|x| x.is_finite()));
     }
 
