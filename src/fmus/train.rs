@@ -6,7 +6,7 @@
 //! | vr | variables |
 //! |---|---|
 //! | 0 | `time` |
-//! | 1–12 | parameters `speed`, `x_start`, `train.file`, `irregularity.seed`, `irregularity.peak`, `irregularity.file`, `irregularity.level`, `friction`, `time_step`, `hht_alpha`, `contact.model`, `contact.conicity` |
+//! | 1–13 | parameters `speed`, `x_start`, `train.file`, `irregularity.seed`, `irregularity.peak`, `irregularity.file`, `irregularity.level`, `friction`, `time_step`, `hht_alpha`, `contact.model`, `contact.conicity`, `threads` |
 //! | 20, 21 | inputs `ground.ay`, `ground.az` |
 //! | 30–33 | outputs `train.Q0`, `max.nadal`, `max.prudhomme`, `max.unloading` |
 //! | 40 + c | input `car[c].wind.u` |
@@ -47,7 +47,7 @@ pub use crate::interface::ABSENT_X;
 pub const DEFAULT_TRAIN: &str = "shinkansen_4car";
 
 /// `instantiationToken` of the train unit; changes whenever the variable table changes.
-pub const TOKEN: &str = "{3e9b7c12-6d4a-4f8e-9b21-7a5c0d8e4f36}";
+pub const TOKEN: &str = "{3e9b7c12-6d4a-4f8e-9b21-7a5c0d8e4f37}";
 
 /// The train unit, as registered in [`crate::fmus::UNITS`].
 pub const UNIT: Unit = Unit { model_identifier: "train", instantiation_token: TOKEN, description, create };
@@ -64,6 +64,7 @@ const VR_TIME_STEP: u32 = 9;
 const VR_HHT: u32 = 10;
 const VR_CONTACT_MODEL: u32 = 11;
 const VR_CONICITY: u32 = 12;
+const VR_THREADS: u32 = 13;
 const VR_GROUND_AY: u32 = 20;
 const VR_GROUND_AZ: u32 = 21;
 const VR_Q0: u32 = 30;
@@ -128,6 +129,8 @@ pub struct TrainUnitParams {
     pub contact_model: String,
     /// Conicity of the `conical` model, 1.
     pub conicity: f64,
+    /// Threads the cars are stepped on ([`TrainSettings::threads`]): 1 serial, 0 one per core.
+    pub threads: i32,
 }
 
 impl Default for TrainUnitParams {
@@ -146,6 +149,7 @@ impl Default for TrainUnitParams {
             hht_alpha: s.hht_alpha,
             contact_model: "profiles".into(),
             conicity: 0.15,
+            threads: s.threads as i32,
         }
     }
 }
@@ -187,7 +191,7 @@ macro_rules! string_row {
 }
 
 /// The parameters: the one table the model description, `set`, `get` and the state check read.
-const PARAMS: [Param<TrainUnitParams>; 12] = [
+const PARAMS: [Param<TrainUnitParams>; 13] = [
     float_row!("speed", VR_SPEED, speed, Some("m/s"), Some(0.0), Some(200.0), "Running speed (constant), m/s (default 350 km/h, seed paper)"),
     float_row!("x_start", VR_X_START, x_start, Some("m"), None, None, "Position of wheelset 1 at t = 0 in the track frame, m"),
     string_row!("train.file", VR_TRAIN_FILE, train_file, "Train definition: a name in resources/trains (shinkansen, shinkansen_4car, sprung_mass, moving_force) or a path to a TOML file"),
@@ -212,7 +216,23 @@ const PARAMS: [Param<TrainUnitParams>; 12] = [
     float_row!("hht_alpha", VR_HHT, hht_alpha, None, Some(-1.0 / 3.0), Some(0.0), "HHT-alpha parameter in [-1/3, 0]; 0 = Newmark average acceleration (default -0.05)"),
     string_row!("contact.model", VR_CONTACT_MODEL, contact_model, "profiles: real wheel and rail profiles with tread and flange contact (contact library); conical: linearised conical wheelset"),
     float_row!("contact.conicity", VR_CONICITY, conicity, None, Some(0.0), Some(1.0), "Conicity of the conical contact model, 1 (unused with profiles)"),
+    Param {
+        name: "threads",
+        vr: VR_THREADS,
+        unit: None,
+        min: Some(0.0),
+        max: Some(MAX_THREADS as f64),
+        text: "Threads the cars are stepped on: 1 = one after the other (default; keep it when running one process per core), 0 = one per core, n = at most n; the results do not depend on it",
+        get: |p| Value::Int32(p.threads),
+        set: |p, v| {
+            p.threads = int(v)?;
+            Ok(())
+        },
+    },
 ];
+
+/// Largest value of the `threads` parameter.
+pub const MAX_THREADS: i32 = 256;
 
 const FORCE_UNITS: [&str; 4] = ["N", "N", "N", "N.m"];
 const MOTION_UNITS: [&str; 6] = ["m", "m", "rad", "m/s", "m/s", "rad/s"];
@@ -445,6 +465,7 @@ impl TrainUnit {
             x_start: p.x_start + p.speed * self.start_time,
             max_step: p.time_step,
             hht_alpha: p.hht_alpha,
+            threads: usize::try_from(p.threads).map_err(|_| ModelError::new(format!("threads (vr {VR_THREADS}): expected 0..{MAX_THREADS}, found {}", p.threads)))?,
             ..Default::default()
         };
         let mut model = TrainModel::new(def, settings, law, irregularity, aero).map_err(|e| ModelError::new(e.to_string()))?;

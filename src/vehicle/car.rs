@@ -8,15 +8,16 @@
 //! at ±b) and anti-roll bars (relative roll). Wheelset spin is V/R0 plus the pitch DOF; its
 //! gyroscopic coupling `Iyy·(V/R0)` between roll and yaw rates is in the damping matrix. Loads:
 //! gravity, −m·a_g from the ground acceleration, wind on the car body, wheel–rail contact on the
-//! wheelsets. Integration is HHT-α with Newton iterations on the contact forces (finite-difference
-//! tangent of the contact law, refreshed every few iterations).
+//! wheelsets. Integration is HHT-α with modified Newton iterations on the contact forces: the
+//! finite-difference contact tangents are part of the car's state, carried from step to step and
+//! refreshed when the iterations converge slowly with them.
 
 use super::aero::{CarAero, WindLoad};
 use super::contact_law::{ContactLaw, RailInput, WheelsetForces, WheelsetState};
 use super::definition::FullCar;
 use super::integrator::Hht;
 use crate::interface::GroundAcceleration;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{Const, DMatrix, DVector, SMatrix, SVector};
 
 /// Standard gravity, m/s².
 pub const GRAVITY: f64 = 9.80665;
@@ -27,6 +28,18 @@ pub const BODIES: usize = 7;
 pub const DOFS: usize = 6 * BODIES;
 /// Body index of the car body; bogies are 1, 2 (front, rear); wheelsets 3..=6 front to rear.
 pub const CAR_BODY: usize = 0;
+/// DOF of the car body and the bogies (the first in the DOF vector).
+const NB: usize = 18;
+/// DOF of the four wheelsets (after the bodies').
+const NW: usize = DOFS - NB;
+
+/// A vector of one value per DOF of a full car.
+pub type CarVector = SVector<f64, DOFS>;
+/// A DOF × DOF matrix of a full car.
+pub type CarMatrix = SMatrix<f64, DOFS, DOFS>;
+/// The contact tangent of one wheelset: generalized contact forces (Fx, Fy, Fz, Mx, My, Mz) by its
+/// six DOF, row by row.
+pub type WheelsetTangent = [[f64; 6]; 6];
 
 /// Convergence and iteration settings of the Newton loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,8 +52,20 @@ pub struct NewtonSettings {
     pub tolerance: f64,
     /// Maximum iterations per step. Default 16.
     pub max_iterations: usize,
-    /// Refresh the contact tangent every this many iterations (modified Newton). Default 3.
+    /// Modified Newton: a step starts from the contact tangents the previous step ended with, and
+    /// refreshes them after this many iterations with the same tangents without convergence.
+    /// Default 5 (with `contraction`, chosen on the 2-car train at 300 km/h on 4.5 mm irregularities:
+    /// 4.3 iterations and 0.10 refreshes per step, 5.8 contact evaluations per wheelset and step, against
+    /// 3.0 iterations but 14 evaluations with a refresh at every iteration).
     pub refresh: usize,
+    /// ... and after an iteration whose increment is larger than this fraction of the previous one
+    /// (convergence too slow for the tangents in use). Default 0.05.
+    pub contraction: f64,
+    /// A step has converged when, besides the last increment being below `tolerance`, the increment
+    /// that would follow it is below this fraction of `tolerance` (with kept tangents the iterations
+    /// converge linearly, and the error left is about that next increment). Default 1e-3: through the
+    /// wheelset's HHT mass term of about 7e9 N/m at 1 ms, 1e-4 N of residual force per DOF.
+    pub settle: f64,
     /// A step whose iterations stall (a contact-point jump of the profiles) is accepted if the last
     /// increment is below this, m or rad. Default 1e-4 (0.1 mm, or 0.1 mrad of spin angle: the size
     /// of the hops between the two branches of a jump seen at 350 km/h on 2.5 mm irregularities).
@@ -52,7 +77,9 @@ impl Default for NewtonSettings {
         Self {
             tolerance: 1e-11,
             max_iterations: 16,
-            refresh: 3,
+            refresh: 5,
+            contraction: 0.05,
+            settle: 1e-3,
             stall_tolerance: 1e-4,
         }
     }
@@ -112,7 +139,7 @@ fn point_map(r: [f64; 3]) -> [[f64; 6]; 3] {
 
 /// Add a diagonal spring (or damper) `k` (3 directions) between body i at offset ri and body j at
 /// offset rj to the matrix `m`.
-fn add_link(m: &mut DMatrix<f64>, i: usize, ri: [f64; 3], j: usize, rj: [f64; 3], k: [f64; 3]) {
+fn add_link(m: &mut CarMatrix, i: usize, ri: [f64; 3], j: usize, rj: [f64; 3], k: [f64; 3]) {
     let bi = point_map(ri);
     let bj = point_map(rj);
     let blocks = [(i, &bi, i, &bi, 1.0), (j, &bj, j, &bj, 1.0), (i, &bi, j, &bj, -1.0), (j, &bj, i, &bi, -1.0)];
@@ -169,20 +196,20 @@ pub struct VerticalLink {
 #[derive(Debug, Clone)]
 pub struct CarMatrices {
     /// Diagonal of the mass matrix, kg or kg·m².
-    pub mass: DVector<f64>,
+    pub mass: CarVector,
     /// Stiffness matrix, N/m etc.
-    pub stiffness: DMatrix<f64>,
+    pub stiffness: CarMatrix,
     /// Damping matrix including the wheelset gyroscopic terms, N·s/m etc.
-    pub damping: DMatrix<f64>,
+    pub damping: CarMatrix,
     /// The vertical springs (for the preload's geometric stiffness).
     pub vertical: Vec<VerticalLink>,
 }
 
 /// Assemble mass, stiffness and damping of a full car for running speed `speed` (m/s).
 pub fn assemble(def: &FullCar, speed: f64) -> CarMatrices {
-    let mut mass = DVector::zeros(DOFS);
-    let mut k = DMatrix::zeros(DOFS, DOFS);
-    let mut c = DMatrix::zeros(DOFS, DOFS);
+    let mut mass = CarVector::zeros();
+    let mut k = CarMatrix::zeros();
+    let mut c = CarMatrix::zeros();
     let mut vertical = Vec::new();
     let bodies = [
         (def.body.mass, def.body.ixx, def.body.iyy, def.body.izz),
@@ -259,8 +286,8 @@ pub fn assemble(def: &FullCar, speed: f64) -> CarMatrices {
 /// `My = −F·(c_x − u_x)`, with the opposite force on the lower body. The total moment of the weights
 /// about any axis then balances the rail forces exactly to first order. Returned as a stiffness
 /// (−∂M/∂q).
-pub fn geometric_stiffness(m: &CarMatrices, q: &DVector<f64>) -> DMatrix<f64> {
-    let mut kg = DMatrix::zeros(DOFS, DOFS);
+pub fn geometric_stiffness(m: &CarMatrices, q: &CarVector) -> CarMatrix {
+    let mut kg = CarMatrix::zeros();
     let point_z = |b: usize, r: [f64; 3]| q[6 * b + 2] + q[6 * b + 3] * r[1] - q[6 * b + 4] * r[0];
     for l in &m.vertical {
         // Force of the spring on the upper body (up > 0 when compressed).
@@ -291,7 +318,7 @@ pub fn geometric_stiffness(m: &CarMatrices, q: &DVector<f64>) -> DMatrix<f64> {
 /// Displacements of the car body and bogies under gravity with the wheelsets held at their nominal
 /// position (longitudinal DOFs fixed): the suspensions' static preload, a function of the definition
 /// alone.
-pub fn gravity_preload(m: &CarMatrices) -> DVector<f64> {
+pub fn gravity_preload(m: &CarMatrices) -> CarVector {
     let free: Vec<usize> = (0..18).filter(|i| i % 6 != 0).collect();
     let n = free.len();
     let mut k = DMatrix::zeros(n, n);
@@ -304,13 +331,103 @@ pub fn gravity_preload(m: &CarMatrices) -> DVector<f64> {
             k[(a, b)] = m.stiffness[(i, j)];
         }
     }
-    let mut q = DVector::zeros(DOFS);
+    let mut q = CarVector::zeros();
     if let Some(x) = k.lu().solve(&f) {
         for (a, &i) in free.iter().enumerate() {
             q[i] = x[a];
         }
     }
     q
+}
+
+/// The constant part of the Newton iteration matrix of a dynamic step of size `h`,
+/// `B = (1 + α)(K + a1·C) + a0·M`, condensed onto the wheelsets: the contact tangents act on the
+/// wheelset DOF only, so with the bodies' block `B_bb` (its inverse kept) the iteration matrix
+/// `B − T` is solved through its Schur complement `S = S0 − T`, `S0 = B_ww − B_wb·B_bb⁻¹·B_bw`, a
+/// 24 × 24 matrix factorised at each tangent refresh (instead of the 42 × 42 matrix).
+#[derive(Debug, Clone)]
+struct StepMatrices {
+    /// Step size, s.
+    h: f64,
+    /// HHT α.
+    alpha: f64,
+    /// `B_bb⁻¹`.
+    bb_inv: SMatrix<f64, NB, NB>,
+    /// `B_bb⁻¹·B_bw`.
+    w: SMatrix<f64, NB, NW>,
+    /// `B_wb`.
+    bwb: SMatrix<f64, NW, NB>,
+    /// `S0`.
+    s0: SMatrix<f64, NW, NW>,
+}
+
+/// A factorised Schur complement `S0 − (1 + α)·T`.
+type SchurLu = nalgebra::LU<f64, Const<NW>, Const<NW>>;
+
+impl StepMatrices {
+    fn new(m: &CarMatrices, hht: &Hht) -> Result<Self, CarStepError> {
+        let (a0, a1, alpha) = (hht.a0(), hht.a1(), hht.alpha);
+        let mut b: CarMatrix = (m.stiffness + m.damping * a1) * (1.0 + alpha);
+        for i in 0..DOFS {
+            b[(i, i)] += m.mass[i] * a0;
+        }
+        let bb_inv = b.fixed_view::<NB, NB>(0, 0).into_owned().try_inverse().ok_or(CarStepError::Singular("car bodies' block"))?;
+        let w = bb_inv * b.fixed_view::<NB, NW>(0, NB);
+        let bwb = b.fixed_view::<NW, NB>(NB, 0).into_owned();
+        let s0 = b.fixed_view::<NW, NW>(NB, NB) - bwb * w;
+        Ok(Self { h: hht.h, alpha, bb_inv, w, bwb, s0 })
+    }
+
+    /// Factorise the iteration matrix for the wheelsets' contact tangents `t`.
+    fn factorise(&self, t: &[WheelsetTangent; 4]) -> SchurLu {
+        let mut s = self.s0;
+        for (w, tw) in t.iter().enumerate() {
+            for a in 0..6 {
+                for b in 0..6 {
+                    s[(6 * w + a, 6 * w + b)] -= (1.0 + self.alpha) * tw[a][b];
+                }
+            }
+        }
+        s.lu()
+    }
+
+    /// Solve `(B − T)·x = r` with the factorisation of [`Self::factorise`]; `None` if it is singular.
+    fn solve(&self, lu: &SchurLu, r: &CarVector) -> Option<CarVector> {
+        let yb = self.bb_inv * r.fixed_rows::<NB>(0);
+        let mut xw = r.fixed_rows::<NW>(NB) - self.bwb * yb;
+        if !lu.solve_mut(&mut xw) {
+            return None;
+        }
+        let xb = yb - self.w * xw;
+        let mut x = CarVector::zeros();
+        x.fixed_rows_mut::<NB>(0).copy_from(&xb);
+        x.fixed_rows_mut::<NW>(NB).copy_from(&xw);
+        Some(x)
+    }
+}
+
+/// The contact tangents a dynamic step iterates with: per wheelset `∂F/∂q + a1·∂F/∂v` for the step
+/// size `h` (`a1 = γ/(β h)`), by finite differences at the iterate where they were last refreshed.
+/// Part of the car's evolving state (a step starts from the tangents the previous step ended with).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ContactTangents {
+    /// Step size they were made for, s.
+    h: f64,
+    /// One per wheelset.
+    blocks: [WheelsetTangent; 4],
+}
+
+/// Work counters of a car (diagnostics: they do not influence any result).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CarCounters {
+    /// Dynamic steps taken.
+    pub steps: usize,
+    /// Newton iterations of those steps.
+    pub iterations: usize,
+    /// Contact-tangent refreshes (each 5 contact evaluations per wheelset and one factorisation).
+    pub refreshes: usize,
+    /// Contact evaluations of one wheelset (both wheels), tangents included.
+    pub evaluations: usize,
 }
 
 /// State and model of one full car.
@@ -323,23 +440,29 @@ pub struct FullCarSystem {
     /// Constant matrices; the stiffness includes the geometric stiffness of the gravity preload.
     pub matrices: CarMatrices,
     /// Displacements, m / rad (absolute from the unloaded nominal geometry, so the static sag is in).
-    pub q: DVector<f64>,
+    pub q: CarVector,
     /// Velocities.
-    pub v: DVector<f64>,
+    pub v: CarVector,
     /// Accelerations.
-    pub a: DVector<f64>,
+    pub a: CarVector,
     /// `g = K q + C v − F` at the current time (HHT needs it for the next step).
-    pub g: DVector<f64>,
+    pub g: CarVector,
     /// Contact results at the current time.
     pub contact: [WheelsetForces; 4],
     speed: f64,
-    cached: Option<(f64, DMatrix<f64>)>,
+    /// The constant part of the iteration matrix for the last step size (a function of the definition
+    /// and the step size alone).
+    step_matrices: Option<Box<StepMatrices>>,
     /// Steps accepted at a contact-point jump (see [`NewtonSettings::stall_tolerance`]).
     pub stalled_steps: usize,
-    /// Factorised iteration matrix of the last sub-step, reused by the next sub-step of the same
-    /// communication step (cleared by [`Self::clear_tangent`] at every communication point, so a
-    /// restored state repeats a step bit for bit).
-    tangent: Option<(f64, nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>)>,
+    /// Work done so far (diagnostics).
+    pub counters: CarCounters,
+    /// Contact tangents the next step starts from (part of the state, see [`FullCarState`]).
+    tangent: Option<ContactTangents>,
+    /// The factorisation of the iteration matrix for `tangent`, kept with a copy of the tangents it was
+    /// made of and used only while they are bit-identical to the state's (a pure function of the
+    /// state: a cache, not state).
+    factorised: Option<(ContactTangents, Box<SchurLu>)>,
 }
 
 impl FullCarSystem {
@@ -352,15 +475,17 @@ impl FullCarSystem {
             def: def.clone(),
             aero,
             matrices,
-            q: DVector::zeros(DOFS),
-            v: DVector::zeros(DOFS),
-            a: DVector::zeros(DOFS),
-            g: DVector::zeros(DOFS),
+            q: CarVector::zeros(),
+            v: CarVector::zeros(),
+            a: CarVector::zeros(),
+            g: CarVector::zeros(),
             contact: [WheelsetForces::default(); 4],
             speed,
-            cached: None,
+            step_matrices: None,
             stalled_steps: 0,
+            counters: CarCounters::default(),
             tangent: None,
+            factorised: None,
         }
     }
 
@@ -370,8 +495,8 @@ impl FullCarSystem {
     }
 
     /// External loads other than contact.
-    pub fn external(&self, loads: &CarLoads) -> DVector<f64> {
-        let mut f = DVector::zeros(DOFS);
+    pub fn external(&self, loads: &CarLoads) -> CarVector {
+        let mut f = CarVector::zeros();
         for b in 0..BODIES {
             let m = self.matrices.mass[6 * b];
             f[6 * b + 1] -= m * loads.ground.ay;
@@ -386,7 +511,7 @@ impl FullCarSystem {
     }
 
     /// Contact state of wheelset `w` (0..4) from DOF vectors.
-    pub fn wheelset_state(&self, q: &DVector<f64>, v: &DVector<f64>, w: usize) -> WheelsetState {
+    pub fn wheelset_state(&self, q: &CarVector, v: &CarVector, w: usize) -> WheelsetState {
         let o = 6 * (3 + w);
         WheelsetState {
             speed: self.speed,
@@ -402,27 +527,29 @@ impl FullCarSystem {
         }
     }
 
+    /// The contact law at one wheelset state (counted).
+    fn evaluate(&self, law: &dyn ContactLaw, st: &WheelsetState, rails: &[RailInput; 2], w: usize, count: &mut usize) -> Result<WheelsetForces, CarStepError> {
+        *count += 1;
+        law.evaluate(st, rails).map_err(|e| CarStepError::Contact { wheelset: w, message: e.0 })
+    }
+
     fn contact_all(
         &self,
         law: &dyn ContactLaw,
-        q: &DVector<f64>,
-        v: &DVector<f64>,
+        q: &CarVector,
+        v: &CarVector,
         rails: &[[RailInput; 2]; 4],
+        count: &mut usize,
     ) -> Result<[WheelsetForces; 4], CarStepError> {
         let mut out = [WheelsetForces::default(); 4];
         for w in 0..4 {
-            out[w] = law
-                .evaluate(&self.wheelset_state(q, v, w), &rails[w])
-                .map_err(|e| CarStepError::Contact {
-                    wheelset: w,
-                    message: e.0,
-                })?;
+            out[w] = self.evaluate(law, &self.wheelset_state(q, v, w), &rails[w], w, count)?;
         }
         Ok(out)
     }
 
-    fn contact_vector(forces: &[WheelsetForces; 4]) -> DVector<f64> {
-        let mut f = DVector::zeros(DOFS);
+    fn contact_vector(forces: &[WheelsetForces; 4]) -> CarVector {
+        let mut f = CarVector::zeros();
         for (w, c) in forces.iter().enumerate() {
             let o = 6 * (3 + w);
             for d in 0..3 {
@@ -435,31 +562,27 @@ impl FullCarSystem {
 
     /// Finite-difference tangent of the contact generalized forces of wheelset `w`: column j is the
     /// change for `δq_j = ε` together with `δv_j = vel_factor·ε`.
+    #[allow(clippy::too_many_arguments)]
     fn contact_tangent(
         &self,
         law: &dyn ContactLaw,
-        q: &DVector<f64>,
-        v: &DVector<f64>,
+        q: &CarVector,
+        v: &CarVector,
         rails: &[RailInput; 2],
         w: usize,
         base: &WheelsetForces,
         vel_factor: f64,
         dofs: &[usize],
-    ) -> Result<[[f64; 6]; 6], CarStepError> {
+        count: &mut usize,
+    ) -> Result<WheelsetTangent, CarStepError> {
         let eps = 1e-8;
         let o = 6 * (3 + w);
         let mut jac = [[0.0; 6]; 6];
-        let mut qp = q.clone();
-        let mut vp = v.clone();
+        let (mut qp, mut vp) = (*q, *v);
         for &j in dofs {
             qp[o + j] += eps;
             vp[o + j] += vel_factor * eps;
-            let f = law
-                .evaluate(&self.wheelset_state(&qp, &vp, w), rails)
-                .map_err(|e| CarStepError::Contact {
-                    wheelset: w,
-                    message: e.0,
-                })?;
+            let f = self.evaluate(law, &self.wheelset_state(&qp, &vp, w), rails, w, count)?;
             qp[o + j] = q[o + j];
             vp[o + j] = v[o + j];
             for d in 0..3 {
@@ -472,14 +595,17 @@ impl FullCarSystem {
 
     /// Static equilibrium under gravity (and the given loads) on the given rails: solves
     /// `K q = F(q)` for every DOF except the longitudinal ones and the wheelset pitch (no static
-    /// load acts on them; the spin angle is cyclic). Sets q, v = 0, a = 0, g and the contact.
+    /// load acts on them; the spin angle is cyclic). Sets q, v = 0, a = 0, g and the contact; the next
+    /// step starts with fresh contact tangents.
     pub fn static_equilibrium(
         &mut self,
         law: &dyn ContactLaw,
         rails: &[[RailInput; 2]; 4],
         loads: &CarLoads,
     ) -> Result<(), CarStepError> {
-        self.static_pass(law, rails, loads)
+        self.static_pass(law, rails, loads)?;
+        self.tangent = None;
+        Ok(())
     }
 
     fn static_pass(
@@ -499,7 +625,8 @@ impl FullCarSystem {
         let fext = self.external(loads);
         // Bodies start from their sag on wheelsets held at the nominal height.
         let mut q = gravity_preload(&self.matrices);
-        let mut v = DVector::zeros(DOFS);
+        let mut v = CarVector::zeros();
+        let mut count = 0;
         // Start from each wheelset pressed by a quarter of the car's weight (bisection on its height)
         // so that the contact tangent is not zero at the first iteration.
         let share = self.weight() / 4.0;
@@ -530,17 +657,17 @@ impl FullCarSystem {
         for b in 0..3 {
             q[6 * b + 2] += lift;
         }
-        let mut forces = self.contact_all(law, &q, &v, rails)?;
+        let mut forces = self.contact_all(law, &q, &v, rails, &mut count)?;
         let mut last = f64::INFINITY;
         for _iter in 0..100 {
             let fc = Self::contact_vector(&forces);
             let r = &self.matrices.stiffness * &q + &self.matrices.damping * &v - &fext - &fc;
-            let mut jac = self.matrices.stiffness.clone();
+            let mut jac = self.matrices.stiffness;
             for w in 0..4 {
                 let o = 6 * (3 + w);
-                let t = self.contact_tangent(law, &q, &v, &rails[w], w, &forces[w], 0.0, &[1, 2, 3, 5])?;
+                let t = self.contact_tangent(law, &q, &v, &rails[w], w, &forces[w], 0.0, &[1, 2, 3, 5], &mut count)?;
                 // Column of the spin perturbation: a pure velocity perturbation of DOF 4.
-                let ts = self.contact_tangent(law, &q, &v, &rails[w], w, &forces[w], 1.0, &[4])?;
+                let ts = self.contact_tangent(law, &q, &v, &rails[w], w, &forces[w], 1.0, &[4], &mut count)?;
                 for a in 0..6 {
                     for b in 0..6 {
                         jac[(o + a, o + b)] -= if b == 4 { ts[a][b] } else { t[a][b] };
@@ -563,7 +690,7 @@ impl FullCarSystem {
             let big = dx.amax();
             let rnorm = rr.norm();
             let mut lambda = 1.0;
-            let (q_old, v_old) = (q.clone(), v.clone());
+            let (q_old, v_old) = (q, v);
             loop {
                 q.copy_from(&q_old);
                 v.copy_from(&v_old);
@@ -577,7 +704,7 @@ impl FullCarSystem {
                         q[i] += d;
                     }
                 }
-                let trial = self.contact_all(law, &q, &v, rails);
+                let trial = self.contact_all(law, &q, &v, rails, &mut count);
                 let ok = match &trial {
                     Ok(f) => {
                         let fc = Self::contact_vector(f);
@@ -621,6 +748,7 @@ impl FullCarSystem {
         // starts the motion consistently: a = −g/M. The wheelsets keep their steady spin rates.
         self.g = &self.matrices.stiffness * &q + &self.matrices.damping * &v - &fext - &fc;
         self.a = -self.g.component_div(&self.matrices.mass);
+        self.counters.evaluations += count;
         self.q = q;
         self.v = v;
         self.contact = forces;
@@ -636,27 +764,38 @@ impl FullCarSystem {
         rails: &[[RailInput; 2]; 4],
         loads: &CarLoads,
     ) -> Result<(), CarStepError> {
-        let (a0, a1) = (hht.a0(), hht.a1());
+        let sm = match self.step_matrices.take() {
+            Some(s) if s.h == hht.h && s.alpha == hht.alpha => s,
+            _ => Box::new(StepMatrices::new(&self.matrices, hht)?),
+        };
+        let result = self.step_with(&sm, hht, newton, law, rails, loads);
+        self.step_matrices = Some(sm);
+        result
+    }
+
+    /// [`Self::step`] with the constant part of its iteration matrix.
+    // long: one Newton loop (predictor, modified-Newton tangent policy, backtracking, convergence and
+    // stall checks) whose state is shared by every part; split, it would pass a dozen values around.
+    #[allow(clippy::too_many_arguments)]
+    fn step_with(
+        &mut self,
+        sm: &StepMatrices,
+        hht: &Hht,
+        newton: &NewtonSettings,
+        law: &dyn ContactLaw,
+        rails: &[[RailInput; 2]; 4],
+        loads: &CarLoads,
+    ) -> Result<(), CarStepError> {
         let alpha = hht.alpha;
         let m = &self.matrices;
-        let base = match &self.cached {
-            Some((h, mat)) if *h == hht.h => mat.clone(),
-            _ => {
-                let mut s = (&m.stiffness + &m.damping * a1) * (1.0 + alpha);
-                for i in 0..DOFS {
-                    s[(i, i)] += m.mass[i] * a0;
-                }
-                self.cached = Some((hht.h, s.clone()));
-                s
-            }
-        };
         let fext = self.external(loads);
-        let (q0, v0, acc0) = (self.q.clone(), self.v.clone(), self.a.clone());
+        let (q0, v0, acc0) = (self.q, self.v, self.a);
+        let mut count = 0;
         // Predictor: constant acceleration.
-        let mut q = &q0 + &v0 * hht.h + &acc0 * (0.5 * hht.h * hht.h);
-        let kin = |q: &DVector<f64>| {
-            let mut acc = DVector::zeros(DOFS);
-            let mut vel = DVector::zeros(DOFS);
+        let mut q = q0 + v0 * hht.h + acc0 * (0.5 * hht.h * hht.h);
+        let kin = |q: &CarVector| {
+            let mut acc = CarVector::zeros();
+            let mut vel = CarVector::zeros();
             for i in 0..DOFS {
                 let (ai, vi) = hht.kinematics(q0[i], v0[i], acc0[i], q[i]);
                 acc[i] = ai;
@@ -665,56 +804,75 @@ impl FullCarSystem {
             (acc, vel)
         };
         let (mut acc, mut vel) = kin(&q);
-        let mut forces = self.contact_all(law, &q, &vel, rails)?;
-        // The previous sub-step's matrix (same h) starts the iterations; it is refreshed when they do not
-        // converge within `refresh` iterations.
-        let mut lu = match self.tangent.take() {
-            Some((h, f)) if h == hht.h => Some(f),
+        let mut forces = self.contact_all(law, &q, &vel, rails, &mut count)?;
+        // The tangents the previous step ended with (same h) start the iterations, with their
+        // factorisation if it is at hand.
+        let mut tangent = self.tangent.filter(|t| t.h == hht.h);
+        let mut lu = match (self.factorised.take(), &tangent) {
+            (Some((t, f)), Some(s)) if t == *s => Some(f),
+            (_, Some(s)) => Some(Box::new(sm.factorise(&s.blocks))),
             _ => None,
         };
-        let reused = lu.is_some();
         let mut last = f64::INFINITY;
         let mut worst = 4;
         let mut converged = false;
-        let residual = |q: &DVector<f64>, acc: &DVector<f64>, vel: &DVector<f64>, forces: &[WheelsetForces; 4]| {
-            let fc = Self::contact_vector(forces);
-            let g1 = &m.stiffness * q + &m.damping * vel - &fext - &fc;
-            -(acc.component_mul(&m.mass) + &g1 * (1.0 + alpha) - &self.g * alpha)
+        let residual = |q: &CarVector, acc: &CarVector, vel: &CarVector, forces: &[WheelsetForces; 4]| {
+            let g1 = m.stiffness * q + m.damping * vel - fext - Self::contact_vector(forces);
+            -(acc.component_mul(&m.mass) + g1 * (1.0 + alpha) - self.g * alpha)
         };
         let mut r = residual(&q, &acc, &vel, &forces);
         let mut rnorm = r.norm();
-        for iter in 0..newton.max_iterations {
-            // Modified Newton: refresh the contact tangent every `refresh` iterations, and at every
-            // iteration once the first refresh interval has not converged.
-            let refresh = newton.refresh.max(1);
-            let due = if reused { iter > 0 && iter % refresh == 0 } else { iter % refresh == 0 };
-            if lu.is_none() || due || iter >= 2 * refresh {
-                lu = Some(self.iteration_matrix(&base, law, &q, &vel, rails, &forces, a1, alpha)?);
+        // Modified Newton: the tangents are refreshed (at the current iterate) when there are none, when
+        // an iteration contracted the increment by less than `contraction`, or after `refresh`
+        // iterations with the same tangents.
+        let mut due = false;
+        let mut with_tangent = 0;
+        let mut previous = f64::INFINITY;
+        let mut iterations = 0;
+        let mut refreshes = 0;
+        let mut pending: Option<CarVector> = None;
+        for _ in 0..newton.max_iterations {
+            iterations += 1;
+            let refreshed = lu.is_none() || due;
+            if refreshed {
+                let blocks = self.contact_tangents(law, &q, &vel, rails, &forces, hht.a1(), &mut count)?;
+                let t = ContactTangents { h: hht.h, blocks };
+                lu = Some(Box::new(sm.factorise(&t.blocks)));
+                tangent = Some(t);
+                refreshes += 1;
+                with_tangent = 0;
             }
-            let solver = lu.as_ref().expect("set above");
-            let mut dq = r.clone();
-            if !solver.solve_mut(&mut dq) {
-                return Err(CarStepError::Singular("dynamic step"));
-            }
+            let dq = match pending.take() {
+                Some(d) if !refreshed => d,
+                _ => sm.solve(lu.as_ref().expect("set above"), &r).ok_or(CarStepError::Singular("dynamic step"))?,
+            };
             // Backtracking on the residual norm (contact forces are only piecewise smooth: a full
             // step can jump between tread and flange branches and cycle).
-            let (lambda, qt, at, vt, ft, rt) = self.backtrack(law, rails, &q, &dq, rnorm, &kin, &residual)?;
-            q = qt;
-            acc = at;
-            vel = vt;
-            forces = ft;
-            r = rt;
+            let (lambda, qt, at, vt, ft, rt) = self.backtrack(law, rails, &q, &dq, rnorm, &kin, &residual, &mut count)?;
+            (q, acc, vel, forces, r) = (qt, at, vt, ft, rt);
             rnorm = r.norm();
             let imax = dq.iamax();
-            last = (dq[imax] * lambda).abs();
-            worst = if imax >= 18 { (imax - 18) / 6 } else { 4 };
+            let increment = dq[imax].abs();
+            last = increment * lambda;
+            worst = if imax >= NB { (imax - NB) / 6 } else { 4 };
             // Converged when the full Newton increment is below the tolerance (a backtracked step at the
-            // noise floor of the residual counts too).
-            if dq[imax].abs() < newton.tolerance {
+            // noise floor of the residual counts too) and the increment the iteration matrix gives for
+            // the new residual (the error left; with tangents older than the iterate Newton converges
+            // only linearly) is below `settle` of it: as close to the solution as full Newton gets.
+            let next = sm.solve(lu.as_ref().expect("set above"), &r).ok_or(CarStepError::Singular("dynamic step"))?;
+            if increment < newton.tolerance && next.amax() < newton.settle * newton.tolerance {
                 converged = true;
                 break;
             }
+            pending = Some(next);
+            with_tangent += 1;
+            due = increment > newton.contraction * previous || with_tangent >= newton.refresh.max(1);
+            previous = increment;
         }
+        self.counters.steps += 1;
+        self.counters.iterations += iterations;
+        self.counters.refreshes += refreshes;
+        self.counters.evaluations += count;
         if !converged {
             // A profile pair whose contact point jumps (S1002/UIC60 1:40 at |y| ≈ 0.27 mm: 5 mm on the
             // rail head, 0.27 mm of rolling-radius difference) has no exact solution when the wheelset
@@ -724,23 +882,16 @@ impl FullCarSystem {
             if last < newton.stall_tolerance {
                 self.stalled_steps += 1;
             } else {
-                return Err(CarStepError::NotConverged {
-                    iterations: newton.max_iterations,
-                    increment: last,
-                    wheelset: worst,
-                });
+                return Err(CarStepError::NotConverged { iterations: newton.max_iterations, increment: last, wheelset: worst });
             }
         }
         if !(q.iter().all(|x| x.is_finite()) && vel.iter().all(|x| x.is_finite())) {
-            return Err(CarStepError::NotConverged {
-                iterations: newton.max_iterations,
-                increment: f64::NAN,
-                wheelset: worst,
-            });
+            return Err(CarStepError::NotConverged { iterations: newton.max_iterations, increment: f64::NAN, wheelset: worst });
         }
         let fc = Self::contact_vector(&forces);
-        self.g = &m.stiffness * &q + &m.damping * &vel - &fext - &fc;
-        self.tangent = lu.map(|f| (hht.h, f));
+        self.g = m.stiffness * q + m.damping * vel - fext - fc;
+        self.tangent = tangent;
+        self.factorised = tangent.zip(lu);
         self.q = q;
         self.v = vel;
         self.a = acc;
@@ -748,37 +899,29 @@ impl FullCarSystem {
         Ok(())
     }
 
-    /// The Newton iteration matrix of a dynamic step: the constant part `base` (mass, damping and
-    /// stiffness with the HHT weights) minus each wheelset's contact tangent, factorised.
+    /// The contact tangents of a dynamic step (`∂F/∂q + a1·∂F/∂v` of every wheelset) at an iterate.
     #[allow(clippy::too_many_arguments)]
-    fn iteration_matrix(
+    fn contact_tangents(
         &self,
-        base: &DMatrix<f64>,
         law: &dyn ContactLaw,
-        q: &DVector<f64>,
-        vel: &DVector<f64>,
+        q: &CarVector,
+        vel: &CarVector,
         rails: &[[RailInput; 2]; 4],
         forces: &[WheelsetForces; 4],
         a1: f64,
-        alpha: f64,
-    ) -> Result<nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>, CarStepError> {
-        let mut jac = base.clone();
-        for w in 0..4 {
-            let mut t = self.contact_tangent(law, q, vel, &rails[w], w, &forces[w], a1, &[1, 2, 3, 4, 5])?;
+        count: &mut usize,
+    ) -> Result<[WheelsetTangent; 4], CarStepError> {
+        let mut out = [[[0.0; 6]; 6]; 4];
+        for (w, t) in out.iter_mut().enumerate() {
+            *t = self.contact_tangent(law, q, vel, &rails[w], w, &forces[w], a1, &[1, 2, 3, 4, 5], count)?;
             // x enters only through the spin perturbation v4 − v0/R0: its column is the spin
             // column times −1/R0.
             let r0 = self.def.wheelset.r0;
             for row in t.iter_mut() {
                 row[0] = -row[4] / r0;
             }
-            let o = 6 * (3 + w);
-            for a in 0..6 {
-                for b in 0..6 {
-                    jac[(o + a, o + b)] -= (1.0 + alpha) * t[a][b];
-                }
-            }
         }
-        Ok(jac.lu())
+        Ok(out)
     }
 
     /// Backtracking along the Newton increment `dq` from `q`: halve the step until the residual norm
@@ -790,17 +933,18 @@ impl FullCarSystem {
         &self,
         law: &dyn ContactLaw,
         rails: &[[RailInput; 2]; 4],
-        q: &DVector<f64>,
-        dq: &DVector<f64>,
+        q: &CarVector,
+        dq: &CarVector,
         rnorm: f64,
-        kin: &dyn Fn(&DVector<f64>) -> (DVector<f64>, DVector<f64>),
-        residual: &dyn Fn(&DVector<f64>, &DVector<f64>, &DVector<f64>, &[WheelsetForces; 4]) -> DVector<f64>,
-    ) -> Result<(f64, DVector<f64>, DVector<f64>, DVector<f64>, [WheelsetForces; 4], DVector<f64>), CarStepError> {
+        kin: &dyn Fn(&CarVector) -> (CarVector, CarVector),
+        residual: &dyn Fn(&CarVector, &CarVector, &CarVector, &[WheelsetForces; 4]) -> CarVector,
+        count: &mut usize,
+    ) -> Result<(f64, CarVector, CarVector, CarVector, [WheelsetForces; 4], CarVector), CarStepError> {
         let mut lambda = 1.0;
         loop {
             let qt = q + dq * lambda;
             let (at, vt) = kin(&qt);
-            match self.contact_all(law, &qt, &vt, rails) {
+            match self.contact_all(law, &qt, &vt, rails, count) {
                 Ok(ft) => {
                     let rt = residual(&qt, &at, &vt, &ft);
                     if rt.norm() <= rnorm || lambda < 1.0 / 16.0 {
@@ -817,45 +961,74 @@ impl FullCarSystem {
         }
     }
 
-    /// Forget the iteration matrix kept from the previous sub-step (call at every communication point).
-    pub fn clear_tangent(&mut self) {
-        self.tangent = None;
-    }
-
-    /// Everything that evolves (q, v, a, g).
+    /// Everything that evolves (q, v, a, g and the contact tangents the next step starts from).
     pub fn save_state(&self) -> FullCarState {
-        FullCarState { q: self.q.as_slice().to_vec(), v: self.v.as_slice().to_vec(), a: self.a.as_slice().to_vec(), g: self.g.as_slice().to_vec() }
+        let (tangent, tangent_step) = match &self.tangent {
+            Some(t) => (t.blocks.iter().flatten().flatten().copied().collect(), t.h),
+            None => (Vec::new(), 0.0),
+        };
+        FullCarState {
+            q: self.q.as_slice().to_vec(),
+            v: self.v.as_slice().to_vec(),
+            a: self.a.as_slice().to_vec(),
+            g: self.g.as_slice().to_vec(),
+            tangent,
+            tangent_step,
+        }
     }
 
     /// Restore from [`Self::save_state`]: every vector must have the car's DOF count and finite values,
-    /// otherwise nothing changes and the error names the vector. The contact results must be
-    /// recomputed by the caller.
+    /// the tangents none or [`TANGENT_VALUES`] finite values made for a positive finite step, otherwise
+    /// nothing changes and the error names the value. The contact results must be recomputed by the
+    /// caller.
     pub fn restore_state(&mut self, s: &FullCarState) -> Result<(), String> {
         let parts = [("q", &s.q), ("v", &s.v), ("a", &s.a), ("g", &s.g)];
         for (name, vec) in parts {
             if vec.len() != DOFS {
                 return Err(format!("car vector {name}: expected {DOFS} values, found {}", vec.len()));
             }
+        }
+        for (name, vec) in parts.into_iter().chain([("tangent", &s.tangent)]) {
             if let Some((i, x)) = vec.iter().enumerate().find(|(_, x)| !x.is_finite()) {
                 return Err(format!("car vector {name}[{i}]: expected a finite value, found {x}"));
             }
         }
+        let tangent = match s.tangent.len() {
+            0 => None,
+            TANGENT_VALUES => {
+                if !(s.tangent_step.is_finite() && s.tangent_step > 0.0) {
+                    return Err(format!("car tangent_step: expected the positive step the tangents were made for, found {}", s.tangent_step));
+                }
+                let mut blocks = [[[0.0; 6]; 6]; 4];
+                for (dst, src) in blocks.iter_mut().flatten().flatten().zip(&s.tangent) {
+                    *dst = *src;
+                }
+                Some(ContactTangents { h: s.tangent_step, blocks })
+            }
+            n => return Err(format!("car vector tangent: expected 0 or {TANGENT_VALUES} values, found {n}")),
+        };
         for (dst, (_, src)) in [&mut self.q, &mut self.v, &mut self.a, &mut self.g].into_iter().zip(parts) {
             dst.copy_from_slice(src);
         }
+        self.tangent = tangent;
         Ok(())
     }
 
     /// Re-evaluate the contact at the current state (after a restore).
     pub fn refresh_contact(&mut self, law: &dyn ContactLaw, rails: &[[RailInput; 2]; 4]) -> Result<(), CarStepError> {
-        self.contact = self.contact_all(law, &self.q, &self.v, rails)?;
+        let mut count = 0;
+        self.contact = self.contact_all(law, &self.q, &self.v, rails, &mut count)?;
+        self.counters.evaluations += count;
         Ok(())
     }
-
 }
 
+/// Number of values of the contact tangents in a [`FullCarState`]: 6 × 6 per wheelset.
+pub const TANGENT_VALUES: usize = 4 * 36;
+
 /// The evolving state of one full car (what [`FullCarSystem::save_state`] returns): displacements,
-/// velocities, accelerations and `g = K q + C v − F`, one value per DOF each.
+/// velocities, accelerations and `g = K q + C v − F`, one value per DOF each, and the contact
+/// tangents the next step's Newton iterations start from (a restored state repeats a step bit for bit).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FullCarState {
     /// Displacements, m / rad.
@@ -866,4 +1039,9 @@ pub struct FullCarState {
     pub a: Vec<f64>,
     /// `K q + C v − F`.
     pub g: Vec<f64>,
+    /// Contact tangents `∂F/∂q + a1·∂F/∂v`, wheelset by wheelset, 6 × 6 row by row
+    /// ([`TANGENT_VALUES`] values), or empty (the next step makes them).
+    pub tangent: Vec<f64>,
+    /// Step size the tangents were made for, s (0 when there are none).
+    pub tangent_step: f64,
 }

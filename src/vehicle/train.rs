@@ -8,7 +8,8 @@
 //! `V·dr/dx` on top of the structure's material velocity. Cars are not coupled to each other.
 
 use super::aero::CarAero;
-use super::car::{CarLoads, CarStepError, FullCarState, FullCarSystem, NewtonSettings, GRAVITY};
+use super::car::{CarCounters, CarLoads, CarStepError, FullCarState, FullCarSystem, NewtonSettings, GRAVITY};
+use rayon::prelude::*;
 use super::contact_law::{ContactLaw, RailInput, WheelsetState};
 use super::definition::{Car, MovingForceDef, SprungMassDef, TrainDefinition};
 use super::integrator::{Hht, IntegratorError};
@@ -35,6 +36,10 @@ pub struct TrainSettings {
     /// (less than a car length; 0 = full irregularity from t = 0, with the static equilibrium solved
     /// on the irregular rails).
     pub irregularity_ramp: f64,
+    /// Threads the cars are stepped on: 1 (default) steps them one after the other on the caller's
+    /// thread, 0 uses one thread per core, n > 1 at most n threads. The results do not depend on it.
+    /// A sweep that runs one process per core should keep 1.
+    pub threads: usize,
 }
 
 impl Default for TrainSettings {
@@ -46,6 +51,7 @@ impl Default for TrainSettings {
             hht_alpha: -0.05,
             newton: NewtonSettings::default(),
             irregularity_ramp: 20.0,
+            threads: 1,
         }
     }
 }
@@ -207,6 +213,8 @@ pub struct TrainModel {
     outputs: Vec<WheelsetOutput>,
     unloading: Vec<f64>,
     maxima: RunningMaxima,
+    /// The threads of [`TrainSettings::threads`] (none: serial).
+    pool: Option<Arc<rayon::ThreadPool>>,
 }
 
 impl TrainModel {
@@ -232,6 +240,13 @@ impl TrainModel {
             });
         }
         Hht::new(settings.hht_alpha, settings.max_step)?;
+        let pool = match settings.threads {
+            1 => None,
+            n => Some(Arc::new(rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| TrainError::Setting {
+                name: "threads",
+                problem: format!("could not start {n} threads: {e}"),
+            })?)),
+        };
         let mut cars = Vec::new();
         let mut wheelset_car = Vec::new();
         let mut q0 = Vec::new();
@@ -300,6 +315,7 @@ impl TrainModel {
             outputs: vec![WheelsetOutput::default(); n],
             unloading: vec![0.0; nb],
             maxima: RunningMaxima::default(),
+            pool,
         })
     }
 
@@ -527,12 +543,6 @@ impl TrainModel {
         let dt = h / n as f64;
         let hht = Hht::new(self.settings.hht_alpha, dt)?;
         let backup = self.save_state();
-        // Every communication step starts with fresh contact tangents (bit-identical repeats).
-        for car in self.cars.iter_mut() {
-            if let CarSystem::Full(f) = car {
-                f.clear_tangent();
-            }
-        }
         let start = self.inputs.clone();
         let t0 = self.time;
         for i in 1..=n {
@@ -552,25 +562,47 @@ impl TrainModel {
         Ok(())
     }
 
+    /// One sub-step of every car to the inputs `inp` at time `t`. The cars are independent given their
+    /// rails and loads: with a thread pool ([`TrainSettings::threads`]) they are stepped in parallel,
+    /// each car on one thread exactly as it is stepped serially, so the results are bit-identical to a
+    /// serial run. A failure is reported for the first failing car in train order.
     fn substep(&mut self, hht: &Hht, t: f64, inp: &TrainInputs) -> Result<(), TrainError> {
-        let law = self.law.clone();
+        let jobs: Vec<([[RailInput; 2]; 4], CarLoads, (f64, f64))> = (0..self.cars.len())
+            .map(|c| (self.car_rails(c, t, inp), self.car_loads(c, inp), self.sprung_axle(self.first_wheelset(c), t, inp)))
+            .collect();
+        let law = self.law.as_ref();
         let newton = self.settings.newton;
-        for c in 0..self.cars.len() {
-            let rails = self.car_rails(c, t, inp);
-            let loads = self.car_loads(c, inp);
-            let first = self.first_wheelset(c);
-            let axle = self.sprung_axle(first, t, inp);
-            match &mut self.cars[c] {
-                CarSystem::Full(f) => {
-                    if let Err(e) = f.step(hht, &newton, law.as_ref(), &rails, &loads) {
-                        return Err(self.car_error(c, t, e));
-                    }
-                }
-                CarSystem::Sprung(s) => sprung_step(s, hht, axle, loads.ground.az),
-                CarSystem::Force(_) => {}
+        let run = |(car, (rails, loads, axle)): (&mut CarSystem, &([[RailInput; 2]; 4], CarLoads, (f64, f64)))| match car {
+            CarSystem::Full(f) => f.step(hht, &newton, law, rails, loads),
+            CarSystem::Sprung(s) => {
+                sprung_step(s, hht, *axle, loads.ground.az);
+                Ok(())
+            }
+            CarSystem::Force(_) => Ok(()),
+        };
+        let results: Vec<Result<(), CarStepError>> = match &self.pool {
+            Some(pool) if self.cars.len() > 1 => pool.install(|| self.cars.par_iter_mut().zip(jobs.par_iter()).map(run).collect()),
+            _ => self.cars.iter_mut().zip(jobs.iter()).map(run).collect(),
+        };
+        for (c, r) in results.into_iter().enumerate() {
+            if let Err(e) = r {
+                return Err(self.car_error(c, t, e));
             }
         }
         Ok(())
+    }
+
+    /// Work counters summed over the full cars (diagnostics).
+    pub fn counters(&self) -> CarCounters {
+        self.cars.iter().fold(CarCounters::default(), |s, c| match c {
+            CarSystem::Full(f) => CarCounters {
+                steps: s.steps + f.counters.steps,
+                iterations: s.iterations + f.counters.iterations,
+                refreshes: s.refreshes + f.counters.refreshes,
+                evaluations: s.evaluations + f.counters.evaluations,
+            },
+            _ => s,
+        })
     }
 
     fn update_outputs(&mut self, t: f64, inputs: &TrainInputs) {
@@ -695,11 +727,6 @@ impl TrainModel {
                     (s.z, s.v, s.a, s.g, s.axle) = (*z, *v, *a, *g, *axle);
                 }
                 _ => {}
-            }
-        }
-        for car in self.cars.iter_mut() {
-            if let CarSystem::Full(f) = car {
-                f.clear_tangent();
             }
         }
         self.time = d.time;

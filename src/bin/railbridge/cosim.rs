@@ -69,7 +69,18 @@ pub struct CosimArgs {
     #[arg(long)]
     pub continue_on_divergence: bool,
     #[command(flatten)]
-    pub output: OutputArgs,
+    pub output: OutputArgs,    /// Threads the train steps its cars on (the train unit's `threads`: 0 = one per core); by default
+    /// the unit's own (1). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// The `--set` list with the train's `threads` added when `--threads` was given.
+pub fn with_threads(mut set: Vec<(String, String)>, threads: Option<usize>) -> Vec<(String, String)> {
+    if let Some(n) = threads {
+        set.push(("threads".to_string(), n.to_string()));
+    }
+    set
 }
 
 /// The predictor options of `cosim` and `monolithic`.
@@ -148,7 +159,7 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
     let cfg = RunConfig {
         train: a.train.clone(),
         bridge: a.bridge.clone(),
-        set: a.set,
+        set: with_threads(a.set, a.threads),
         inputs: a.inputs,
         connections: a.connections,
         coupling,

@@ -43,7 +43,10 @@ pub struct MonolithicArgs {
     #[command(flatten)]
     pub predictor: crate::cosim::PredictorArgs,
     #[command(flatten)]
-    pub output: crate::cosim::OutputArgs,
+    pub output: crate::cosim::OutputArgs,    /// Threads the train steps its cars on (the train unit's `threads`: 0 = one per core); by default
+    /// the unit's own (1). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 /// Run the command.
@@ -53,7 +56,7 @@ pub fn run(a: MonolithicArgs) -> anyhow::Result<()> {
         resources: a.resources.clone(),
         options: MonolithicOptions { tolerance: a.tolerance, max_iterations: a.max_iterations, reuse_iterations: a.reuse_iterations, continue_on_divergence: a.continue_on_divergence, predictor_lags: a.predictor.predictor_lags, predictor_window: a.predictor.predictor_window, ..Default::default() },
         run: DriveConfig {
-            set: a.set,
+            set: crate::cosim::with_threads(a.set, a.threads),
             inputs: a.inputs,
             step: a.step,
             stop: a.stop,
