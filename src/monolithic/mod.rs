@@ -269,7 +269,7 @@ impl MonolithicSolver {
         }
         t_struct += since(t0);
         let t0 = Instant::now();
-        let tr0 = train.save_state();
+        let tr0 = train.snapshot();
         t_train += since(t0);
         // Newton on the contact forces.
         let mut f = DVector::from_column_slice(&self.forces);
@@ -290,7 +290,7 @@ impl MonolithicSolver {
             let t0 = Instant::now();
             let fa = DVector::from_iterator(active.len(), active.iter().map(|&j| f[j]));
             let x = &x0 + &s_cols * fa;
-            train.restore_state(&tr0)?;
+            train.restore_snapshot(&tr0);
             train.step(h, TrainInputs { rails: motion_from(&x), ground, wind: wind.clone() })?;
             forces_of(train, out);
             *tt += since(t0);

@@ -1014,6 +1014,28 @@ impl FullCarSystem {
         Ok(())
     }
 
+    /// An exact in-process copy of what evolves, with the contact results and the factorisation kept
+    /// for the state's tangents (see [`crate::vehicle::train::TrainSnapshot`]).
+    pub fn snapshot(&self) -> FullCarSnapshot {
+        FullCarSnapshot {
+            q: self.q,
+            v: self.v,
+            a: self.a,
+            g: self.g,
+            contact: self.contact,
+            tangent: self.tangent,
+            factorised: self.factorised.clone(),
+        }
+    }
+
+    /// Put a [`Self::snapshot`] of this car back, exactly.
+    pub fn restore_snapshot(&mut self, s: &FullCarSnapshot) {
+        (self.q, self.v, self.a, self.g, self.contact, self.tangent) = (s.q, s.v, s.a, s.g, s.contact, s.tangent);
+        if s.factorised.is_some() {
+            self.factorised.clone_from(&s.factorised);
+        }
+    }
+
     /// Re-evaluate the contact at the current state (after a restore).
     pub fn refresh_contact(&mut self, law: &dyn ContactLaw, rails: &[[RailInput; 2]; 4]) -> Result<(), CarStepError> {
         let mut count = 0;
@@ -1021,6 +1043,18 @@ impl FullCarSystem {
         self.counters.evaluations += count;
         Ok(())
     }
+}
+
+/// An in-process copy of a car's evolving state with its contact results ([`FullCarSystem::snapshot`]).
+#[derive(Debug, Clone)]
+pub struct FullCarSnapshot {
+    q: CarVector,
+    v: CarVector,
+    a: CarVector,
+    g: CarVector,
+    contact: [WheelsetForces; 4],
+    tangent: Option<ContactTangents>,
+    factorised: Option<(ContactTangents, Box<SchurLu>)>,
 }
 
 /// Number of values of the contact tangents in a [`FullCarState`]: 6 × 6 per wheelset.

@@ -8,7 +8,7 @@
 //! `V·dr/dx` on top of the structure's material velocity. Cars are not coupled to each other.
 
 use super::aero::CarAero;
-use super::car::{CarCounters, CarLoads, CarStepError, FullCarState, FullCarSystem, NewtonSettings, GRAVITY};
+use super::car::{CarCounters, CarLoads, CarStepError, FullCarSnapshot, FullCarState, FullCarSystem, NewtonSettings, GRAVITY};
 use rayon::prelude::*;
 use super::contact_law::{ContactLaw, RailInput, WheelsetState};
 use super::definition::{Car, MovingForceDef, SprungMassDef, TrainDefinition};
@@ -749,6 +749,46 @@ impl TrainModel {
         Ok(())
     }
 
+    /// An exact copy of everything that evolves together with what is derived from it (contact results,
+    /// outputs), for a solver in the same process that repeats a step from the same state many times:
+    /// [`Self::restore_snapshot`] puts it back without evaluating the contact again, and the model then
+    /// is bit for bit what it was (a restore of [`Self::save_state`] gives the same values, recomputed).
+    pub fn snapshot(&self) -> TrainSnapshot {
+        let cars = self
+            .cars
+            .iter()
+            .map(|car| match car {
+                CarSystem::Full(f) => CarSnapshot::Full(Box::new(f.snapshot())),
+                CarSystem::Sprung(s) => CarSnapshot::Sprung(s.clone()),
+                CarSystem::Force(_) => CarSnapshot::Force,
+            })
+            .collect();
+        TrainSnapshot {
+            time: self.time,
+            inputs: self.inputs.clone(),
+            cars,
+            outputs: self.outputs.clone(),
+            unloading: self.unloading.clone(),
+            maxima: self.maxima,
+        }
+    }
+
+    /// Put back a [`Self::snapshot`] this model took.
+    pub fn restore_snapshot(&mut self, s: &TrainSnapshot) {
+        for (car, saved) in self.cars.iter_mut().zip(&s.cars) {
+            match (car, saved) {
+                (CarSystem::Full(f), CarSnapshot::Full(st)) => f.restore_snapshot(st),
+                (CarSystem::Sprung(sp), CarSnapshot::Sprung(st)) => sp.clone_from(st),
+                _ => {}
+            }
+        }
+        self.time = s.time;
+        self.inputs.clone_from(&s.inputs);
+        self.outputs.clone_from(&s.outputs);
+        self.unloading.clone_from(&s.unloading);
+        self.maxima = s.maxima;
+    }
+
     /// Put the cars' states of `s` back (a state this model saved itself).
     fn restore_cars(&mut self, s: &TrainState) {
         for (car, saved) in self.cars.iter_mut().zip(&s.cars) {
@@ -773,6 +813,24 @@ pub struct TrainState {
     pub cars: Vec<CarState>,
     /// Running maxima (Nadal, Prud'homme, unloading).
     pub maxima: [f64; 3],
+}
+
+/// An in-process copy of a [`TrainModel`] ([`TrainModel::snapshot`]).
+#[derive(Debug, Clone)]
+pub struct TrainSnapshot {
+    time: f64,
+    inputs: TrainInputs,
+    cars: Vec<CarSnapshot>,
+    outputs: Vec<WheelsetOutput>,
+    unloading: Vec<f64>,
+    maxima: RunningMaxima,
+}
+
+#[derive(Debug, Clone)]
+enum CarSnapshot {
+    Full(Box<FullCarSnapshot>),
+    Sprung(SprungSystem),
+    Force,
 }
 
 /// The evolving state of one car of a [`TrainState`].
