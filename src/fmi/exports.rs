@@ -626,12 +626,21 @@ fmi_fn!(
 // Derivatives, configuration, clocks, discrete states: not provided
 
 fmi_fn!(
-    /// `fmi3GetDirectionalDerivative`: not provided (providesDirectionalDerivatives="false").
+    /// `fmi3GetDirectionalDerivative`: for units that declare output dependencies (the bridge), the
+    /// derivative of outputs with respect to inputs ([`Instance::directional_derivative`]); refused by
+    /// the others (providesDirectionalDerivatives="false").
     fn fmi3GetDirectionalDerivative(instance, unknowns: *const fmi3ValueReference, nUnknowns: usize,
         knowns: *const fmi3ValueReference, nKnowns: usize, seed: *const fmi3Float64, nSeed: usize,
         sensitivity: *mut fmi3Float64, nSensitivity: usize) |inst| {
-        let _ = (unknowns, nUnknowns, knowns, nKnowns, seed, nSeed, sensitivity, nSensitivity);
-        inst.unsupported("fmi3GetDirectionalDerivative (providesDirectionalDerivatives=\"false\")")
+        // SAFETY: the importer passes arrays of the given lengths (NULL refused for a non-zero one).
+        let unknowns = unsafe { slice(unknowns, nUnknowns, "unknowns") }?;
+        // SAFETY: as above.
+        let knowns = unsafe { slice(knowns, nKnowns, "knowns") }?;
+        // SAFETY: as above.
+        let seed = unsafe { slice(seed, nSeed, "seed") }?;
+        // SAFETY: as above; the sensitivity array is the importer's, writable and not aliased.
+        let sensitivity = unsafe { slice_mut(sensitivity, nSensitivity, "sensitivity") }?;
+        inst.directional_derivative(unknowns, knowns, seed, sensitivity)
     }
 );
 

@@ -549,6 +549,34 @@ impl Instance {
         Ok(s)
     }
 
+    /// `fmi3GetDirectionalDerivative`: the unknowns must be Float64 outputs, the knowns Float64
+    /// inputs, `seed` one value per known and `sensitivity` one per unknown; the model answers.
+    pub fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], sensitivity: &mut [f64]) -> CallResult {
+        if !self.desc.provides_directional_derivatives() {
+            return self.unsupported("fmi3GetDirectionalDerivative (providesDirectionalDerivatives=\"false\")");
+        }
+        self.require(&[MachineState::InitializationMode, MachineState::StepMode])?;
+        if seed.len() != knowns.len() {
+            return Err(format!("expected nSeed = nKnowns = {} but was {}", knowns.len(), seed.len()));
+        }
+        if sensitivity.len() != unknowns.len() {
+            return Err(format!("expected nSensitivity = nUnknowns = {} but was {}", unknowns.len(), sensitivity.len()));
+        }
+        for (what, vrs, want) in [("unknown", unknowns, Causality::Output), ("known", knowns, Causality::Input)] {
+            for &vr in vrs {
+                let v = self.lookup(vr, VarType::Float64)?;
+                if v.causality != want {
+                    return Err(format!("expected every {what} to be an {} but vr {vr} ({}) is a {}", want.name(), v.name, v.causality.name()));
+                }
+            }
+        }
+        if let Some(&bad) = seed.iter().find(|x| !x.is_finite()) {
+            return Err(format!("expected finite seed values but got {bad}"));
+        }
+        self.model.directional_derivative(unknowns, knowns, seed, sensitivity).map_err(|e| e.to_string())?;
+        Ok(fmi3Status::fmi3OK)
+    }
+
     /// An FMI function this layer does not provide (Model Exchange, Scheduled Execution, clocks, ...).
     pub fn unsupported(&self, what: &str) -> CallResult {
         Err(format!("not supported: {what} (unit {} is Co-Simulation only, without event mode, clocks or derivatives)", self.desc.model_identifier))

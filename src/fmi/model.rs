@@ -209,6 +209,11 @@ pub struct Variable {
     pub max: Option<f64>,
     /// One sentence, with the SI unit and, for a default, its source.
     pub description: String,
+    /// Outputs: the value references of the inputs the output depends on, when declared (written as
+    /// the ModelStructure `dependencies`, kind `dependent`); `None` declares nothing, which FMI reads
+    /// as a dependence on every input. A unit that declares them for any output provides
+    /// `fmi3GetDirectionalDerivative` ([`FmuModel::directional_derivative`]).
+    pub dependencies: Option<Vec<u32>>,
 }
 
 impl Variable {
@@ -224,6 +229,7 @@ impl Variable {
             min: None,
             max: None,
             description: String::new(),
+            dependencies: None,
         }
     }
 
@@ -251,6 +257,12 @@ impl Variable {
     /// A continuous `Float64` output.
     pub fn output(name: impl Into<String>, vr: u32) -> Self {
         Variable::new(name, vr, VarType::Float64, Causality::Output, Variability::Continuous)
+    }
+
+    /// With these declared dependencies (value references of inputs; see [`Variable::dependencies`]).
+    pub fn depends_on(mut self, inputs: Vec<u32>) -> Self {
+        self.dependencies = Some(inputs);
+        self
     }
 
     /// With this unit.
@@ -370,6 +382,14 @@ pub struct ModelDescription {
     pub variables: Vec<Variable>,
 }
 
+impl ModelDescription {
+    /// Whether the unit provides `fmi3GetDirectionalDerivative` (`providesDirectionalDerivatives`):
+    /// exactly when it declares the dependencies of some output ([`Variable::dependencies`]).
+    pub fn provides_directional_derivatives(&self) -> bool {
+        self.variables.iter().any(|v| v.dependencies.is_some())
+    }
+}
+
 /// An error a model reports; the layer prefixes the FMI function name and logs it.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{0}")]
@@ -402,6 +422,14 @@ pub trait FmuModel: Send {
     fn save_state(&self) -> Vec<u8>;
     /// Restore what [`FmuModel::save_state`] wrote. Bytes of the wrong length or content give an error.
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError>;
+    /// `fmi3GetDirectionalDerivative`: `sensitivity[i]` = Σ_j ∂unknowns[i]/∂knowns[j]·seed[j]. The layer
+    /// has checked that the unknowns are outputs, the knowns inputs, and the lengths. Only units whose
+    /// description declares dependencies are asked ([`ModelDescription::provides_directional_derivatives`]);
+    /// the default refuses.
+    fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], sensitivity: &mut [f64]) -> Result<(), ModelError> {
+        let _ = (unknowns, knowns, seed, sensitivity);
+        Err(ModelError::new("directional derivatives are not provided"))
+    }
 }
 
 /// Builds a fresh model; the argument is the FMU's `resources/` directory, when the importer gave it.

@@ -68,6 +68,17 @@ fn variable(out: &mut String, v: &Variable) {
     let _ = writeln!(out, "/>");
 }
 
+/// The `dependencies` and `dependenciesKind` attributes of an output that declares them.
+fn dependencies(v: &Variable) -> String {
+    match &v.dependencies {
+        None => String::new(),
+        Some(deps) => {
+            let vrs: Vec<String> = deps.iter().map(|vr| vr.to_string()).collect();
+            format!(" dependencies=\"{}\" dependenciesKind=\"{}\"", vrs.join(" "), vec!["dependent"; deps.len()].join(" "))
+        }
+    }
+}
+
 /// The complete `modelDescription.xml` text.
 pub fn model_description_xml(d: &ModelDescription) -> String {
     let mut o = String::new();
@@ -85,8 +96,9 @@ pub fn model_description_xml(d: &ModelDescription) -> String {
     );
     let _ = writeln!(
         o,
-        "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" needsExecutionTool=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" providesDirectionalDerivatives=\"false\" providesAdjointDerivatives=\"false\" providesPerElementDependencies=\"false\" maxOutputDerivativeOrder=\"0\" providesIntermediateUpdate=\"false\" mightReturnEarlyFromDoStep=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\" providesEvaluateDiscreteStates=\"false\"/>",
-        escape(d.model_identifier)
+        "  <CoSimulation modelIdentifier=\"{}\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" needsExecutionTool=\"false\" canBeInstantiatedOnlyOncePerProcess=\"false\" providesDirectionalDerivatives=\"{}\" providesAdjointDerivatives=\"false\" providesPerElementDependencies=\"false\" maxOutputDerivativeOrder=\"0\" providesIntermediateUpdate=\"false\" mightReturnEarlyFromDoStep=\"false\" canReturnEarlyAfterIntermediateUpdate=\"false\" hasEventMode=\"false\" providesEvaluateDiscreteStates=\"false\"/>",
+        escape(d.model_identifier),
+        d.provides_directional_derivatives()
     );
     if !d.units.is_empty() {
         let _ = writeln!(o, "  <UnitDefinitions>");
@@ -121,10 +133,10 @@ pub fn model_description_xml(d: &ModelDescription) -> String {
     let _ = writeln!(o, "  <ModelStructure>");
     // Outputs, then the initial unknowns: every output (initial="calculated" by default).
     for v in d.variables.iter().filter(|v| v.causality == Causality::Output) {
-        let _ = writeln!(o, "    <Output valueReference=\"{}\"/>", v.vr);
+        let _ = writeln!(o, "    <Output valueReference=\"{}\"{}/>", v.vr, dependencies(v));
     }
     for v in d.variables.iter().filter(|v| v.causality == Causality::Output) {
-        let _ = writeln!(o, "    <InitialUnknown valueReference=\"{}\"/>", v.vr);
+        let _ = writeln!(o, "    <InitialUnknown valueReference=\"{}\"{}/>", v.vr, dependencies(v));
     }
     let _ = writeln!(o, "  </ModelStructure>");
     let _ = writeln!(o, "</fmiModelDescription>");
@@ -162,6 +174,16 @@ pub fn check(d: &ModelDescription) -> Vec<String> {
         if let Some(u) = v.unit {
             if !d.units.iter().any(|def| def.name == u) {
                 problems.push(format!("{}: unit {u} is not defined", v.label()));
+            }
+        }
+    }
+    for v in &d.variables {
+        for dep in v.dependencies.iter().flatten() {
+            if v.causality != Causality::Output {
+                problems.push(format!("{}: only outputs declare dependencies", v.label()));
+            }
+            if !d.variables.iter().any(|w| w.vr == *dep && w.causality == Causality::Input) {
+                problems.push(format!("{}: dependency vr {dep} is not an input", v.label()));
             }
         }
     }

@@ -233,7 +233,10 @@ fn build_description() -> ModelDescription {
     }
     for i in 1..=MODES {
         vars.push(
+            // Fixed by the structure, whatever the inputs: declared so, which also makes the unit
+            // provide directional derivatives (see `BridgeModel::directional_derivative`).
             Variable::output(format!("mode[{i}].f"), vr_mode(i))
+                .depends_on(Vec::new())
                 .unit("Hz")
                 .describe(format!("Natural frequency of mode {i} (lowest first) of the structure, Hz, computed at initialization (0 if the model has fewer modes)")),
         );
@@ -327,6 +330,10 @@ pub struct BridgeModel {
     /// Rail motion per (wheelset, side), computed on the first Get after the span moved: the six
     /// outputs of a rail share one shape-function evaluation.
     motion_cache: Vec<Option<RailMotion>>,
+    /// The last step, for its derivatives: its length and the wheelset positions it started from.
+    /// Cleared by whatever else changes the structure's state (a restored state, initialization).
+    /// Step results never depend on it.
+    last_step: Option<(f64, Vec<f64>)>,
 }
 
 /// The bridge unit's FMU-state payload; `S` is the structure's own state type ([`StructureState`],
@@ -362,6 +369,7 @@ impl BridgeModel {
             initialized: false,
             static_due: false,
             motion_cache: vec![None; 2 * WHEELSETS],
+            last_step: None,
         }
     }
 
@@ -567,12 +575,15 @@ impl FmuModel for BridgeModel {
         s.set_current_inputs(&loads, ground);
         self.max_az_v1 = 0.0;
         self.moved();
+        self.last_step = None;
         self.initialized = true;
         Ok(())
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
         let span = self.span.as_mut().ok_or_else(|| ModelError::new("internal: stepping before initialization"))?;
+        let start = span.held_positions();
+        self.last_step = None;
         span.set_wind(&self.inputs.wind);
         let result = span.step(h, &self.inputs.loads, self.inputs.ground).map_err(Self::structure_error);
         if span.max_deck_acceleration().is_none() {
@@ -582,6 +593,9 @@ impl FmuModel for BridgeModel {
             }
         }
         self.moved();
+        if result.is_ok() {
+            self.last_step = Some((h, start));
+        }
         result
     }
 
@@ -637,6 +651,56 @@ impl FmuModel for BridgeModel {
         self.initialized = st.initialized;
         self.static_due = st.static_due;
         self.moved();
+        self.last_step = None;
+        Ok(())
+    }
+
+    /// The derivative of the outputs of the last step with respect to the end-of-step inputs it took
+    /// (the values the unit holds for the current time), the state it started from held: exact for
+    /// the wheel forces `wheelset[k].<side>.{Fx,Fy,Fz,Mx}` and `ground.{ay,az}` (the structure is
+    /// linear in them), for the rail motions and `span[j].mid.*`; 0 for `mode[i].f`. Refused with
+    /// respect to `wheelset[k].x` and `span[j].wind.u` (on which the outputs depend nonlinearly),
+    /// for `deck.max_az` (a running maximum), and before a step (after instantiation, initialization
+    /// or a restored state: the step is not known).
+    fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], sensitivity: &mut [f64]) -> Result<(), ModelError> {
+        let mut seed_loads = self.inputs.loads.clone();
+        seed_loads.iter_mut().for_each(|l| l.rails = Default::default());
+        let mut ground = GroundAcceleration::default();
+        for (&vr, &s) in knowns.iter().zip(seed) {
+            match vr {
+                VR_GROUND_AY => ground.ay += s,
+                VR_GROUND_AZ => ground.az += s,
+                _ => match layout::decode(vr, WHEELSETS) {
+                    Some((k, WheelsetVar::Force(side, q))) => *rail_field(&mut seed_loads[k - 1].rails[side.index()], q) += s,
+                    _ => {
+                        let name = table().variables.iter().find(|v| v.vr == vr).map_or_else(String::new, |v| v.name.clone());
+                        return Err(ModelError::new(format!(
+                            "derivatives are provided with respect to the wheel forces and ground.ay, ground.az only, not {name} (vr {vr}): the outputs depend on it nonlinearly"
+                        )));
+                    }
+                },
+            }
+        }
+        let Some((h, start)) = self.last_step.clone() else {
+            return Err(ModelError::new(
+                "the derivative is that of the last step's outputs with respect to the inputs it took: call it after fmi3DoStep (none since instantiation, initialization or fmi3SetFMUState)",
+            ));
+        };
+        let span = self.span.as_mut().ok_or_else(|| ModelError::new("internal: no structure after a step"))?;
+        let d = span.step_sensitivity(h, &start, &seed_loads, ground).map_err(Self::structure_error)?;
+        for (out, &vr) in sensitivity.iter_mut().zip(unknowns) {
+            *out = match vr {
+                v if (vr_mode(1)..=vr_mode(MODES)).contains(&v) => 0.0,
+                v if span_mid_of(v).is_some() => {
+                    let (j, q) = span_mid_of(v).expect("checked");
+                    d.midspan.get(j - 1).map_or(0.0, |m| [m.uy, m.uz, m.ay, m.az][q])
+                }
+                _ => match layout::decode(vr, WHEELSETS) {
+                    Some((k, WheelsetVar::Motion(side, q))) => d.rails[12 * (k - 1) + 6 * side.index() + q],
+                    _ => return Err(ModelError::new(format!("derivatives of deck.max_az (vr {vr}), a running maximum, are not provided"))),
+                },
+            };
+        }
         Ok(())
     }
 }

@@ -31,6 +31,18 @@ pub trait CouplingUnit {
     fn restore(&mut self) -> Result<(), UnitError>;
     /// Whether `save`/`restore` are supported.
     fn can_roll_back(&self) -> bool;
+    /// Whether [`output_derivative`](Self::output_derivative) is available (the unit provides
+    /// directional derivatives). Default: no.
+    fn provides_derivatives(&self) -> bool {
+        false
+    }
+    /// The derivative of the connected outputs after the last step along the connected inputs
+    /// `inputs` (indices into the connected inputs) with the `seed` values: `out[i]` =
+    /// Σ_j ∂output_i/∂input_{inputs[j]}·seed[j], the state the step started from held.
+    fn output_derivative(&mut self, inputs: &[usize], seed: &[f64], out: &mut [f64]) -> Result<(), UnitError> {
+        let _ = (inputs, seed, out);
+        Err("directional derivatives are not provided".into())
+    }
 }
 
 /// Default absolute tolerance of an interface variable, by the quantity its name ends with. The figures
@@ -67,6 +79,10 @@ pub enum Algorithm {
     /// Implicit, interface quasi-Newton with a multi-vector inverse Jacobian carried over the time
     /// steps (IQN-IMVJ): this step's secant pairs correct the previous steps' Jacobian.
     IqnImvj,
+    /// Implicit, interface Newton with the second unit's exact Jacobian (its directional
+    /// derivatives) and a least-squares model of the first unit's, per wheelset, from the secant
+    /// pairs of its inputs and outputs over this step and past ones.
+    Newton,
 }
 
 impl std::str::FromStr for Algorithm {
@@ -79,7 +95,8 @@ impl std::str::FromStr for Algorithm {
             "aitken" => Self::Aitken,
             "iqn-ils" => Self::IqnIls,
             "iqn-imvj" => Self::IqnImvj,
-            _ => return Err(format!("expected one of iqn-ils, iqn-imvj, aitken, relaxation, gauss-seidel, jacobi but got \"{s}\"")),
+            "newton" => Self::Newton,
+            _ => return Err(format!("expected one of iqn-ils, iqn-imvj, newton, aitken, relaxation, gauss-seidel, jacobi but got \"{s}\"")),
         })
     }
 }
@@ -87,7 +104,7 @@ impl std::str::FromStr for Algorithm {
 impl Algorithm {
     /// Whether the algorithm repeats steps (and so needs state rollback).
     pub fn is_implicit(self) -> bool {
-        matches!(self, Self::Relaxation | Self::Aitken | Self::IqnIls | Self::IqnImvj)
+        matches!(self, Self::Relaxation | Self::Aitken | Self::IqnIls | Self::IqnImvj | Self::Newton)
     }
 }
 
@@ -240,6 +257,11 @@ pub struct Coupler<A: CouplingUnit, B: CouplingUnit> {
     /// to output changes), `None` until a step has given secant pairs.
     jacobians: Vec<Option<DMatrix<f64>>>,
     omega_last: f64,
+    /// Newton: the first unit's outputs per block of `blocks` (the `f` variables of that wheelset).
+    f_blocks: Vec<Vec<usize>>,
+    /// Newton: secant pairs of the first unit (weighted input change, output change) of past time
+    /// steps, newest step first.
+    train_history: Vec<Vec<(DVector<f64>, DVector<f64>)>>,
     warnings: Vec<String>,
     /// Time split accumulated over all steps.
     pub time: TimeSplit,
@@ -289,7 +311,47 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         let scale: Vec<f64> = opts.abs_tol.iter().map(|&t| if t > 0.0 { 1.0 / t } else { 1.0 }).collect();
         let mut predictor = Extrapolator::new(Extrapolator::groups_by_quantity(&names_x), scale, opts.predictor_lags, opts.predictor_window);
         predictor.push(&x);
-        Ok(Self { first, second, opts, names_x, f, predictor, x, history: Vec::new(), jacobians: vec![None; blocks.len()], blocks, omega_last, warnings: Vec::new(), time: TimeSplit::default() })
+        if opts.algorithm == Algorithm::Newton && !second.provides_derivatives() {
+            return Err(CouplingError::Setup(format!(
+                "newton coupling needs the directional derivatives of unit {}, which declares providesDirectionalDerivatives=false; use --algorithm iqn-ils",
+                second.name()
+            )));
+        }
+        let (blocks, f_blocks) = if opts.algorithm == Algorithm::Newton { (vec![(0..n_x).collect()], vec![(0..n_f).collect()]) } else { (blocks, Vec::new()) };
+        Ok(Self {
+            first,
+            second,
+            opts,
+            names_x,
+            f,
+            predictor,
+            x,
+            history: Vec::new(),
+            jacobians: vec![None; blocks.len()],
+            blocks,
+            omega_last,
+            f_blocks,
+            train_history: Vec::new(),
+            warnings: Vec::new(),
+            time: TimeSplit::default(),
+        })
+    }
+
+    /// Name the first unit's connected outputs (`f`, in order), so that the Newton coupling keeps one
+    /// block per wheelset (INTERFACE.md's `wheelset[k].…`) on both sides; without names it keeps one
+    /// block for the whole interface. The other algorithms ignore them.
+    pub fn with_force_names(mut self, names_f: &[String]) -> Self {
+        if self.opts.algorithm == Algorithm::Newton && names_f.len() == self.f.len() && self.opts.block_by_wheelset {
+            let key = |n: &str| if n.starts_with("wheelset[") { n.split('.').next().unwrap_or("").to_string() } else { String::new() };
+            let x_blocks = interface_blocks(&self.names_x);
+            self.f_blocks = x_blocks.iter().map(|b| {
+                let k = key(&self.names_x[b[0]]);
+                (0..names_f.len()).filter(|&j| key(&names_f[j]) == k).collect()
+            }).collect();
+            self.blocks = x_blocks;
+            self.jacobians = vec![None; self.blocks.len()];
+        }
+        self
     }
 
     /// Current structure outputs `x` (rail motion).
@@ -392,6 +454,11 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         let mut cols_v: Vec<DVector<f64>> = Vec::new();
         let mut cols_w: Vec<DVector<f64>> = Vec::new();
         let mut omega = self.opts.omega;
+        // Newton: the last iterate's (input, output) of the first unit, this step's secant pairs of it,
+        // and the second unit's Jacobian blocks for this step (got once, after its first step).
+        let mut tf_prev: Option<(Vec<f64>, Vec<f64>)> = None;
+        let mut cols_t: Vec<(DVector<f64>, DVector<f64>)> = Vec::new();
+        let mut g_blocks: Option<Vec<DMatrix<f64>>> = None;
         let mut iterations = 0;
         let mut retries = 0;
         let mut norm;
@@ -418,6 +485,8 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                 self.forget();
                 cols_v.clear();
                 cols_w.clear();
+                cols_t.clear();
+                tf_prev = None;
                 r_prev = None;
                 xo_prev = None;
                 self.warnings.push(format!("t = {t} s: iterate {iterations} refused ({e}); retried halfway towards the best iterate"));
@@ -482,6 +551,17 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                     }
                     (0..n).map(|j| x_guess[j] + omega * r[j]).collect()
                 }
+                Algorithm::Newton => {
+                    let nf = self.f.len();
+                    if let Some((xp, fp)) = &tf_prev {
+                        let dx = DVector::from_iterator(n, (0..n).map(|j| (x_guess[j] - xp[j]) * weight[j]));
+                        let df = DVector::from_iterator(nf, (0..nf).map(|j| self.f[j] - fp[j]));
+                        cols_t.insert(0, (dx, df));
+                    }
+                    tf_prev = Some((x_guess.clone(), self.f.clone()));
+                    let update = self.newton_update(&r, &x_guess, &weight, &cols_t, &mut g_blocks)?;
+                    update.unwrap_or_else(|| (0..n).map(|j| x_guess[j] + self.opts.omega * r[j]).collect())
+                }
                 _ => {
                     if let (Some(rp), Some(xp)) = (&r_prev, &xo_prev) {
                         cols_v.insert(0, DVector::from_iterator(n, (0..n).map(|j| rs[j] - rp[j])));
@@ -497,12 +577,17 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         }
         self.omega_last = omega;
         self.finish_step(x_out, cols_v, cols_w);
+        if self.opts.algorithm == Algorithm::Newton && self.opts.reuse_steps > 0 && !cols_t.is_empty() {
+            self.train_history.insert(0, cols_t);
+            self.train_history.truncate(self.opts.reuse_steps);
+        }
         Ok(StepReport { iterations, converged: true, residual: norm, retries })
     }
 
     /// Drops what the quasi-Newton methods carry over from past steps.
     fn forget(&mut self) {
         self.history.clear();
+        self.train_history.clear();
         self.jacobians.iter_mut().for_each(|j| *j = None);
     }
 
@@ -580,6 +665,81 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         (any && out.iter().all(|v| v.is_finite())).then_some(out)
     }
 
+    /// Newton update, block by block: x̃ + Δ with `(I − G_b·J_b)·Δ_b = r_b`, `G_b` the second unit's
+    /// Jacobian of the block's outputs by its inputs (the first unit's outputs of that wheelset) and
+    /// `J_b = W_b·V_b⁺` the least-squares model of the first unit's Jacobian from its secant pairs
+    /// (weighted input changes `V_b`, output changes `W_b`, this step's and past steps', newest first,
+    /// filtered). `None` before any pair.
+    fn newton_update(
+        &mut self,
+        r: &[f64],
+        x_guess: &[f64],
+        weight: &[f64],
+        cols: &[(DVector<f64>, DVector<f64>)],
+        g_blocks: &mut Option<Vec<DMatrix<f64>>>,
+    ) -> Result<Option<Vec<f64>>, CouplingError> {
+        let pairs: Vec<&(DVector<f64>, DVector<f64>)> = cols.iter().chain(self.train_history.iter().flatten()).collect();
+        if pairs.is_empty() {
+            return Ok(None);
+        }
+        if g_blocks.is_none() {
+            let moved: Vec<bool> = (0..self.f.len()).map(|j| pairs.iter().any(|(_, w)| w[j] != 0.0)).collect();
+            drop(pairs);
+            *g_blocks = Some(self.second_jacobian(&moved)?);
+        }
+        let pairs: Vec<&(DVector<f64>, DVector<f64>)> = cols.iter().chain(self.train_history.iter().flatten()).collect();
+        let g = g_blocks.as_ref().expect("set above");
+        let mut out = x_guess.to_vec();
+        for ((xb, fb), gb) in self.blocks.iter().zip(&self.f_blocks).zip(g) {
+            let nb = xb.len();
+            let rb = DVector::from_iterator(nb, xb.iter().map(|&j| r[j]));
+            let vb: Vec<DVector<f64>> = pairs.iter().map(|(v, _)| DVector::from_iterator(nb, xb.iter().map(|&j| v[j]))).collect();
+            let qr = FilteredQr::new(&vb.iter().collect::<Vec<_>>(), self.opts.filter);
+            let delta = match block_newton_matrix(&qr, &pairs, xb, fb, weight, gb).and_then(|a| a.lu().solve(&rb)) {
+                Some(d) if d.iter().all(|v| v.is_finite()) => d,
+                _ => rb * self.opts.omega,
+            };
+            for (k, &j) in xb.iter().enumerate() {
+                out[j] += delta[k];
+            }
+        }
+        Ok(out.iter().all(|v| v.is_finite()).then_some(out))
+    }
+
+    /// The second unit's Jacobian blocks `G_b` (block outputs × block inputs) for the step it just
+    /// took, for the inputs some secant pair moves. Blocks are far apart along the train: the columns of
+    /// every other block (even, odd) are asked for together, slot by slot, and each block reads its own
+    /// rows (what the others add there is the rail motion a wheelset feels of the loads two wheelsets
+    /// away, negligible in a Newton direction; the units' residual stays exact).
+    fn second_jacobian(&mut self, moved: &[bool]) -> Result<Vec<DMatrix<f64>>, CouplingError> {
+        let n = self.x.len();
+        let mut g: Vec<DMatrix<f64>> = self.blocks.iter().zip(&self.f_blocks).map(|(xb, fb)| DMatrix::zeros(xb.len(), fb.len())).collect();
+        let colors = if self.blocks.len() > 2 { 2 } else { 1 };
+        let slots = self.f_blocks.iter().map(Vec::len).max().unwrap_or(0);
+        let mut out = vec![0.0; n];
+        let b_name = self.second.name().to_string();
+        for c in 0..colors {
+            for s in 0..slots {
+                let members: Vec<usize> = (0..self.blocks.len())
+                    .filter(|&b| b % colors == c)
+                    .filter(|&b| self.f_blocks[b].get(s).is_some_and(|&j| moved[j]))
+                    .collect();
+                let groups: Vec<Vec<usize>> = if colors == 1 { members.iter().map(|&b| vec![b]).collect() } else { vec![members] };
+                for group in groups.into_iter().filter(|g| !g.is_empty()) {
+                    let knowns: Vec<usize> = group.iter().map(|&b| self.f_blocks[b][s]).collect();
+                    let seed = vec![1.0; knowns.len()];
+                    timed!(self.time.second, self.second.output_derivative(&knowns, &seed, &mut out).map_err(|e| unit_err(&b_name, e)))?;
+                    for &b in &group {
+                        for (k, &i) in self.blocks[b].iter().enumerate() {
+                            g[b][(k, s)] = out[i];
+                        }
+                    }
+                }
+            }
+        }
+        Ok(g)
+    }
+
     /// IQN-ILS update: x̃ = x + W·α with α = argmin ‖V·α + r‖, V and W from this step's secant pairs
     /// (newest first) and those of past steps, filtered by modified Gram–Schmidt.
     fn iqn_update(&self, r: &[f64], x_out: &[f64], cols_v: &[DVector<f64>], cols_w: &[DVector<f64>]) -> Option<Vec<f64>> {
@@ -617,6 +777,48 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         }
         out.iter().all(|v| v.is_finite()).then_some(out)
     }
+}
+
+/// `I − G_b·J_b` of [`Coupler::newton_update`] for one block: `J_b = W_b·R⁻¹·Qᵀ·D_b` from the filtered
+/// QR of the block's weighted input changes (`D_b` the weights); `None` without a kept pair.
+fn block_newton_matrix(
+    qr: &FilteredQr,
+    pairs: &[&(DVector<f64>, DVector<f64>)],
+    xb: &[usize],
+    fb: &[usize],
+    weight: &[f64],
+    gb: &DMatrix<f64>,
+) -> Option<DMatrix<f64>> {
+    let (m, nb) = (qr.q.len(), xb.len());
+    if m == 0 {
+        return None;
+    }
+    // Y = R⁻¹·Qᵀ by back substitution, row by row (R[i][k] = rr[k][i] for k ≥ i).
+    let mut y: Vec<DVector<f64>> = vec![DVector::zeros(nb); m];
+    for i in (0..m).rev() {
+        let mut row = qr.q[i].clone();
+        for k in i + 1..m {
+            row.axpy(-qr.rr[k][i], &y[k].clone(), 1.0);
+        }
+        y[i] = row / qr.rr[i][i];
+    }
+    // J_b (|f_b| × nb) = Σ_i w_i ⊗ (y_i ∘ D_b).
+    let mut jb = DMatrix::<f64>::zeros(fb.len(), nb);
+    for (i, &c) in qr.kept.iter().enumerate() {
+        let w = &pairs[c].1;
+        for (a, &j) in fb.iter().enumerate() {
+            if w[j] != 0.0 {
+                for (k, &xi) in xb.iter().enumerate() {
+                    jb[(a, k)] += w[j] * y[i][k] * weight[xi];
+                }
+            }
+        }
+    }
+    let mut a = -(gb * jb);
+    for k in 0..nb {
+        a[(k, k)] += 1.0;
+    }
+    Some(a)
 }
 
 /// The interface variables grouped by what precedes the first '.' of their names (INTERFACE.md's

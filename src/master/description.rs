@@ -140,6 +140,8 @@ pub struct ImportedDescription {
     pub can_serialize_state: bool,
     /// `canHandleVariableCommunicationStepSize`.
     pub can_handle_variable_step: bool,
+    /// `providesDirectionalDerivatives`.
+    pub provides_directional_derivatives: bool,
     /// `DefaultExperiment/@stepSize`, if given (s).
     pub default_step: Option<f64>,
     /// `DefaultExperiment/@stopTime`, if given (s).
@@ -241,6 +243,7 @@ impl ImportedDescription {
             can_get_and_set_state: cs.can_get_and_set_state.unwrap_or(false),
             can_serialize_state: cs.can_serialize_state.unwrap_or(false),
             can_handle_variable_step: cs.can_handle_variable_step.unwrap_or(false),
+            provides_directional_derivatives: cs.provides_directional_derivatives.unwrap_or(false),
             default_step: raw.default_experiment.as_ref().and_then(|d| d.step_size),
             default_stop: raw.default_experiment.as_ref().and_then(|d| d.stop_time),
             variables,
@@ -400,6 +403,8 @@ struct RawCoSimulation {
     can_serialize_state: Option<bool>,
     #[serde(rename = "@canHandleVariableCommunicationStepSize")]
     can_handle_variable_step: Option<bool>,
+    #[serde(rename = "@providesDirectionalDerivatives")]
+    provides_directional_derivatives: Option<bool>,
 }
 
 #[derive(Deserialize)]

@@ -502,6 +502,17 @@ impl FmuInstance {
         self.check("fmi3GetFloat64", r, || vr_list(vrs)).map(|_| ())
     }
 
+    /// `fmi3GetDirectionalDerivative`: `out[i]` = Σ_j ∂unknowns[i]/∂knowns[j]·seed[j].
+    pub fn directional_derivative(&mut self, unknowns: &[u32], knowns: &[u32], seed: &[f64], out: &mut [f64]) -> Result<(), LoadError> {
+        assert_eq!(knowns.len(), seed.len());
+        assert_eq!(unknowns.len(), out.len());
+        // SAFETY: every array has the length passed with it.
+        let r = unsafe {
+            (self.api().get_directional_derivative)(self.inst, unknowns.as_ptr(), unknowns.len(), knowns.as_ptr(), knowns.len(), seed.as_ptr(), seed.len(), out.as_mut_ptr(), out.len())
+        };
+        self.check("fmi3GetDirectionalDerivative", r, || vr_list(knowns)).map(|_| ())
+    }
+
     /// `fmi3SetFloat64` for scalar variables.
     pub fn set_f64(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), LoadError> {
         assert_eq!(vrs.len(), values.len());

@@ -67,6 +67,13 @@ impl CouplingUnit for FmuUnit {
     fn can_roll_back(&self) -> bool {
         self.fmu.description.can_get_and_set_state
     }
+    fn provides_derivatives(&self) -> bool {
+        self.fmu.description.provides_directional_derivatives
+    }
+    fn output_derivative(&mut self, inputs: &[usize], seed: &[f64], out: &mut [f64]) -> Result<(), UnitError> {
+        let knowns: Vec<u32> = inputs.iter().map(|&j| self.inputs[j]).collect();
+        Ok(self.instance.directional_derivative(&self.outputs, &knowns, seed, out)?)
+    }
 }
 
 impl Drop for FmuUnit {

@@ -192,7 +192,8 @@ impl CoupledSystem for CoSimulation {
         for u in [&mut train, &mut bridge] {
             u.instance.exit_initialization()?;
         }
-        let c = Coupler::new(train, bridge, self.n_f, self.names_x.clone(), self.coupling.clone())?;
+        let names_f: Vec<String> = self.connections.iter().filter(|c| c.from.0 == 0).map(|c| c.to.1.clone()).collect();
+        let c = Coupler::new(train, bridge, self.n_f, self.names_x.clone(), self.coupling.clone())?.with_force_names(&names_f);
         self.stage = Stage::Coupled(Box::new(c));
         Ok(())
     }

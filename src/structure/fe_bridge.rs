@@ -22,7 +22,7 @@
 
 use super::bridge_file::{Bearing, BridgeDefinition, Section};
 use super::stepping::{check_inputs, check_stepping, failed_equation, LoadMap, SteppingCore};
-use super::model::{free_end_step_response, probe_columns, rigid_rail_motion, EndStepResponse, LoadComponent, StructuralModel, StructureState};
+use super::model::{free_end_step_response, probe_columns, rigid_rail_motion, step_sensitivity_from_rest, EndStepResponse, LoadComponent, StepSensitivity, StructuralModel, StructureState};
 use super::simple_span::MidspanResponse;
 use super::StructureError;
 use crate::interface::{GroundAcceleration, RailMotion, Side, WheelsetLoad};
@@ -102,6 +102,41 @@ pub struct InfluenceCache {
     calls: u64,
     /// Column by equation, with the call that last used it.
     columns: std::collections::HashMap<usize, (u64, Vec<f64>)>,
+    /// [`StructuralModel::step_sensitivity`]: the step (its length and start and end positions) of
+    /// the last call; calls for the same step count as one.
+    step_key: Vec<f64>,
+}
+
+impl InfluenceCache {
+    /// Count a call for the step `key`: a new call unless the previous one was for the same step.
+    fn count_step(&mut self, key: &[f64]) {
+        if self.calls == 0 || self.step_key.len() != key.len() || self.step_key.iter().zip(key).any(|(a, b)| a.to_bits() != b.to_bits()) {
+            self.calls += 1;
+            self.step_key.clear();
+            self.step_key.extend_from_slice(key);
+        }
+    }
+
+    /// Make sure the columns of the equations `eqs` are solved (for the step length the cache holds),
+    /// marking them used by the current call; drops the columns unused for [`INFLUENCE_KEEP`] calls.
+    fn ensure(&mut self, core: &mut SteppingCore, asm: &Assembled, eqs: impl Iterator<Item = usize>) -> Result<(), StructureError> {
+        let (now, h, neq) = (self.calls, self.h, core.u.len());
+        for i in eqs {
+            match self.columns.get_mut(&i) {
+                Some(entry) => entry.0 = now,
+                None => {
+                    let mut col = vec![0.0; neq];
+                    col[i] = 1.0;
+                    core.integ.end_load_response(&core.sys, h, &mut col).map_err(|source| singular(asm, source))?;
+                    self.columns.insert(i, (now, col));
+                }
+            }
+        }
+        if now % 100 == 0 {
+            self.columns.retain(|_, (used, _)| now - *used <= INFLUENCE_KEEP);
+        }
+        Ok(())
+    }
 }
 
 /// Calls after which an unused column of the influence cache is dropped: 1 000 steps of 1 ms, in which a
@@ -785,6 +820,65 @@ impl FeBridge {
     pub fn midspan(&self) -> MidspanResponse {
         self.span_midspan(0)
     }
+    /// [`StructuralModel::step_sensitivity`] for wheel forces alone from the solved columns of
+    /// `cache`: `Δa = (1 + α)·K_eff⁻¹·Δf` at the equations read, `Δu = β·h²·Δa`, `Δv = γ·h·Δa`.
+    fn sensitivity_from_columns(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<StepSensitivity, StructureError> {
+        if cache.h != h {
+            cache.columns.clear();
+            cache.h = h;
+        }
+        let key: Vec<f64> = std::iter::once(h).chain(start_positions.iter().copied()).chain(seed.iter().map(|l| l.x)).collect();
+        cache.count_step(&key);
+        // The load vector of the seed, equation → coefficient.
+        let mut load_w: Vec<(usize, f64)> = Vec::new();
+        for l in seed {
+            for side in Side::BOTH {
+                let r = l.rails[side.index()];
+                let comp = [r.fx, r.fy, r.fz, r.mx];
+                if comp.iter().any(|&c| c != 0.0) {
+                    load_w.extend(self.layout.rail_load_weights(side, l.x, comp));
+                }
+            }
+        }
+        let n_spans = self.span_count();
+        let mut out = StepSensitivity { rails: vec![0.0; 12 * seed.len()], midspan: vec![MidspanResponse::default(); n_spans] };
+        if load_w.is_empty() {
+            return Ok(out);
+        }
+        cache.ensure(&mut self.core, &self.layout.asm, load_w.iter().map(|&(i, _)| i))?;
+        let cols: Vec<(&[f64], f64)> = load_w.iter().map(|&(i, w)| (cache.columns[&i].1.as_slice(), w)).collect();
+        let da = |j: usize| -> f64 { cols.iter().map(|(c, w)| w * c[j]).sum() };
+        let (fu, fv) = self.core.integ.response_factors(h);
+        for (k, l) in seed.iter().enumerate() {
+            for side in Side::BOTH {
+                let mut d = [0.0; 3];
+                for (j, c) in self.layout.rail_read_weights(side, l.x) {
+                    let a = da(j);
+                    for m in 0..3 {
+                        d[m] += c[m] * a;
+                    }
+                }
+                let o = &mut out.rails[12 * k + 6 * side.index()..12 * k + 6 * side.index() + 6];
+                for m in 0..3 {
+                    o[m] = fu * d[m];
+                    o[3 + m] = fv * d[m];
+                }
+            }
+        }
+        for (j, m) in out.midspan.iter_mut().enumerate() {
+            let x = self.layout.span_mids[j];
+            let line = if self.layout.def.deck.continuous { &self.layout.deck_lines[0] } else { &self.layout.deck_lines[j] };
+            let (mut uy, mut uz) = (0.0, 0.0);
+            for (i, c) in self.layout.line_weights(line, x) {
+                let a = da(i);
+                uy += c[1] * a;
+                uz += c[2] * a;
+            }
+            *m = MidspanResponse { uy: fu * uy, uz: fu * uz, ay: uy, az: uz };
+        }
+        Ok(out)
+    }
+
     /// The exact response of the rail motion at the end of a step of length `h` to unit end-of-step
     /// wheel loads, for the monolithic reference's condensation: column `c` is the change of the rail
     /// motion at the positions `read` (per position left then right rail, `[uy, uz, rx, vy, vz, wx]`
@@ -807,56 +901,21 @@ impl FeBridge {
             cache.columns.clear();
             cache.h = h;
         }
-        let neq = self.core.u.len();
         // Load weights: equation → coefficient, per load component.
-        let mut load_w: Vec<Vec<(usize, f64)>> = Vec::with_capacity(loads.len());
-        for &(x, side, q) in loads {
-            let mut lw = Vec::new();
-            if let Some((line, y, z)) = self.layout.rail_line_at(side, x) {
+        let load_w: Vec<Vec<(usize, f64)>> = loads
+            .iter()
+            .map(|&(x, side, q)| {
                 let mut comp = [0.0; 4];
                 comp[q] = 1.0;
-                let comp = [comp[0], comp[1], comp[2], comp[3] + y * comp[2] - z * comp[1]];
-                for (i, c) in self.layout.line_weights(line, x) {
-                    let v: f64 = (0..4).map(|k| c[k] * comp[k]).sum();
-                    if v != 0.0 {
-                        lw.push((i, v));
-                    }
-                }
-            }
-            load_w.push(lw);
-        }
+                self.layout.rail_load_weights(side, x, comp)
+            })
+            .collect();
         cache.calls += 1;
-        let now = cache.calls;
-        for lw in &load_w {
-            for &(i, _) in lw {
-                match cache.columns.get_mut(&i) {
-                    Some(entry) => entry.0 = now,
-                    None => {
-                        let mut col = vec![0.0; neq];
-                        col[i] = 1.0;
-                        self.core.integ.end_load_response(&self.core.sys, h, &mut col).map_err(|source| singular(&self.layout.asm, source))?;
-                        cache.columns.insert(i, (now, col));
-                    }
-                }
-            }
-        }
-        if now % 100 == 0 {
-            cache.columns.retain(|_, (used, _)| now - *used <= INFLUENCE_KEEP);
-        }
+        cache.ensure(&mut self.core, &self.layout.asm, load_w.iter().flatten().map(|&(i, _)| i))?;
         let (fu, fv) = self.core.integ.response_factors(h);
         // Read weights per position and side: equation → [uy, uz, rx] coefficients.
-        let mut read_w: Vec<Vec<(usize, [f64; 3])>> = Vec::with_capacity(2 * read.len());
-        for &x in read {
-            for side in Side::BOTH {
-                let mut rw = Vec::new();
-                if let Some((line, y, z)) = self.layout.rail_line_at(side, x) {
-                    for (i, c) in self.layout.line_weights(line, x) {
-                        rw.push((i, [c[1] - z * c[3], c[2] + y * c[3], c[3]]));
-                    }
-                }
-                read_w.push(rw);
-            }
-        }
+        let read_w: Vec<Vec<(usize, [f64; 3])>> =
+            read.iter().flat_map(|&x| Side::BOTH.map(|side| self.layout.rail_read_weights(side, x))).collect();
         let mut out = Vec::with_capacity(loads.len());
         for lw in &load_w {
             let mut col = vec![0.0; 6 * read_w.len()];
@@ -916,6 +975,31 @@ impl FeLayout {
                 let d = &self.def.deck;
                 self.deck_line_at(x).map(|l| (l, side.sign() * d.rail_half_distance, d.rail_height))
             }
+        }
+    }
+
+    /// Equations and weights of a load `[Fx, Fy, Fz, Mx]` on the rail `side` at `x` (its share of the
+    /// load vector; empty off the rails).
+    fn rail_load_weights(&self, side: Side, x: f64, comp: [f64; 4]) -> Vec<(usize, f64)> {
+        let mut lw = Vec::new();
+        if let Some((line, y, z)) = self.rail_line_at(side, x) {
+            let comp = [comp[0], comp[1], comp[2], comp[3] + y * comp[2] - z * comp[1]];
+            for (i, c) in self.line_weights(line, x) {
+                let v: f64 = (0..4).map(|k| c[k] * comp[k]).sum();
+                if v != 0.0 {
+                    lw.push((i, v));
+                }
+            }
+        }
+        lw
+    }
+
+    /// Equations and weights of the rail motion `[uy, uz, rx]` of the rail `side` read at `x` (empty
+    /// off the rails).
+    fn rail_read_weights(&self, side: Side, x: f64) -> Vec<(usize, [f64; 3])> {
+        match self.rail_line_at(side, x) {
+            Some((line, y, z)) => self.line_weights(line, x).into_iter().map(|(i, c)| (i, [c[1] - z * c[3], c[2] + y * c[3], c[3]])).collect(),
+            None => Vec::new(),
         }
     }
 
@@ -1218,6 +1302,10 @@ impl StructuralModel for FeBridge {
         self.core.max_deck_az
     }
 
+    fn held_positions(&self) -> Vec<f64> {
+        self.core.loads.iter().map(|l| l.x).collect()
+    }
+
     /// Time, ground acceleration, the running maximum deck acceleration, the wind held for `t` and
     /// set for `t + h`, the wheelset inputs held for `t`, and `u`, `v`, `a` (modal coordinates when
     /// the bridge steps in modes).
@@ -1227,6 +1315,23 @@ impl StructuralModel for FeBridge {
 
     fn restore_state(&mut self, state: &StructureState) -> Result<(), StructureError> {
         self.core.restore_state(state)
+    }
+
+    /// Full-order single-step bridges, for wheel forces alone, from the solved columns of their
+    /// factorised effective matrix (kept between calls as for [`StructuralModel::end_step_response`]);
+    /// otherwise by a step from rest.
+    fn step_sensitivity(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], ground: GroundAcceleration) -> Result<StepSensitivity, StructureError> {
+        if self.layout.modal.is_some() || self.options.substeps != 1 || ground != GroundAcceleration::default() {
+            return step_sensitivity_from_rest(self, h, start_positions, seed, ground);
+        }
+        if seed.len() != self.core.n_wheelsets {
+            return Err(StructureError::WheelsetCount { expected: self.core.n_wheelsets, got: seed.len() });
+        }
+        check_inputs(seed, ground, &[])?;
+        let mut cache = std::mem::take(&mut self.influence);
+        let result = self.sensitivity_from_columns(h, start_positions, seed, &mut cache);
+        self.influence = cache;
+        result
     }
 
     /// Full-order single-step bridges give the columns from their factorised effective matrix

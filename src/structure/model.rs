@@ -161,6 +161,18 @@ pub struct EndStepResponse {
     pub columns: Vec<Vec<f64>>,
 }
 
+/// The change of a model's outputs at the end of a step caused by a change of its end-of-step wheel
+/// forces and ground acceleration, the state at the start of the step and every other input held
+/// (the derivative of the step's outputs; exact, since a model is linear in those inputs).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepSensitivity {
+    /// The change of the rail motion per wheelset slot, left then right rail, `[uy, uz, rx, vy, vz,
+    /// wx]` each (12 per slot, the layout of [`rail_motion_vector`]).
+    pub rails: Vec<f64>,
+    /// The change of the midspan response per span.
+    pub midspan: Vec<MidspanResponse>,
+}
+
 /// A load component of unit size for [`StructuralModel::end_step_response`]: wheelset slot `k` (an
 /// index into the positions), the rail, and `q` indexing `[Fx, Fy, Fz, Mx]`.
 pub type LoadComponent = (usize, Side, usize);
@@ -229,6 +241,12 @@ pub trait StructuralModel: std::fmt::Debug + Send {
     /// Everything that evolves.
     fn save_state(&self) -> StructureState;
 
+    /// The wheelset positions held for the current time, one per slot (those the next step starts
+    /// from). The default reads them from [`save_state`](Self::save_state).
+    fn held_positions(&self) -> Vec<f64> {
+        self.save_state().loads.iter().map(|l| l.x).collect()
+    }
+
     /// Back to a state from [`save_state`](Self::save_state) of a model built alike; refuses a state
     /// of another shape or with a non-finite value, naming the entry.
     fn restore_state(&mut self, state: &StructureState) -> Result<(), StructureError>;
@@ -249,6 +267,45 @@ pub trait StructuralModel: std::fmt::Debug + Send {
         let columns = probe_columns(self, h, ground_end, positions, components, &free)?;
         Ok(EndStepResponse { free, columns })
     }
+
+    /// The derivative of the outputs of a step of length `h` whose wheelsets started at
+    /// `start_positions` and ended at `seed[k].x`, along the end-of-step wheel forces `seed[k].rails`
+    /// and ground acceleration `ground`: the outputs of that step taken from rest under those inputs
+    /// alone. The model's state is unchanged. The default takes that step from a state at rest (no
+    /// motion, no held load, no wind) and restores the state; a model with a faster exact way
+    /// overrides it.
+    fn step_sensitivity(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], ground: GroundAcceleration) -> Result<StepSensitivity, StructureError> {
+        step_sensitivity_from_rest(self, h, start_positions, seed, ground)
+    }
+}
+
+/// [`StructuralModel::step_sensitivity`] by a step from rest: the state is set to rest (no motion,
+/// unloaded wheelsets at `start_positions`, no ground acceleration or wind), stepped under `seed`
+/// and `ground`, read, and restored.
+pub fn step_sensitivity_from_rest<S: StructuralModel + ?Sized>(
+    s: &mut S,
+    h: f64,
+    start_positions: &[f64],
+    seed: &[WheelsetLoad],
+    ground: GroundAcceleration,
+) -> Result<StepSensitivity, StructureError> {
+    let s0 = s.save_state();
+    let mut rest = s0.clone();
+    for x in rest.u.iter_mut().chain(&mut rest.v).chain(&mut rest.a).chain(&mut rest.wind).chain(&mut rest.wind_end) {
+        *x = 0.0;
+    }
+    rest.ground = GroundAcceleration::default();
+    for (k, l) in rest.loads.iter_mut().enumerate() {
+        *l = WheelsetLoad { x: start_positions.get(k).copied().unwrap_or(ABSENT_X), ..Default::default() };
+    }
+    s.restore_state(&rest)?;
+    let stepped = s.step(h, seed, ground);
+    let out = stepped.map(|()| StepSensitivity {
+        rails: rail_motion_vector(s, s.n_wheelsets()),
+        midspan: (0..s.span_count()).map(|j| s.span_midspan(j)).collect(),
+    });
+    s.restore_state(&s0)?;
+    out
 }
 
 /// End-of-step loads for the probes: slot `k` at `positions[k]` (absent beyond), zero forces but for

@@ -434,6 +434,10 @@ impl StructuralModel for SimpleSpanBridge {
         self.freqs.iter().take(n).copied().collect()
     }
 
+    fn held_positions(&self) -> Vec<f64> {
+        self.core.loads.iter().map(|l| l.x).collect()
+    }
+
     /// Time, ground acceleration, the wheelset inputs held for `t` and `u`, `v`, `a` (no wind).
     fn save_state(&self) -> StructureState {
         self.core.save_state()
