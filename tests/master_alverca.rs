@@ -11,7 +11,7 @@
 
 use railbridge::monolithic::MonolithicOptions;
 use railbridge::run::monolithic::{run_monolithic, MonolithicConfig};
-use railbridge::master::coupling::CouplingOptions;
+use railbridge::master::coupling::{Algorithm, CouplingOptions};
 use railbridge::run::cosim::{run, RunConfig};
 use railbridge::run::DriveConfig;
 use std::fmt::Write as _;
@@ -51,7 +51,7 @@ struct Crossing {
     unconverged: (usize, usize),
 }
 
-fn crossing(peak: f64, tag: &str) -> Crossing {
+fn crossing(peak: f64, tag: &str, algorithm: Algorithm) -> Crossing {
     let dir = std::env::temp_dir().join(format!("railbridge-alverca-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut record = vec!["train.Q0".to_string()];
@@ -82,7 +82,7 @@ fn crossing(peak: f64, tag: &str) -> Crossing {
         set: set.clone(),
         inputs: vec![],
         connections: None,
-        coupling: CouplingOptions { continue_on_divergence: true, ..Default::default() },
+        coupling: CouplingOptions { algorithm, continue_on_divergence: true, ..Default::default() },
         step: 0.001,
         stop: STOP,
         record: record.clone(),
@@ -198,7 +198,7 @@ fn plot(c: &Crossing) -> String {
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
 fn cosimulation_reproduces_the_monolithic_crossing_of_alverca() {
-    let c = crossing(0.0045, "p45");
+    let c = crossing(0.0045, "p45", Algorithm::IqnIls);
     let (df, du, at) = compare(&c);
     eprintln!(
         "alverca, 2 cars, 300 km/h, 4.5 mm irregularities, {} steps: steps without convergence: co-simulation {}, monolithic {}, first at t = {:.3} s (the end: none); up to it forces within {df:.2e} of Q0 = {:.0} N (worst at t = {at:.3} s), rail motion within {du:.2e} of its peak; iterations/step over the crossing: IQN-ILS {:.2}, monolithic Newton {:.2}",
@@ -217,4 +217,22 @@ fn cosimulation_reproduces_the_monolithic_crossing_of_alverca() {
     assert!(df <= 1e-3, "contact forces differ by {df:e} of Q0");
     assert!(du <= 1e-3, "rail motion differs by {du:e} of its peak");
     assert!(c.cosim_iterations <= 4.0, "IQN-ILS averaged {} iterations per step", c.cosim_iterations);
+}
+
+/// The same crossing coupled by the Newton algorithm (the bridge's exact Jacobian through its
+/// directional derivatives, a secant model of the train's): the same acceptance, and fewer iterations
+/// per step than IQN-ILS's limit.
+#[test]
+#[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
+fn newton_coupling_reproduces_the_monolithic_crossing_of_alverca() {
+    let c = crossing(0.0045, "newton", Algorithm::Newton);
+    let (df, du, at) = compare(&c);
+    eprintln!(
+        "alverca, 2 cars, Newton coupling: steps without convergence: {:?}; forces within {df:.2e} of Q0 (worst at t = {at:.3} s), rail motion within {du:.2e} of its peak; iterations/step: Newton {:.2}, monolithic {:.2}",
+        c.unconverged, c.cosim_iterations, c.mono_iterations
+    );
+    assert_eq!(c.unconverged, (0, 0), "steps without convergence (co-simulation, monolithic); the first at t = {} s", c.first_unconverged);
+    assert!(df <= 1e-3, "contact forces differ by {df:e} of Q0");
+    assert!(du <= 1e-3, "rail motion differs by {du:e} of its peak");
+    assert!(c.cosim_iterations <= 3.5, "Newton averaged {} iterations per step", c.cosim_iterations);
 }

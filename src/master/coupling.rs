@@ -903,6 +903,8 @@ mod tests {
         input: f64,
         saved: [f64; 4],
         roll: bool,
+        /// The last step's length (for the structure's derivative `du/df = 1/k_eff`).
+        h_last: f64,
     }
 
     impl CouplingUnit for Osc {
@@ -928,6 +930,7 @@ mod tests {
             let an = 4.0 * (un - u) / (h * h) - 4.0 * v / h - a;
             let vn = v + 0.5 * h * (a + an);
             self.s = [un, vn, an, self.input];
+            self.h_last = h;
             Ok(())
         }
         fn save(&mut self) -> Result<(), UnitError> {
@@ -941,12 +944,21 @@ mod tests {
         fn can_roll_back(&self) -> bool {
             self.roll
         }
+        fn provides_derivatives(&self) -> bool {
+            !self.is_train
+        }
+        fn output_derivative(&mut self, inputs: &[usize], seed: &[f64], out: &mut [f64]) -> Result<(), UnitError> {
+            assert!(!self.is_train && inputs == [0]);
+            // u = p_eff / k_eff with p_eff = f + (terms of the start state): du/df = 1/k_eff.
+            out[0] = seed[0] / (self.k + 4.0 * self.m / (self.h_last * self.h_last));
+            Ok(())
+        }
     }
 
     fn pair(roll: bool) -> (Osc, Osc) {
         // Train mass with initial displacement 0.01 m; structure at rest.
-        let train = Osc { m: 1000.0, k: 0.0, kc: 2.0e6, is_train: true, s: [0.01, 0.0, -20.0, 0.0], input: 0.0, saved: [0.0; 4], roll };
-        let bridge = Osc { m: 5000.0, k: 5.0e7, kc: 0.0, is_train: false, s: [0.0, 0.0, 4.0, 0.0], input: 0.0, saved: [0.0; 4], roll };
+        let train = Osc { m: 1000.0, k: 0.0, kc: 2.0e6, is_train: true, s: [0.01, 0.0, -20.0, 0.0], input: 0.0, saved: [0.0; 4], roll, h_last: 0.0 };
+        let bridge = Osc { m: 5000.0, k: 5.0e7, kc: 0.0, is_train: false, s: [0.0, 0.0, 4.0, 0.0], input: 0.0, saved: [0.0; 4], roll, h_last: 0.0 };
         (train, bridge)
     }
 
@@ -993,7 +1005,7 @@ mod tests {
         let (h, steps) = (2e-4, 500);
         let reference = monolithic(h, steps);
         let peak = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for alg in [Algorithm::IqnIls, Algorithm::IqnImvj, Algorithm::Aitken, Algorithm::Relaxation] {
+        for alg in [Algorithm::IqnIls, Algorithm::IqnImvj, Algorithm::Newton, Algorithm::Aitken, Algorithm::Relaxation] {
             let (xs, it) = run(alg, h, steps);
             let err = xs.iter().zip(&reference).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
             assert!(err < 1e-7 * peak, "{alg:?}: max error {err:e} vs peak {peak:e} (iterations/step {it})");
@@ -1007,6 +1019,26 @@ mod tests {
         assert!(it_iqn < it_rel, "IQN-ILS {it_iqn} vs relaxation {it_rel}");
         assert!(it_iqn <= 4.0, "IQN-ILS averaged {it_iqn} iterations per step");
         eprintln!("iterations per step: IQN-ILS {it_iqn:.2}, relaxation 0.5 {it_rel:.2}");
+    }
+
+    #[test]
+    fn newton_with_the_structures_jacobian_needs_no_more_iterations_than_iqn_ils() {
+        // The train's Jacobian here is constant: once one step has given its secant pair the Newton
+        // model is exact and every step converges in two evaluations.
+        let (_, it_newton) = run(Algorithm::Newton, 2e-4, 300);
+        let (_, it_iqn) = run(Algorithm::IqnIls, 2e-4, 300);
+        eprintln!("iterations per step: Newton {it_newton:.2}, IQN-ILS {it_iqn:.2}");
+        assert!(it_newton <= it_iqn, "Newton {it_newton} vs IQN-ILS {it_iqn}");
+        assert!(it_newton <= 2.1, "Newton averaged {it_newton} iterations per step");
+    }
+
+    #[test]
+    fn newton_without_the_structures_derivatives_is_refused() {
+        let (t, mut b) = pair(true);
+        b.is_train = true; // a unit without derivatives
+        let opts = CouplingOptions { algorithm: Algorithm::Newton, ..Default::default() };
+        let e = Coupler::new(t, b, 1, vec!["x2".into()], opts).err().unwrap().to_string();
+        assert!(e.contains("providesDirectionalDerivatives=false"), "{e}");
     }
 
     #[test]

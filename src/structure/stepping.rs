@@ -278,27 +278,28 @@ fn lerp_load(a: &WheelsetLoad, b: &WheelsetLoad, tau: f64) -> WheelsetLoad {
     out
 }
 
-/// Refuse a non-finite input, naming it as the unit's model description does.
+/// Refuse a non-finite input, naming it as the unit's model description does (the name is written
+/// only for a value refused).
 pub(crate) fn check_inputs(loads: &[WheelsetLoad], ground: GroundAcceleration, wind: &[f64]) -> Result<(), StructureError> {
-    let bad = |variable: String, value: f64| {
+    let bad = |variable: &dyn Fn() -> String, value: f64| {
         if value.is_finite() {
             Ok(())
         } else {
-            Err(StructureError::NonFiniteInput { variable, value })
+            Err(StructureError::NonFiniteInput { variable: variable(), value })
         }
     };
-    bad("ground.ay".into(), ground.ay)?;
-    bad("ground.az".into(), ground.az)?;
+    bad(&|| "ground.ay".into(), ground.ay)?;
+    bad(&|| "ground.az".into(), ground.az)?;
     for (j, &u) in wind.iter().enumerate() {
-        bad(format!("span[{}].wind.u", j + 1), u)?;
+        bad(&|| format!("span[{}].wind.u", j + 1), u)?;
     }
     for (i, l) in loads.iter().enumerate() {
         let k = i + 1;
-        bad(names::wheelset_x(k), l.x)?;
+        bad(&|| names::wheelset_x(k), l.x)?;
         for side in Side::BOTH {
             let r = l.rails[side.index()];
             for (q, v) in names::FORCE_QUANTITIES.iter().zip([r.fx, r.fy, r.fz, r.mx]) {
-                bad(names::wheelset_side(k, side, q), v)?;
+                bad(&|| names::wheelset_side(k, side, q), v)?;
             }
         }
     }
