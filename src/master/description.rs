@@ -289,6 +289,18 @@ fn check_start(tag: &str, value: &str) -> Result<(), &'static str> {
 /// Returns the line of the root element and that of each variable.
 fn scan(xml: &str, file: &str) -> Result<(usize, Vec<usize>), DescriptionError> {
     let line_of = |pos: u64| xml.as_bytes()[..(pos as usize).min(xml.len())].iter().filter(|&&b| b == b'\n').count() + 1;
+    // Lines counted incrementally: each element's line from the previous element's (counting from the
+    // document's start for every element made reading a 150 kB description quadratic).
+    let mut counted = (0usize, 1usize);
+    let mut line_at = |pos: usize| {
+        let pos = pos.min(xml.len());
+        if pos < counted.0 {
+            counted = (0, 1);
+        }
+        counted.1 += xml.as_bytes()[counted.0..pos].iter().filter(|&&b| b == b'\n').count();
+        counted.0 = pos;
+        counted.1
+    };
     let mut reader = Reader::from_str(xml);
     reader.config_mut().check_end_names = true;
     let mut depth_in_vars: Option<usize> = None;
@@ -317,7 +329,7 @@ fn scan(xml: &str, file: &str) -> Result<(usize, Vec<usize>), DescriptionError> 
         };
         let s = start.expect("start or empty");
         let tag = String::from_utf8_lossy(s.local_name().as_ref()).into_owned();
-        let line = line_of(pos) + xml[pos as usize..].bytes().take_while(|b| b.is_ascii_whitespace()).filter(|&b| b == b'\n').count();
+        let line = line_at(pos as usize) + xml[pos as usize..].bytes().take_while(|b| b.is_ascii_whitespace()).filter(|&b| b == b'\n').count();
         if depth == 0 {
             if tag != "fmiModelDescription" {
                 return Err(DescriptionError::Invalid {

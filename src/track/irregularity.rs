@@ -129,9 +129,10 @@ fn fft(re: &mut [f64], im: &mut [f64], sign: f64) {
     let mut len = 2;
     while len <= n {
         let ang = sign * 2.0 * PI / len as f64;
+        // The stage's twiddle factors once, not once per butterfly (the same values: bit-identical).
+        let twiddles: Vec<(f64, f64)> = (0..len / 2).map(|k| (ang * k as f64).sin_cos()).collect();
         for start in (0..n).step_by(len) {
-            for k in 0..len / 2 {
-                let (s, c) = (ang * k as f64).sin_cos();
+            for (k, &(s, c)) in twiddles.iter().enumerate() {
                 let (a, b) = (start + k, start + k + len / 2);
                 let tr = re[b] * c - im[b] * s;
                 let ti = re[b] * s + im[b] * c;
