@@ -85,6 +85,7 @@ fn crossing(peak: f64, tag: &str, algorithm: Algorithm) -> Crossing {
         coupling: CouplingOptions { algorithm, continue_on_divergence: true, ..Default::default() },
         step: 0.001,
         stop: STOP,
+        run_in: 0.0,
         record: record.clone(),
         output_interval: 0.0,
         out: co.clone(),
@@ -96,7 +97,7 @@ fn crossing(peak: f64, tag: &str, algorithm: Algorithm) -> Crossing {
     let mcfg = MonolithicConfig {
         resources: Path::new(env!("CARGO_MANIFEST_DIR")).join("resources"),
         options: MonolithicOptions { continue_on_divergence: true, ..Default::default() },
-        run: DriveConfig { set, inputs: vec![], step: 0.001, stop: STOP, record, output_interval: 0.0, out: mo.clone(), progress: None },
+        run: DriveConfig { set, inputs: vec![], step: 0.001, stop: STOP, run_in: 0.0, record, output_interval: 0.0, out: mo.clone(), progress: None },
     };
     let ms = run_monolithic(&mcfg).map_err(|(e, _)| e.to_string()).unwrap();
     let (head, cosim) = read_csv(&co);

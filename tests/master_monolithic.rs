@@ -50,6 +50,7 @@ fn cosimulation_reproduces_the_monolithic_solution_on_alverca() {
         coupling: CouplingOptions { algorithm: Algorithm::IqnIls, rel_tol: 1e-9, abs_tol: vec![1e-11], max_iterations: 60, ..Default::default() },
         step: h,
         stop,
+        run_in: 0.0,
         record: record.clone(),
         output_interval: 0.0,
         out: out.clone(),
@@ -158,6 +159,7 @@ fn monolithic_run_refuses_bad_settings_clearly() {
             inputs: vec![],
             step: 0.001,
             stop: 0.002,
+            run_in: 0.0,
             record: vec![],
             output_interval: 0.0,
             out: dir.join("r.csv"),
@@ -188,7 +190,7 @@ fn monolithic_run_refuses_bad_settings_clearly() {
     c.run.inputs = vec![csv.clone()];
     assert!(err(&c).contains("column span[1].wind.x: expected ground.ay, ground.az, car[1..1].wind.u or span[1..1].wind.u"), "{}", err(&c));
     std::fs::write(&csv, "time,ground.ay\n0,0.5\n1,1\n").unwrap();
-    assert!(err(&c).contains("must start from zero at t = 0"), "{}", err(&c));
+    assert!(err(&c).contains("must start from zero at the start") && err(&c).contains("ground.ay = 0.5 at t = 0 s"), "{}", err(&c));
     // A column given twice is refused, with both column numbers.
     std::fs::write(&csv, "time,ground.ay,ground.ay\n0,0,0\n1,1,2\n").unwrap();
     assert_eq!(err(&c), format!("{}:1: expected each column once but ground.ay is both column 2 and column 3", csv.display()));
@@ -211,6 +213,7 @@ fn connection_file_errors_name_the_file_line_and_problem() {
         coupling: CouplingOptions::default(),
         step: 0.001,
         stop: 0.002,
+        run_in: 0.0,
         record: vec![],
         output_interval: 0.0,
         out: dir.join("r.csv"),

@@ -12,7 +12,10 @@
 //!   every wheelset on the rigid approach track (where the static equilibrium on the rails is the
 //!   steady state), compared at the same positions in space: the reference's row at which its first
 //!   wheelset is where the short run's is. Over the first 0.2 s of the short run, every safety factor
-//!   stays within 0.01 of the reference's.
+//!   stays within 0.01 of the reference's. The short run starts as a scenario does by default
+//!   (`train.start = "run-in"`, `Scenario::run_in`): in static equilibrium with its last wheelset 1 m
+//!   before the modelled track, run in unrecorded to `x_start` at t = 0. The reference starts at
+//!   −60 m, elsewhere on the rigid approach, so the two runs are not the same run.
 //!
 //! Both on the Alverca viaduct (track on discrete sleepers, the modelled track starting 6 m before
 //! the first abutment) and on the v1 span (a 21 m beam, rigid track up to its first support), through
@@ -24,6 +27,7 @@ use railbridge::monolithic::MonolithicOptions;
 use railbridge::run::cosim::{run, RunConfig};
 use railbridge::run::monolithic::{run_monolithic, MonolithicConfig};
 use railbridge::run::DriveConfig;
+use railbridge::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -38,7 +42,7 @@ const WINDOW: f64 = 0.2;
 const FAST: f64 = 250.0 / 3.0;
 /// 18 km/h, m/s.
 const SLOW: f64 = 5.0;
-/// Where the reference runs start: the last wheelset of the 2-car train (47.5 m behind the first) on
+/// Where the reference runs start: the last wheelset of the 2-car train (45 m behind the first) on
 /// the rigid approach, 6 m and more before the modelled track of either bridge.
 const X_REF: f64 = -60.0;
 
@@ -93,8 +97,20 @@ fn read_csv(p: &Path) -> Table {
     Table { head, rows: lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect() }
 }
 
-/// One run of the 2-car train on smooth track from `x_start` for `stop` seconds.
-fn run_case(solver: Solver, bridge: Bridge, speed: f64, x_start: f64, stop: f64) -> Table {
+/// The run-in a scenario of the 2-car train at 300 km/h from `x_start` on `bridge` gets by default
+/// (`train.start = "run-in"`), s.
+fn scenario_run_in(bridge: Bridge, x_start: f64) -> f64 {
+    let file = match bridge {
+        Bridge::Alverca => "file = \"alverca\"\n",
+        Bridge::V1Span => "",
+    };
+    let text = format!("[train]\nfile = \"shinkansen_2car\"\nspeed_kmh = 300\nx_start = {x_start:?}\n[bridge]\n{file}[run]\nstep = {H:?}\n");
+    let s = Scenario::parse(&text, "start_transient.toml").unwrap();
+    s.run_in(&Path::new(env!("CARGO_MANIFEST_DIR")).join("resources")).unwrap()
+}
+
+/// One run of the 2-car train on smooth track from `x_start` for `stop` seconds, after `run_in` s.
+fn run_case(solver: Solver, bridge: Bridge, speed: f64, x_start: f64, stop: f64, run_in: f64) -> Table {
     let tag = format!("{solver:?}-{bridge:?}-{speed:.0}").to_lowercase();
     let out = tmp(&tag).join(format!("x{x_start:.4}.csv"));
     let mut set: Vec<(String, String)> = vec![
@@ -106,7 +122,7 @@ fn run_case(solver: Solver, bridge: Bridge, speed: f64, x_start: f64, stop: f64)
     if let Bridge::Alverca = bridge {
         set.push(("bridge.file".into(), "alverca".into()));
     }
-    let drive = DriveConfig { set, inputs: vec![], step: H, stop, record: record(), output_interval: 0.0, out: out.clone(), progress: None };
+    let drive = DriveConfig { set, inputs: vec![], step: H, stop, run_in, record: record(), output_interval: 0.0, out: out.clone(), progress: None };
     match solver {
         Solver::Cosim => {
             let cfg = RunConfig {
@@ -118,6 +134,7 @@ fn run_case(solver: Solver, bridge: Bridge, speed: f64, x_start: f64, stop: f64)
                 coupling: CouplingOptions::default(),
                 step: H,
                 stop,
+                run_in,
                 record: drive.record,
                 output_interval: 0.0,
                 out: out.clone(),
@@ -167,17 +184,21 @@ fn largest_difference(short: &Table, reference: Option<(&Table, usize)>) -> (f64
 fn fast_case(solver: Solver, bridge: Bridge, starts: &[f64]) {
     let steps = |x: f64| ((x - X_REF) / (FAST * H)).round() as usize;
     let last = starts.iter().map(|&x| steps(x)).max().unwrap();
-    let reference = run_case(solver, bridge, FAST, X_REF, (last as f64) * H + WINDOW);
+    assert_eq!(scenario_run_in(bridge, X_REF), 0.0, "the reference starts on the rigid approach");
+    let reference = run_case(solver, bridge, FAST, X_REF, (last as f64) * H + WINDOW, 0.0);
     let mut failures = Vec::new();
     for &x in starts {
         let n = steps(x);
         // x_start exactly where the reference's first wheelset is after n steps.
         let x_start = X_REF + FAST * (n as f64 * H);
-        let short = run_case(solver, bridge, FAST, x_start, WINDOW);
+        let run_in = scenario_run_in(bridge, x_start);
+        // Every start checked here has a wheelset on the modelled track: the run-in is not 0.
+        assert!(run_in > 0.0, "x_start = {x_start}: no run-in");
+        let short = run_case(solver, bridge, FAST, x_start, WINDOW, run_in);
         let (d, col, t) = largest_difference(&short, Some((&reference, n)));
         let (s, scol, st) = largest_difference(&short, None);
         eprintln!(
-            "{solver:?}, {bridge:?}, 300 km/h, x_start = {x_start:.3} m: start transient {d:.5} ({col} at t = {t:.3} s); change from t = 0 {s:.5} ({scol} at {st:.3} s)"
+            "{solver:?}, {bridge:?}, 300 km/h, x_start = {x_start:.3} m, run-in {run_in:.3} s: start transient {d:.2e} ({col} at t = {t:.3} s); change from t = 0 {s:.5} ({scol} at {st:.3} s)"
         );
         if d > LIMIT {
             failures.push(format!("x_start = {x_start}: {col} differs from the reference by {d} at t = {t} s"));
@@ -190,7 +211,8 @@ fn fast_case(solver: Solver, bridge: Bridge, starts: &[f64]) {
 fn slow_case(solver: Solver, bridge: Bridge, starts: &[f64]) {
     let mut failures = Vec::new();
     for &x in starts {
-        let short = run_case(solver, bridge, SLOW, x, WINDOW);
+        // At 18 km/h the static start is the running state (`train.start = "static"`, no run-in).
+        let short = run_case(solver, bridge, SLOW, x, WINDOW, 0.0);
         let (s, col, t) = largest_difference(&short, None);
         eprintln!("{solver:?}, {bridge:?}, 18 km/h, x_start = {x} m: largest change of a safety factor from t = 0 {s:.5} ({col} at t = {t:.3} s)");
         if s > LIMIT {
@@ -208,25 +230,25 @@ const ALVERCA: [f64; 3] = [-3.0, 0.0, 105.0];
 const V1: [f64; 3] = [0.0, 10.5, 19.0];
 
 #[test]
-#[ignore = "issue 12 item 8 not met at 300 km/h: the start is static, not the moving steady state (docs/architecture-run.md)"]
+#[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
 fn alverca_at_300_kmh_cosimulation() {
     fast_case(Solver::Cosim, Bridge::Alverca, &ALVERCA);
 }
 
 #[test]
-#[ignore = "issue 12 item 8 not met at 300 km/h: the start is static, not the moving steady state (docs/architecture-run.md)"]
+#[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
 fn alverca_at_300_kmh_monolithic() {
     fast_case(Solver::Monolithic, Bridge::Alverca, &ALVERCA);
 }
 
 #[test]
-#[ignore = "issue 12 item 8 not met at 300 km/h: the start is static, not the moving steady state (docs/architecture-run.md)"]
+#[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
 fn v1_span_at_300_kmh_cosimulation() {
     fast_case(Solver::Cosim, Bridge::V1Span, &V1);
 }
 
 #[test]
-#[ignore = "issue 12 item 8 not met at 300 km/h: the start is static, not the moving steady state (docs/architecture-run.md)"]
+#[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
 fn v1_span_at_300_kmh_monolithic() {
     fast_case(Solver::Monolithic, Bridge::V1Span, &V1);
 }

@@ -79,6 +79,7 @@ fn on_the_v1_span_the_start_deflection_is_the_beam_formula_under_the_static_axle
         coupling: CouplingOptions::default(),
         step: 0.001,
         stop: 0.001,
+        run_in: 0.0,
         record,
         output_interval: 0.0,
         out: out.clone(),

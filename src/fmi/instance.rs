@@ -315,6 +315,7 @@ impl Instance {
         self.start_time = start_time;
         self.time = start_time;
         self.stop_time = stop_time;
+        self.model.enter_initialization(start_time);
         self.state = MachineState::InitializationMode;
         self.log_event(&format!("fmi3EnterInitializationMode: startTime = {start_time}, stopTime = {stop_time:?}"));
         Ok(fmi3Status::fmi3OK)

@@ -412,6 +412,12 @@ pub trait FmuModel: Send {
     fn set(&mut self, vr: u32, value: &Value) -> Result<(), ModelError>;
     /// The current value of the variable `vr` (any causality).
     fn get(&mut self, vr: u32) -> Result<Value, ModelError>;
+    /// Entering Initialization Mode at `start_time` (s). A model whose state depends on the start time
+    /// (the train's position) takes it here, so that what it answers in Initialization Mode (a coupled
+    /// static start) is already at that time. Nothing by default.
+    fn enter_initialization(&mut self, start_time: f64) {
+        let _ = start_time;
+    }
     /// Leaving Initialization Mode at `start_time` (s): check the parameters and build the model; the
     /// inputs set so far are the values at `start_time`.
     fn initialize(&mut self, start_time: f64) -> Result<(), ModelError>;

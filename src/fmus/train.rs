@@ -625,6 +625,15 @@ impl FmuModel for TrainUnit {
         }
     }
 
+    fn enter_initialization(&mut self, start_time: f64) {
+        // The train's position at the start time (`x_start + speed · start_time`) is the one the static
+        // start in Initialization Mode must see.
+        if self.start_time != start_time {
+            self.start_time = start_time;
+            self.stale = true;
+        }
+    }
+
     fn initialize(&mut self, start_time: f64) -> Result<(), ModelError> {
         if self.start_time != start_time {
             self.start_time = start_time;

@@ -131,6 +131,9 @@ struct Jacobian {
     active: Vec<usize>,
 }
 
+/// Halvings of Newton steps per time step when an iterate is one the train cannot take.
+const MAX_BACKTRACKS: usize = 8;
+
 /// The monolithic solver's own state (converged forces, external inputs, kept Jacobian), apart from
 /// the models it advances, so that the models can live inside anything (the units, say) between steps.
 pub struct MonolithicSolver {
@@ -298,9 +301,32 @@ impl MonolithicSolver {
         };
         let mut r_prev = f64::INFINITY;
         let mut last_step: Option<(DVector<f64>, DVector<f64>)> = None;
+        let mut backtracks = 0;
+        let mut predicted = true;
         loop {
             iterations += 1;
-            eval(train, &f, &mut out, &mut t_train)?;
+            if let Err(e) = eval(train, &f, &mut out, &mut t_train) {
+                // An iterate the train cannot take (a contact beyond its physical range, far from the
+                // solution): back along the last Newton step, halving it (a line search), or from the
+                // predicted forces to last step's; the error stands when neither is left.
+                let MonolithicError::Train(_) = e else { return Err(e) };
+                if backtracks >= MAX_BACKTRACKS || iterations >= self.opts.max_iterations {
+                    return Err(e);
+                }
+                backtracks += 1;
+                match last_step.as_mut() {
+                    Some((delta, _)) => {
+                        *delta *= 0.5;
+                        f -= &*delta;
+                    }
+                    None if predicted => {
+                        predicted = false;
+                        f.copy_from(&DVector::from_column_slice(&self.forces));
+                    }
+                    None => return Err(e),
+                }
+                continue;
+            }
             let r = DVector::from_iterator(nf, (0..nf).map(|j| out[j] - f[j]));
             let (jw, rmax) = r.iter().enumerate().fold((0, 0.0f64), |m, (j, v)| if v.abs() > m.1 { (j, v.abs()) } else { m });
             last_r = rmax;

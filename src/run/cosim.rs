@@ -38,6 +38,8 @@ pub struct RunConfig {
     pub step: f64,
     /// [`DriveConfig::stop`].
     pub stop: f64,
+    /// [`DriveConfig::run_in`].
+    pub run_in: f64,
     /// [`DriveConfig::record`].
     pub record: Vec<String>,
     /// [`DriveConfig::output_interval`].
@@ -58,6 +60,7 @@ impl RunConfig {
             inputs: self.inputs.clone(),
             step: self.step,
             stop: self.stop,
+            run_in: self.run_in,
             record: self.record.clone(),
             output_interval: self.output_interval,
             out: self.out.clone(),
@@ -71,7 +74,7 @@ impl RunConfig {
 pub fn run(cfg: &RunConfig) -> Result<RunSummary, (RunError, Option<RunSummary>)> {
     let drive_cfg = cfg.drive_config();
     drive_cfg.check_times().map_err(|e| (e, None))?;
-    let mut system = CoSimulation::new(&cfg.train, &cfg.bridge, cfg.connections.as_deref(), cfg.coupling.clone(), &cfg.log, cfg.stop).map_err(|e| (e, None))?;
+    let mut system = CoSimulation::new(&cfg.train, &cfg.bridge, cfg.connections.as_deref(), cfg.coupling.clone(), &cfg.log, drive_cfg.start_time(), cfg.stop).map_err(|e| (e, None))?;
     drive(&mut system, &drive_cfg)
 }
 
@@ -99,8 +102,8 @@ pub struct CoSimulation {
 
 impl CoSimulation {
     /// Load both units, connect them (from `connections`, or by identical names) and enter their
-    /// initialization for a run to `stop`.
-    pub fn new(train: &Path, bridge: &Path, connections: Option<&Path>, coupling: CouplingOptions, log: &LogSink, stop: f64) -> Result<Self, RunError> {
+    /// initialization for a run from `start` to `stop`.
+    pub fn new(train: &Path, bridge: &Path, connections: Option<&Path>, coupling: CouplingOptions, log: &LogSink, start: f64, stop: f64) -> Result<Self, RunError> {
         let mut units = [FmuUnit::load("train", train, log)?, FmuUnit::load("bridge", bridge, log)?];
         let conns = match connections {
             Some(p) => read_connections(p, ["train", "bridge"])?,
@@ -108,7 +111,7 @@ impl CoSimulation {
         };
         let (n_f, names_x) = connect(&mut units, &conns)?;
         for u in units.iter_mut() {
-            u.instance.enter_initialization(0.0, Some(stop), None)?;
+            u.instance.enter_initialization(start, Some(stop), None)?;
         }
         Ok(Self { stage: Stage::Setup(units), coupling, n_f, names_x, connections: conns, signal_inputs: Vec::new(), groups: Default::default(), buf: Vec::new() })
     }
@@ -161,7 +164,8 @@ impl CoupledSystem for CoSimulation {
         Ok(self.unit_mut(unit)?.set_start(name, value)?)
     }
 
-    fn initialize(&mut self) -> Result<(), RunError> {
+    fn initialize(&mut self, _start: f64) -> Result<(), RunError> {
+        // The units entered their initialization at the start time in `new`.
         Ok(())
     }
 

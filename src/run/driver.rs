@@ -6,8 +6,12 @@
 //! start values ([`CoupledSystem::set_start`]) → [`CoupledSystem::initialize`] → the input-signal
 //! columns resolved ([`CoupledSystem::input`]) and set to their values at t = 0 →
 //! [`CoupledSystem::start`] → the recorded variables chosen ([`CoupledSystem::watch`]) and the first row
-//! written → per step: inputs at `t + h`, [`CoupledSystem::step`], the row when due →
+//! written at t = 0 → per step: inputs at `t + h`, [`CoupledSystem::step`], the row when due →
 //! [`CoupledSystem::finish`].
+//!
+//! The start time is 0, or `−run_in` ([`DriveConfig::run_in`]): the system then starts that much earlier
+//! (the train that much further back) and runs in to t = 0 unrecorded, so that what is recorded starts
+//! from the running state rather than from a static one.
 
 use super::record::{self, Extreme, Recorded, Recorder};
 use super::signal::Signal;
@@ -44,6 +48,9 @@ pub enum RunError {
     },
 }
 
+/// Largest run-in, in steps (10⁷: about 3 h of simulated time at 1 ms).
+pub const MAX_RUN_IN_STEPS: usize = 10_000_000;
+
 /// Called after every step with (t, stop, the step's report), e.g. for a progress bar.
 pub type Progress = Arc<dyn Fn(f64, f64, &StepReport) + Send + Sync>;
 
@@ -62,8 +69,9 @@ pub trait CoupledSystem {
     fn settable(&self) -> &'static str;
     /// Set the start value `name = value` on unit `unit`; `Ok(false)` when the unit has no such name.
     fn set_start(&mut self, unit: usize, name: &str, value: &str) -> Result<bool, RunError>;
-    /// Called once after the start values, before the input signals are resolved.
-    fn initialize(&mut self) -> Result<(), RunError>;
+    /// Called once after the start values, before the input signals are resolved, with the start
+    /// time ([`DriveConfig::start_time`], s: 0 or negative).
+    fn initialize(&mut self, start: f64) -> Result<(), RunError>;
     /// The input an input-signal column named `name` drives, as a handle for [`Self::set_input`]; or
     /// what names are expected.
     fn input(&mut self, name: &str) -> Result<usize, String>;
@@ -104,6 +112,11 @@ pub struct DriveConfig {
     pub step: f64,
     /// Stop time, s.
     pub stop: f64,
+    /// Run-in, s (0: none): the system starts at t = −run_in (rounded up to whole steps), with the train
+    /// `speed · run_in` further back, and the results are recorded from t = 0. A train started in static
+    /// equilibrium on a track that moves under it is not in its running state; started on the rigid
+    /// approach and run in, it is (see `Scenario::run_in`).
+    pub run_in: f64,
     /// Recorded variables (`unit.name` or a plain name); every output of both units when empty.
     pub record: Vec<String>,
     /// Recording interval, s (every step when 0).
@@ -115,12 +128,34 @@ pub struct DriveConfig {
 }
 
 impl DriveConfig {
-    /// Refuse a step or stop time that is not positive and finite.
+    /// Refuse a step or stop time that is not positive and finite, or a run-in that is not finite and
+    /// at least 0 or is longer than [`MAX_RUN_IN_STEPS`] steps.
     pub fn check_times(&self) -> Result<(), RunError> {
         if !(self.step > 0.0 && self.step.is_finite()) || !(self.stop > 0.0 && self.stop.is_finite()) {
             return Err(RunError::Setup(format!("expected a positive step and stop time but got step = {} s, stop = {} s", self.step, self.stop)));
         }
+        if !(self.run_in >= 0.0 && self.run_in.is_finite()) || self.run_in / self.step > MAX_RUN_IN_STEPS as f64 {
+            return Err(RunError::Setup(format!(
+                "expected a run-in of 0 to {MAX_RUN_IN_STEPS} steps ({} s at a step of {} s) but got {} s",
+                MAX_RUN_IN_STEPS as f64 * self.step,
+                self.step,
+                self.run_in
+            )));
+        }
         Ok(())
+    }
+
+    /// Steps of the run-in: `run_in` rounded up to whole steps (a tolerance of 1e-9 step).
+    pub fn run_in_steps(&self) -> usize {
+        (self.run_in / self.step - 1e-9).ceil().max(0.0) as usize
+    }
+
+    /// Start time, s: 0, or minus the run-in in whole steps.
+    pub fn start_time(&self) -> f64 {
+        match self.run_in_steps() {
+            0 => 0.0,
+            n => -(n as f64) * self.step,
+        }
     }
 }
 
@@ -133,7 +168,7 @@ pub struct RunSummary {
     pub mean_iterations: f64,
     /// Largest iterations in a step.
     pub max_iterations: usize,
-    /// Steps that did not converge (continued with a warning).
+    /// Steps that did not converge (continued with a warning), the run-in's included.
     pub unconverged: usize,
     /// Start times of those steps, s.
     pub unconverged_times: Vec<f64>,
@@ -150,10 +185,13 @@ pub struct RunSummary {
     pub unconnected: Vec<String>,
     /// Simulated time reached, s.
     pub end_time: f64,
+    /// Steps of the run-in before t = 0 (not recorded, nor counted in `steps` and the iterations).
+    pub run_in_steps: usize,
 }
 
 /// The counters of the time loop.
 struct Tally {
+    run_in_steps: usize,
     steps: usize,
     sum_it: usize,
     max_it: usize,
@@ -177,6 +215,7 @@ impl Tally {
             jacobians: system.jacobians(),
             unconnected: system.unconnected(),
             end_time: self.t,
+            run_in_steps: self.run_in_steps,
         }
     }
 }
@@ -195,12 +234,12 @@ impl Inputs {
         Ok(Self(signals))
     }
 
-    /// The signal columns that are not zero at t = 0, as `file: column = value`, if any.
-    fn nonzero_at_start(&self) -> Option<String> {
+    /// The signal columns that are not zero at the start time `t0`, as `file: column = value`, if any.
+    fn nonzero_at_start(&self, t0: f64) -> Option<String> {
         let list: Vec<String> = self
             .0
             .iter()
-            .flat_map(|(s, _)| (0..s.columns.len()).filter(|&c| s.value(c, 0.0) != 0.0).map(move |c| format!("{}: {} = {}", s.file, s.columns[c].0, s.value(c, 0.0))))
+            .flat_map(|(s, _)| (0..s.columns.len()).filter(move |&c| s.value(c, t0) != 0.0).map(move |c| format!("{}: {} = {} at t = {t0} s", s.file, s.columns[c].0, s.value(c, t0))))
             .collect();
         (!list.is_empty()).then(|| list.join(", "))
     }
@@ -233,13 +272,14 @@ fn set_starts(system: &mut dyn CoupledSystem, set: &[(String, String)]) -> Resul
 fn prepare(system: &mut dyn CoupledSystem, cfg: &DriveConfig) -> Result<(Inputs, Recorder, Vec<f64>), RunError> {
     cfg.check_times()?;
     set_starts(system, &cfg.set)?;
-    system.initialize()?;
+    let t0 = cfg.start_time();
+    system.initialize(t0)?;
     let inputs = Inputs::resolve(system, &cfg.inputs)?;
-    inputs.apply(system, 0.0)?;
-    // A start refused over the inputs names the signals that are not zero at t = 0, with their files.
+    inputs.apply(system, t0)?;
+    // A start refused over the inputs names the signals that are not zero at the start, with their files.
     system.start().map_err(|e| match e {
-        RunError::Setup(m) => match inputs.nonzero_at_start() {
-            Some(list) => RunError::Setup(format!("{m} (not zero at t = 0: {list})")),
+        RunError::Setup(m) => match inputs.nonzero_at_start(t0) {
+            Some(list) => RunError::Setup(format!("{m} (not zero at the start: {list})")),
             None => RunError::Setup(m),
         },
         e => e,
@@ -261,7 +301,24 @@ fn write_row(system: &mut dyn CoupledSystem, recorder: &mut Recorder, row: &mut 
 /// step).
 pub fn drive(system: &mut dyn CoupledSystem, cfg: &DriveConfig) -> Result<RunSummary, (RunError, Option<RunSummary>)> {
     let (inputs, mut recorder, mut row) = prepare(system, cfg).map_err(|e| (e, None))?;
-    let mut tally = Tally { steps: 0, sum_it: 0, max_it: 0, unconverged_times: Vec::new(), t: 0.0, wall: std::time::Instant::now() };
+    let wall = std::time::Instant::now();
+    // The run-in: whole steps from the start time to t = 0, unrecorded.
+    let n_in = cfg.run_in_steps();
+    let mut unconverged_times = Vec::new();
+    for i in 0..n_in {
+        let t = (i as f64 - n_in as f64) * cfg.step;
+        let rep = inputs.apply(system, t + cfg.step).and_then(|()| system.step(t, cfg.step)).map_err(|e| match e {
+            RunError::Setup(m) => (RunError::Setup(format!("run-in, step at t = {t} s: {m}")), None),
+            e => (e, None),
+        })?;
+        if !rep.converged {
+            unconverged_times.push(t);
+        }
+        if let Some(p) = &cfg.progress {
+            p(t + cfg.step, cfg.stop, &rep);
+        }
+    }
+    let mut tally = Tally { run_in_steps: n_in, steps: 0, sum_it: 0, max_it: 0, unconverged_times, t: 0.0, wall };
     write_row(system, &mut recorder, &mut row, 0.0).map_err(|e| (e, None))?;
     let n_steps = (cfg.stop / cfg.step - 1e-9).ceil() as usize;
     let mut next_out = cfg.output_interval;

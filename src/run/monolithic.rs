@@ -155,9 +155,9 @@ impl CoupledSystem for MonolithicSystem {
         set_start(["train", "bridge"][unit], &self.mds[unit], model, name, value)
     }
 
-    fn initialize(&mut self) -> Result<(), RunError> {
-        self.train.initialize(0.0).map_err(|e| RunError::Setup(format!("train: {e}")))?;
-        self.bridge.initialize(0.0).map_err(|e| RunError::Setup(format!("bridge: {e}")))?;
+    fn initialize(&mut self, start: f64) -> Result<(), RunError> {
+        self.train.initialize(start).map_err(|e| RunError::Setup(format!("train: {e}")))?;
+        self.bridge.initialize(start).map_err(|e| RunError::Setup(format!("bridge: {e}")))?;
         self.cars = built(self.train.model_mut(), "train: the model")?.car_count();
         self.spans = built(self.bridge.structure_mut(), "bridge: the structure")?.span_count();
         self.car_wind = vec![0.0; self.cars];
@@ -185,7 +185,7 @@ impl CoupledSystem for MonolithicSystem {
     fn start(&mut self) -> Result<(), RunError> {
         if self.ground != GroundAcceleration::default() || self.car_wind.iter().chain(&self.span_wind).any(|&v| v != 0.0) {
             return Err(RunError::Setup(
-                "the input signals must start from zero at t = 0 (the train starts in static equilibrium on resting rails); shift or ramp them in".into(),
+                "the input signals must start from zero at the start (the train starts in static equilibrium on resting rails); shift or ramp them in".into(),
             ));
         }
         let t = built(self.train.model_mut(), "train: the model")?;

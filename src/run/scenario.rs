@@ -168,6 +168,7 @@ pub fn run_scenario(s: &Scenario, dir: &Path, opts: &PointOptions) -> Result<Poi
         coupling: CouplingOptions { algorithm, continue_on_divergence: s.run.continue_on_divergence, ..Default::default() },
         step: s.run.step,
         stop: prep.stop,
+        run_in: prep.run_in,
         record: vec![],
         output_interval: s.run.output_interval,
         out: out.clone(),

@@ -91,7 +91,27 @@ pub struct TrainSection {
     pub x_start: Option<f64>,
     /// Time at which the first wheelset enters the bridge, s (sets `x_start = −v·enter_at`).
     pub enter_at: Option<f64>,
+    /// How the run starts: `"run-in"` (default) or `"static"`; see [`Scenario::run_in`].
+    #[serde(default)]
+    pub start: StartMode,
 }
+
+/// How a scenario's run starts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StartMode {
+    /// The train starts in static equilibrium with every wheelset on the rigid track before the
+    /// modelled one, where the static state is its running state, and runs in to `x_start` at t = 0
+    /// (none when it is there already).
+    #[default]
+    RunIn,
+    /// The train starts at `x_start` in static equilibrium on the flexible track: its running state at
+    /// low speed (a few km/h), not at speed.
+    Static,
+}
+
+/// Clearance between the train's last wheelset and the modelled track where a run-in starts, m.
+pub const RUN_IN_CLEARANCE: f64 = 1.0;
 
 /// Track irregularities.
 #[derive(Debug, Clone, Deserialize)]
@@ -378,6 +398,8 @@ pub struct Prepared {
     pub inputs: Vec<PathBuf>,
     /// Stop time, s.
     pub stop: f64,
+    /// Run-in before t = 0, s, in whole steps ([`Scenario::run_in`]).
+    pub run_in: f64,
 }
 
 impl Scenario {
@@ -600,6 +622,17 @@ impl Scenario {
     }
 
     fn bridge_file_spans(&self, name: &str, resources: &Path) -> Result<Vec<f64>, ScenarioError> {
+        let (label, v) = self.bridge_file_table(name, resources)?;
+        let spans = v.get("deck").and_then(|d| d.get("spans")).and_then(|s| s.as_array());
+        let spans: Option<Vec<f64>> = spans.map(|a| a.iter().map(|x| x.as_float().or(x.as_integer().map(|i| i as f64))).collect::<Option<_>>()).flatten();
+        match spans {
+            Some(s) if !s.is_empty() && s.iter().all(|l| *l > 0.0) => Ok(s),
+            _ => Err(ScenarioError::Parse { file: label, message: "deck.spans: expected a non-empty list of span lengths > 0 m".into() }),
+        }
+    }
+
+    /// The bridge file `name`, found and parsed as TOML: (its path for messages, its table).
+    fn bridge_file_table(&self, name: &str, resources: &Path) -> Result<(String, toml::Table), ScenarioError> {
         let path = crate::datafile::resolve(name, &crate::datafile::BRIDGES, Some(resources), None).map_err(|e| ScenarioError::NotFound {
             file: self.source.clone(),
             key: "bridge.file",
@@ -610,12 +643,7 @@ impl Scenario {
         let label = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Io { file: label.clone(), source })?;
         let v: toml::Table = text.parse().map_err(|e: toml::de::Error| ScenarioError::Parse { file: label.clone(), message: e.to_string() })?;
-        let spans = v.get("deck").and_then(|d| d.get("spans")).and_then(|s| s.as_array());
-        let spans: Option<Vec<f64>> = spans.map(|a| a.iter().map(|x| x.as_float().or(x.as_integer().map(|i| i as f64))).collect::<Option<_>>()).flatten();
-        match spans {
-            Some(s) if !s.is_empty() && s.iter().all(|l| *l > 0.0) => Ok(s),
-            _ => Err(ScenarioError::Parse { file: label, message: "deck.spans: expected a non-empty list of span lengths > 0 m".into() }),
-        }
+        Ok((label, v))
     }
 
     /// Start values, generated signals (written into `workdir`) and the stop time. `resources` is the
@@ -643,6 +671,8 @@ impl Scenario {
             set.push((k.clone(), s));
         }
         let stop = self.run.stop.unwrap_or((bridge_length + train_length - x_start) / v);
+        let run_in = self.run_in(resources)?;
+        let t0 = -run_in;
         let mut inputs = Vec::new();
         let write_err = |path: &Path| {
             let p = path.display().to_string();
@@ -654,8 +684,14 @@ impl Scenario {
             let mut w = std::io::BufWriter::new(std::fs::File::create(&path).map_err(write_err(&path))?);
             let col = if e.direction == "y" { "ground.ay" } else { "ground.az" };
             let mut text = format!("time,{col}\n");
+            // Zero before the record (during a run-in and a delay), as if its sample before 0 were 0.
+            if t0 < -rec.dt {
+                text.push_str(&format!("{t0},0\n"));
+            }
             if e.delay > 0.0 {
                 text.push_str("0,0\n");
+            } else if t0 < 0.0 {
+                text.push_str(&format!("{},0\n", -rec.dt.min(run_in)));
             }
             for (i, a) in rec.acc.iter().enumerate() {
                 text.push_str(&format!("{},{a}\n", e.delay + i as f64 * rec.dt));
@@ -693,9 +729,9 @@ impl Scenario {
             }
             text.push('\n');
             let dt = 0.01;
-            let n = (stop / dt).ceil() as usize + 1;
+            let n = ((stop - t0) / dt).ceil() as usize + 1;
             for i in 0..=n {
-                let t = i as f64 * dt;
+                let t = t0 + i as f64 * dt;
                 text.push_str(&format!("{t}"));
                 for c in 1..=wd.cars {
                     text.push_str(&format!(",{}", gust.speed(car_x(c, t), t)));
@@ -708,7 +744,7 @@ impl Scenario {
             std::fs::write(&path, text).map_err(write_err(&path))?;
             inputs.push(path);
         }
-        Ok(Prepared { set, inputs, stop })
+        Ok(Prepared { set, inputs, stop, run_in })
     }
 
     /// The ground acceleration of the earthquake (time step, samples in m/s²): the generated record, or
@@ -731,6 +767,41 @@ impl Scenario {
             None => pga_scale_factor(&rec.acc, e.ag).map_err(value_err("earthquake.record", "a record with motion"))?,
         };
         Ok(GroundMotion { dt: rec.dt, acc: rec.acc.iter().map(|a| a * factor).collect() })
+    }
+
+    /// Run-in before t = 0, s, in whole steps of `run.step`: with `train.start = "run-in"` and a wheelset
+    /// at `x_start` less than [`RUN_IN_CLEARANCE`] before the modelled track (the bridge file's
+    /// `track.approach_length` before the first abutment at x = 0, or the first support without a
+    /// track), the time the train takes from where its last wheelset has that clearance; otherwise 0.
+    ///
+    /// Why: a train put in static equilibrium on a track that moves under it is not in its running
+    /// state at speed (the deck and track under moving axles, the sleepers passing), so its first
+    /// steps would carry a start transient; on the rigid approach the static state is the running one.
+    pub fn run_in(&self, resources: &Path) -> Result<f64, ScenarioError> {
+        if self.train.start == StartMode::Static {
+            return Ok(0.0);
+        }
+        let x0 = -self.approach_length(resources)? - self.train_length(resources)? - RUN_IN_CLEARANCE;
+        let x_start = self.x_start();
+        if x_start <= x0 {
+            return Ok(0.0);
+        }
+        let steps = ((x_start - x0) / self.speed() / self.run.step).ceil();
+        Ok(steps * self.run.step)
+    }
+
+    /// Length of modelled track before the first abutment, m: the bridge file's `track.approach_length`
+    /// (0 without a bridge file or a track).
+    fn approach_length(&self, resources: &Path) -> Result<f64, ScenarioError> {
+        let Some(name) = &self.bridge.file else { return Ok(0.0) };
+        let (label, v) = self.bridge_file_table(name, resources)?;
+        match v.get("track").and_then(|t| t.get("approach_length")) {
+            None => Ok(0.0),
+            Some(x) => match x.as_float().or(x.as_integer().map(|i| i as f64)) {
+                Some(l) if l >= 0.0 && l.is_finite() => Ok(l),
+                _ => Err(ScenarioError::Parse { file: label, message: format!("track.approach_length: expected a length >= 0 m, found {x}") }),
+            },
+        }
     }
 
     /// Distance from the first to the last wheelset of the scenario's train, m, from its train file.
@@ -760,6 +831,28 @@ mod tests {
 
     fn shipped_resources() -> PathBuf {
         PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("resources")
+    }
+
+    #[test]
+    fn run_in_starts_the_last_wheelset_before_the_modelled_track() {
+        let res = shipped_resources();
+        let parse = |x: f64, extra: &str| Scenario::parse(&format!("[train]\nfile = \"shinkansen_2car\"\nspeed_kmh = 360\nx_start = {x:?}\n{extra}[bridge]\nfile = \"alverca\"\n[run]\nstep = 0.001\n"), "s.toml").unwrap();
+        let s = parse(0.0, "");
+        let length = s.train_length(&res).unwrap();
+        // Alverca models 6 m of track before its first abutment; the 2-car train has 45 m from its first to its last wheelset.
+        assert_eq!(length, 45.0);
+        let x0 = -6.0 - length - RUN_IN_CLEARANCE;
+        let expected = ((0.0 - x0) / 100.0 / 0.001_f64).ceil() * 0.001;
+        assert!((s.run_in(&res).unwrap() - expected).abs() < 1e-12, "{} vs {expected}", s.run_in(&res).unwrap());
+        // Mid-viaduct: the run-in covers the distance from x0 at 100 m/s, in whole steps.
+        let s = parse(105.0, "");
+        let r = s.run_in(&res).unwrap();
+        assert!(r >= (105.0 - x0) / 100.0 && r < (105.0 - x0) / 100.0 + 0.001, "{r}");
+        // Already on the rigid approach: no run-in; a static start asked for: none either.
+        assert_eq!(parse(x0 - 0.5, "").run_in(&res).unwrap(), 0.0);
+        assert_eq!(parse(105.0, "start = \"static\"\n").run_in(&res).unwrap(), 0.0);
+        let e = Scenario::parse("[train]\nfile = \"shinkansen_2car\"\nspeed_kmh = 360\nstart = \"later\"\n[bridge]\n", "s.toml").unwrap_err().to_string();
+        assert!(e.contains("s.toml") && e.contains("later"), "{e}");
     }
 
     #[test]

@@ -38,6 +38,10 @@ pub struct CosimArgs {
     /// Stop time, s.
     #[arg(long, default_value_t = 1.0)]
     pub stop: f64,
+    /// Run-in, s: start this long before t = 0 (the train `speed · run_in` further back, the signals
+    /// read from the start time) and record from t = 0. 0: a static start at `x_start`.
+    #[arg(long, default_value_t = 0.0)]
+    pub run_in: f64,
     /// Relative interface tolerance.
     #[arg(long, default_value_t = 1e-6)]
     pub rel_tol: f64,
@@ -165,6 +169,7 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         coupling,
         step: a.step,
         stop: a.stop,
+        run_in: a.run_in,
         record: a.output.record,
         output_interval: a.output.output_interval,
         out: a.output.out.clone(),
