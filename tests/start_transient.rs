@@ -13,7 +13,7 @@
 //!   steady state), compared at the same positions in space: the reference's row at which its first
 //!   wheelset is where the short run's is. Over the first 0.2 s of the short run, every safety factor
 //!   stays within 0.01 of the reference's. The short run starts as a scenario does by default
-//!   (`train.start = "run-in"`, `Scenario::run_in`): in static equilibrium with its last wheelset 1 m
+//!   (`train.start = "run-in"`, `Scenario::run_in`): in static equilibrium with its first wheelset 1 m
 //!   before the modelled track, run in unrecorded to `x_start` at t = 0. The reference starts at
 //!   −60 m, elsewhere on the rigid approach, so the two runs are not the same run.
 //!

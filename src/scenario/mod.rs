@@ -110,7 +110,7 @@ pub enum StartMode {
     Static,
 }
 
-/// Clearance between the train's last wheelset and the modelled track where a run-in starts, m.
+/// Clearance between the train's first wheelset and the modelled track where a run-in starts, m.
 pub const RUN_IN_CLEARANCE: f64 = 1.0;
 
 /// Track irregularities.
@@ -769,10 +769,11 @@ impl Scenario {
         Ok(GroundMotion { dt: rec.dt, acc: rec.acc.iter().map(|a| a * factor).collect() })
     }
 
-    /// Run-in before t = 0, s, in whole steps of `run.step`: with `train.start = "run-in"` and a wheelset
-    /// at `x_start` less than [`RUN_IN_CLEARANCE`] before the modelled track (the bridge file's
+    /// Run-in before t = 0, s, in whole steps of `run.step`: with `train.start = "run-in"` and the first
+    /// wheelset at `x_start` less than [`RUN_IN_CLEARANCE`] before the modelled track (the bridge file's
     /// `track.approach_length` before the first abutment at x = 0, or the first support without a
-    /// track), the time the train takes from where its last wheelset has that clearance; otherwise 0.
+    /// track), the time the train takes from where its first wheelset has that clearance (every
+    /// wheelset on the rigid track); otherwise 0.
     ///
     /// Why: a train put in static equilibrium on a track that moves under it is not in its running
     /// state at speed (the deck and track under moving axles, the sleepers passing), so its first
@@ -781,7 +782,7 @@ impl Scenario {
         if self.train.start == StartMode::Static {
             return Ok(0.0);
         }
-        let x0 = -self.approach_length(resources)? - self.train_length(resources)? - RUN_IN_CLEARANCE;
+        let x0 = -self.approach_length(resources)? - RUN_IN_CLEARANCE;
         let x_start = self.x_start();
         if x_start <= x0 {
             return Ok(0.0);
@@ -834,14 +835,12 @@ mod tests {
     }
 
     #[test]
-    fn run_in_starts_the_last_wheelset_before_the_modelled_track() {
+    fn run_in_starts_the_first_wheelset_before_the_modelled_track() {
         let res = shipped_resources();
         let parse = |x: f64, extra: &str| Scenario::parse(&format!("[train]\nfile = \"shinkansen_2car\"\nspeed_kmh = 360\nx_start = {x:?}\n{extra}[bridge]\nfile = \"alverca\"\n[run]\nstep = 0.001\n"), "s.toml").unwrap();
         let s = parse(0.0, "");
-        let length = s.train_length(&res).unwrap();
-        // Alverca models 6 m of track before its first abutment; the 2-car train has 45 m from its first to its last wheelset.
-        assert_eq!(length, 45.0);
-        let x0 = -6.0 - length - RUN_IN_CLEARANCE;
+        // Alverca models 6 m of track before its first abutment.
+        let x0 = -6.0 - RUN_IN_CLEARANCE;
         let expected = ((0.0 - x0) / 100.0 / 0.001_f64).ceil() * 0.001;
         assert!((s.run_in(&res).unwrap() - expected).abs() < 1e-12, "{} vs {expected}", s.run_in(&res).unwrap());
         // Mid-viaduct: the run-in covers the distance from x0 at 100 m/s, in whole steps.
