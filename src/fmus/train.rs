@@ -21,7 +21,7 @@
 //! leaves the rest absent: at `x = ` [`ABSENT_X`] (off every structure) with zero forces.
 
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use serde::{Deserialize, Serialize};
 
@@ -32,7 +32,7 @@ use crate::fmi::{DefaultExperiment, FmuModel, ModelDescription, ModelError, Unit
 use crate::track::{GermanPsd, Irregularity, IrregularitySettings};
 use crate::vehicle::aero::{resolve_aero_table, AeroTable, CarAero};
 use crate::vehicle::definition::{resolve_train_file, Car, TrainDefinition};
-use crate::vehicle::train::TrainState;
+use crate::vehicle::train::{TrainSnapshot, TrainState};
 use crate::vehicle::{ConicalContact, ContactLaw, TrainInputs, TrainModel, TrainSettings};
 
 /// Number of wheelsets K of the packaged unit: 16 (four cars of two bogies with two wheelsets), the
@@ -360,14 +360,59 @@ pub struct TrainUnit {
     resettle: bool,
     initialized: bool,
     start_time: f64,
+    /// The state saved last, kept decoded (see [`KeptState`]).
+    kept: Mutex<Option<KeptState>>,
+    /// Models built so far: tells a kept state whether the model is still the one it was taken of.
+    generation: u64,
+    /// Repeated steps take the shortcuts ([`REPEAT_ENV`]): the kept state and the train model's reuse
+    /// of earlier attempts of a step.
+    reuse: bool,
+}
+
+/// Environment variable read when a train unit is instantiated: `full` makes every repeated
+/// communication step do all its work (a restore decodes and checks the bytes and evaluates the
+/// contact again, every step iterates from the predictor); unset, empty or `reuse` (the default) lets a
+/// restore of the state saved last put back the kept copy and a step repeated from the same state start
+/// where its earlier attempts ended. The results agree to the Newton tolerance; `full` is there to
+/// measure the difference and the time saved.
+pub const REPEAT_ENV: &str = "RAILBRIDGE_TRAIN_REPEAT";
+
+/// Whether [`REPEAT_ENV`] lets repeated steps take the shortcuts; an unknown value is an error naming it.
+pub fn repeat_reuse_from_env() -> Result<bool, ModelError> {
+    match std::env::var(REPEAT_ENV) {
+        Err(std::env::VarError::NotPresent) => Ok(true),
+        Ok(v) if v.is_empty() || v == "reuse" => Ok(true),
+        Ok(v) if v == "full" => Ok(false),
+        Ok(v) => Err(ModelError::new(format!("environment variable {REPEAT_ENV}: expected `full` or `reuse` (or unset), found `{v}`"))),
+        Err(e) => Err(ModelError::new(format!("environment variable {REPEAT_ENV}: expected `full` or `reuse` (or unset), found {e}"))),
+    }
+}
+
+/// The FMU state this unit saved last, with what its bytes decode to: a master that repeats a
+/// communication step restores the state it has just taken, over and over; when the bytes to restore
+/// are exactly these and the model is the one they were taken of (same parameters and start time, not
+/// waiting for a rebuild), the unit puts the model's in-process snapshot back (bit for bit what the
+/// checked restore gives, without decoding and re-evaluating the contact). Any other bytes take the
+/// checked path.
+struct KeptState {
+    bytes: Vec<u8>,
+    generation: u64,
+    params: TrainUnitParams,
+    start_time: f64,
+    inputs: TrainInputs,
+    initialized: bool,
+    snapshot: TrainSnapshot,
 }
 
 fn create(resources: Option<&Path>) -> Result<Box<dyn FmuModel>, ModelError> {
-    Ok(Box::new(TrainUnit::new(resources)))
+    let reuse = repeat_reuse_from_env()?;
+    Ok(Box::new(TrainUnit::new(resources).with_repeat_reuse(reuse)))
 }
 
 impl TrainUnit {
-    /// A unit with default parameters; `resources` is the FMU's resources folder.
+    /// A unit with default parameters; `resources` is the FMU's resources folder. Repeated steps take
+    /// the shortcuts unless [`REPEAT_ENV`] is `full` (an unknown value counts as unset here; the FMI
+    /// instantiation refuses it).
     pub fn new(resources: Option<&Path>) -> Self {
         Self {
             resources: resources.map(Path::to_path_buf),
@@ -378,7 +423,20 @@ impl TrainUnit {
             resettle: false,
             initialized: false,
             start_time: 0.0,
+            kept: Mutex::new(None),
+            generation: 0,
+            reuse: repeat_reuse_from_env().unwrap_or(true),
         }
+    }
+
+    /// The same unit with the shortcuts of repeated steps on (`true`) or off (see [`REPEAT_ENV`]).
+    pub fn with_repeat_reuse(mut self, reuse: bool) -> Self {
+        self.reuse = reuse;
+        if let Some(m) = self.model.as_mut() {
+            m.set_step_reuse(reuse);
+        }
+        *self.kept.get_mut().unwrap_or_else(|e| e.into_inner()) = None;
+        self
     }
 
     /// The train model these parameters describe, in static equilibrium on undeformed rails: exactly
@@ -469,6 +527,7 @@ impl TrainUnit {
             ..Default::default()
         };
         let mut model = TrainModel::new(def, settings, law, irregularity, aero).map_err(|e| ModelError::new(e.to_string()))?;
+        model.set_step_reuse(self.reuse);
         model.initialize(self.model_inputs(&model)).map_err(|e| ModelError::new(format!("static equilibrium: {e}")))?;
         Ok(model)
     }
@@ -486,6 +545,7 @@ impl TrainUnit {
         if self.stale || self.model.is_none() {
             let m = self.build()?;
             self.model = Some(m);
+            self.generation += 1;
             self.stale = false;
             self.resettle = false;
         }
@@ -497,6 +557,30 @@ impl TrainUnit {
             self.resettle = false;
         }
         Ok(self.model.as_ref().expect("built above"))
+    }
+
+    /// Restore the state kept at the last save if `bytes` are its bytes and the model is the one it was
+    /// taken of; `false` (nothing changed) otherwise.
+    fn restore_kept(&mut self, bytes: &[u8]) -> bool {
+        if !self.reuse {
+            return false;
+        }
+        let kept = self.kept.lock().unwrap_or_else(|e| e.into_inner());
+        let Some(k) = kept.as_ref() else { return false };
+        let Some(model) = self.model.as_mut() else { return false };
+        if self.stale
+            || k.generation != self.generation
+            || k.params != self.params
+            || k.start_time.to_bits() != self.start_time.to_bits()
+            || k.bytes != bytes
+        {
+            return false;
+        }
+        model.restore_snapshot(&k.snapshot);
+        self.inputs.clone_from(&k.inputs);
+        self.initialized = k.initialized;
+        self.resettle = false;
+        true
     }
 
     /// Sub-steps a communication step `h` takes: refused beyond [`MAX_SUBSTEPS`].
@@ -652,10 +736,27 @@ impl FmuModel for TrainUnit {
             (Some(m), false) => Some(m.save_state()),
             _ => None,
         };
-        table::encode(&TrainUnitState { settable, initialized: self.initialized, start_time: self.start_time, model })
+        let bytes = table::encode(&TrainUnitState { settable, initialized: self.initialized, start_time: self.start_time, model });
+        let kept = match (&self.model, self.stale || self.resettle || !self.reuse) {
+            (Some(m), false) => Some(KeptState {
+                bytes: bytes.clone(),
+                generation: self.generation,
+                params: self.params.clone(),
+                start_time: self.start_time,
+                inputs: self.inputs.clone(),
+                initialized: self.initialized,
+                snapshot: m.snapshot(),
+            }),
+            _ => None,
+        };
+        *self.kept.lock().unwrap_or_else(|e| e.into_inner()) = kept;
+        bytes
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        if self.restore_kept(bytes) {
+            return Ok(());
+        }
         let st: TrainUnitState = table::decode("train", bytes)?;
         // Every value is checked as fmi3Set* checks it before anything is built from it.
         table::check_settable("train", table(), &st.settable)?;
@@ -679,6 +780,7 @@ impl FmuModel for TrainUnit {
                     // Not yet current: if the build or the restore fails, the next use rebuilds.
                     self.stale = true;
                     self.model = Some(self.build()?);
+                    self.generation += 1;
                 }
                 self.model.as_mut().expect("built").restore_state(&s).map_err(|e| ModelError::new(format!("train state: {e}")))?;
                 self.stale = false;

@@ -417,6 +417,124 @@ struct ContactTangents {
     blocks: [WheelsetTangent; 4],
 }
 
+/// Attempts of a step kept per car ([`Attempts`]).
+const ATTEMPTS: usize = 4;
+
+/// `a` and `b` hold the same values bit for bit.
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// Everything a dynamic step of a car is a function of: step size and scheme, Newton settings, the
+/// state it starts from (q, v, a, g and the contact tangents) and what it is asked to reach (the
+/// rails at the end of the step and the loads other than contact).
+#[derive(Debug, Clone)]
+struct AttemptKey {
+    hht: [f64; 2],
+    newton: NewtonSettings,
+    start: [CarVector; 4],
+    tangent: Option<ContactTangents>,
+    rails: [[RailInput; 2]; 4],
+    fext: CarVector,
+}
+
+impl AttemptKey {
+    fn new(car: &FullCarSystem, hht: &Hht, newton: &NewtonSettings, rails: &[[RailInput; 2]; 4], loads: &CarLoads) -> Self {
+        Self { hht: [hht.h, hht.alpha], newton: *newton, start: [car.q, car.v, car.a, car.g], tangent: car.tangent, rails: *rails, fext: car.external(loads) }
+    }
+
+    /// The same start state, step and settings, bit for bit.
+    fn same_start(&self, o: &Self) -> bool {
+        let tangents = match (&self.tangent, &o.tangent) {
+            (None, None) => true,
+            (Some(a), Some(b)) => a.h.to_bits() == b.h.to_bits() && same_bits(a.blocks.as_flattened().as_flattened(), b.blocks.as_flattened().as_flattened()),
+            _ => false,
+        };
+        same_bits(&self.hht, &o.hht)
+            && self.newton == o.newton
+            && tangents
+            && self.start.iter().zip(&o.start).all(|(a, b)| same_bits(a.as_slice(), b.as_slice()))
+    }
+
+    fn rail_values(&self) -> [f64; 48] {
+        let mut out = [0.0; 48];
+        for (o, r) in out.chunks_exact_mut(6).zip(self.rails.iter().flatten()) {
+            o.copy_from_slice(&[r.dy, r.dz, r.droll, r.vy, r.vz, r.wroll]);
+        }
+        out
+    }
+
+    /// The same rails and loads, bit for bit.
+    fn same_inputs(&self, o: &Self) -> bool {
+        same_bits(&self.rail_values(), &o.rail_values()) && same_bits(self.fext.as_slice(), o.fext.as_slice())
+    }
+
+    /// How far apart the rail inputs of two keys are: the largest difference of a rail displacement
+    /// (m; rotations and the velocities times the step as displacements), a ranking only.
+    fn distance(&self, o: &Self) -> f64 {
+        let h = self.hht[0];
+        let scale = [1.0, 1.0, 1.0, h, h, h];
+        self.rail_values().iter().zip(o.rail_values()).enumerate().fold(0.0, |m, (i, (a, b))| m.max((a - b).abs() * scale[i % 6]))
+    }
+}
+
+/// A step a car took: what it was a function of, where it ended, and whether it stalled.
+#[derive(Debug, Clone)]
+struct Attempt {
+    key: AttemptKey,
+    end: FullCarSnapshot,
+    stalled: bool,
+}
+
+/// The last few steps a car took ([`ATTEMPTS`], the newest last), a cache that changes no result
+/// beyond the Newton tolerance. A coupling master that repeats a step (restoring the state it saved and
+/// stepping again to corrected rail inputs) asks for a step from the same start state many times: a
+/// repetition with bit-identical inputs is answered with the attempt's end exactly (so a restored state
+/// still repeats a step bit for bit), and one with other inputs starts its Newton iterations where the
+/// attempt with the nearest rail inputs ended, with the tangents it ended with, instead of at the
+/// predictor. The converged result meets the same convergence test as from the predictor; only the
+/// iterations to get there are fewer.
+#[derive(Debug, Clone, Default)]
+struct Attempts {
+    list: Vec<Attempt>,
+}
+
+impl Attempts {
+    /// The attempt to start from for `key` and whether its inputs are the same: the newest with the
+    /// same inputs, else the one with the nearest inputs, among those from the same start.
+    fn find(&self, key: &AttemptKey) -> Option<(usize, bool)> {
+        let mut best: Option<(usize, f64)> = None;
+        for (i, a) in self.list.iter().enumerate().rev() {
+            if !a.key.same_start(key) {
+                continue;
+            }
+            if a.key.same_inputs(key) {
+                return Some((i, true));
+            }
+            let d = a.key.distance(key);
+            if best.is_none_or(|b| d < b.1) {
+                best = Some((i, d));
+            }
+        }
+        best.map(|(i, _)| (i, false))
+    }
+
+    fn take(&mut self, i: usize) -> Attempt {
+        self.list.remove(i)
+    }
+
+    fn end(&self, i: usize) -> &FullCarSnapshot {
+        &self.list[i].end
+    }
+
+    fn push(&mut self, a: Attempt) {
+        if self.list.len() >= ATTEMPTS {
+            self.list.remove(0);
+        }
+        self.list.push(a);
+    }
+}
+
 /// Work counters of a car (diagnostics: they do not influence any result).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct CarCounters {
@@ -428,6 +546,10 @@ pub struct CarCounters {
     pub refreshes: usize,
     /// Contact evaluations of one wheelset (both wheels), tangents included.
     pub evaluations: usize,
+    /// Steps answered from an earlier attempt from the same start with the same inputs.
+    pub repeats: usize,
+    /// Steps whose iterations started where an earlier attempt from the same start ended.
+    pub warm_starts: usize,
 }
 
 /// State and model of one full car.
@@ -463,6 +585,10 @@ pub struct FullCarSystem {
     /// made of and used only while they are bit-identical to the state's (a pure function of the
     /// state: a cache, not state).
     factorised: Option<(ContactTangents, Box<SchurLu>)>,
+    /// The last steps taken (a cache of step results by start state and inputs, not state).
+    attempts: Attempts,
+    /// Whether [`Self::step`] uses `attempts` (default on; [`Self::set_step_reuse`]).
+    reuse: bool,
 }
 
 impl FullCarSystem {
@@ -486,7 +612,16 @@ impl FullCarSystem {
             counters: CarCounters::default(),
             tangent: None,
             factorised: None,
+            attempts: Attempts::default(),
+            reuse: true,
         }
+    }
+
+    /// Turn the reuse of earlier attempts of a step from the same start (see [`Attempts`]) on or off;
+    /// off, every step iterates from the predictor (the cache is emptied).
+    pub fn set_step_reuse(&mut self, on: bool) {
+        self.reuse = on;
+        self.attempts.list.clear();
     }
 
     /// Total weight of the car, N.
@@ -768,8 +903,32 @@ impl FullCarSystem {
             Some(s) if s.h == hht.h && s.alpha == hht.alpha => s,
             _ => Box::new(StepMatrices::new(&self.matrices, hht)?),
         };
-        let result = self.step_with(&sm, hht, newton, law, rails, loads);
+        if !self.reuse {
+            let result = self.step_with(&sm, hht, newton, law, rails, loads, None);
+            self.step_matrices = Some(sm);
+            return result;
+        }
+        let key = AttemptKey::new(self, hht, newton, rails, loads);
+        let found = self.attempts.find(&key);
+        if let Some((i, true)) = found {
+            // The same step again (same start, same inputs): its end, exactly.
+            self.step_matrices = Some(sm);
+            let a = self.attempts.take(i);
+            self.restore_snapshot(&a.end);
+            self.counters.steps += 1;
+            self.counters.repeats += 1;
+            self.stalled_steps += a.stalled as usize;
+            self.attempts.push(a);
+            return Ok(());
+        }
+        let guess = found.map(|(i, _)| self.attempts.end(i).clone());
+        let stalled = self.stalled_steps;
+        let result = self.step_with(&sm, hht, newton, law, rails, loads, guess.as_ref());
         self.step_matrices = Some(sm);
+        if result.is_ok() {
+            let a = Attempt { key, end: self.snapshot(), stalled: self.stalled_steps > stalled };
+            self.attempts.push(a);
+        }
         result
     }
 
@@ -785,14 +944,26 @@ impl FullCarSystem {
         law: &dyn ContactLaw,
         rails: &[[RailInput; 2]; 4],
         loads: &CarLoads,
+        guess: Option<&FullCarSnapshot>,
     ) -> Result<(), CarStepError> {
         let alpha = hht.alpha;
         let m = &self.matrices;
         let fext = self.external(loads);
         let (q0, v0, acc0) = (self.q, self.v, self.a);
         let mut count = 0;
-        // Predictor: constant acceleration.
-        let mut q = q0 + v0 * hht.h + acc0 * (0.5 * hht.h * hht.h);
+        // Predictor: constant acceleration, or where an earlier attempt of this step from the same start
+        // (other rail inputs) ended, with the tangents it ended with (see [`Attempts`]).
+        let mut q = match guess {
+            Some(g) => g.q,
+            None => q0 + v0 * hht.h + acc0 * (0.5 * hht.h * hht.h),
+        };
+        let (start_tangent, start_lu) = match guess {
+            Some(g) => {
+                self.counters.warm_starts += 1;
+                (g.tangent, g.factorised.clone())
+            }
+            None => (self.tangent, self.factorised.take()),
+        };
         let kin = |q: &CarVector| {
             let mut acc = CarVector::zeros();
             let mut vel = CarVector::zeros();
@@ -807,8 +978,8 @@ impl FullCarSystem {
         let mut forces = self.contact_all(law, &q, &vel, rails, &mut count)?;
         // The tangents the previous step ended with (same h) start the iterations, with their
         // factorisation if it is at hand.
-        let mut tangent = self.tangent.filter(|t| t.h == hht.h);
-        let mut lu = match (self.factorised.take(), &tangent) {
+        let mut tangent = start_tangent.filter(|t| t.h == hht.h);
+        let mut lu = match (start_lu, &tangent) {
             (Some((t, f)), Some(s)) if t == *s => Some(f),
             (_, Some(s)) => Some(Box::new(sm.factorise(&s.blocks))),
             _ => None,

@@ -542,7 +542,7 @@ impl TrainModel {
         let n = ((h / self.settings.max_step) - 1e-9).ceil().max(1.0) as usize;
         let dt = h / n as f64;
         let hht = Hht::new(self.settings.hht_alpha, dt)?;
-        let backup = self.save_state();
+        let backup = self.snapshot();
         let start = self.inputs.clone();
         let t0 = self.time;
         for i in 1..=n {
@@ -551,7 +551,7 @@ impl TrainModel {
             let t = t0 + h * s;
             if let Err(e) = self.substep(&hht, t, &inp) {
                 // Leave the model as it was at t0: a failed step has no effect.
-                self.restore_state(&backup).expect("own snapshot");
+                self.restore_snapshot(&backup);
                 return Err(e);
             }
             self.time = t;
@@ -592,6 +592,18 @@ impl TrainModel {
         Ok(())
     }
 
+    /// Turn on or off the reuse of earlier attempts of a step from the same start by the full cars
+    /// ([`FullCarSystem::set_step_reuse`]; on by default): a step repeated from the same state with the
+    /// same inputs is answered with the earlier end, one with other inputs starts its Newton iterations
+    /// where the nearest earlier attempt ended. Either way the result meets the same convergence test.
+    pub fn set_step_reuse(&mut self, on: bool) {
+        for car in &mut self.cars {
+            if let CarSystem::Full(f) = car {
+                f.set_step_reuse(on);
+            }
+        }
+    }
+
     /// Work counters summed over the full cars (diagnostics).
     pub fn counters(&self) -> CarCounters {
         self.cars.iter().fold(CarCounters::default(), |s, c| match c {
@@ -600,6 +612,8 @@ impl TrainModel {
                 iterations: s.iterations + f.counters.iterations,
                 refreshes: s.refreshes + f.counters.refreshes,
                 evaluations: s.evaluations + f.counters.evaluations,
+                repeats: s.repeats + f.counters.repeats,
+                warm_starts: s.warm_starts + f.counters.warm_starts,
             },
             _ => s,
         })
