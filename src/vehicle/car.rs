@@ -464,9 +464,10 @@ impl AttemptKey {
         out
     }
 
-    /// The same rails and loads, bit for bit.
+    /// The same rails and loads, bit for bit (and equal as values, which covers every field of
+    /// [`RailInput`]).
     fn same_inputs(&self, o: &Self) -> bool {
-        same_bits(&self.rail_values(), &o.rail_values()) && same_bits(self.fext.as_slice(), o.fext.as_slice())
+        self.rails == o.rails && same_bits(&self.rail_values(), &o.rail_values()) && same_bits(self.fext.as_slice(), o.fext.as_slice())
     }
 
     /// How far apart the rail inputs of two keys are: the largest difference of a rail displacement
