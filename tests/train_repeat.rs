@@ -254,3 +254,21 @@ fn a_repeated_step_through_the_kept_state_and_warm_start_agrees_with_the_decoded
     );
     assert!(sd <= DISP_TOL, "state after continuing: {sd} m apart");
 }
+
+#[test]
+fn the_repeat_switch_accepts_full_and_reuse_and_refuses_other_values_naming_the_variable() {
+    // The only test of this file that sets the variable (the other builds its units with an explicit
+    // setting and does not depend on it).
+    let var = train::REPEAT_ENV;
+    std::env::set_var(var, "full");
+    assert!(!train::repeat_reuse_from_env().unwrap());
+    assert!((train::UNIT.create)(None).is_ok());
+    std::env::set_var(var, "reuse");
+    assert!(train::repeat_reuse_from_env().unwrap());
+    std::env::set_var(var, "fast");
+    let e = train::repeat_reuse_from_env().unwrap_err().to_string();
+    assert!(e.contains(var) && e.contains("`full`") && e.contains("`fast`"), "{e}");
+    assert!((train::UNIT.create)(None).is_err(), "instantiation refuses an unknown value");
+    std::env::remove_var(var);
+    assert!(train::repeat_reuse_from_env().unwrap());
+}
