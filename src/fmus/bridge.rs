@@ -22,6 +22,7 @@
 //! | 100·k + 1..4, 5..8 | inputs `wheelset[k].{left,right}.{Fx,Fy,Fz,Mx}` |
 //! | 100·k + 10..15, 20..25 | outputs `wheelset[k].{left,right}.{uy,uz,rx,vy,vz,wx}` |
 
+use std::cell::{Cell, RefCell};
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -31,6 +32,7 @@ use super::layout::{self, WheelsetVar};
 use super::table::{self, float, int, string, Param};
 use crate::interface::{names, GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad};
 use crate::fmi::{DefaultExperiment, FmuModel, ModelDescription, ModelError, Unit, UnitDefinition, Value, Variable};
+use crate::structure::model::rail_motion_vector;
 use crate::structure::{SimpleSpanParams, SolveOptions, StructuralModel, StructureError, StructureState};
 
 /// The structural model behind the unit: any [`StructuralModel`].
@@ -334,7 +336,63 @@ pub struct BridgeModel {
     /// Cleared by whatever else changes the structure's state (a restored state, initialization).
     /// Step results never depend on it.
     last_step: Option<(f64, Vec<f64>)>,
+    /// Repeated steps (see [`BridgeModel::set_repeat_fast`]) are answered from the first attempt.
+    repeat_fast: bool,
+    /// The structure gives a rail response cheaper than a step ([`StructuralModel::end_force_rail_response`]);
+    /// `None` until asked.
+    cheap_response: Option<bool>,
+    /// The state last saved, decoded, with its bytes: restoring the same bytes again (what an
+    /// iterating master does before every repetition of a step) needs neither decoding nor checks.
+    memo: RefCell<Option<Memo>>,
+    /// The unit's state but for its inputs is the memo's (saved or restored, not changed since).
+    at_memo: Cell<bool>,
+    /// The structure's own state is the memo's `structure` (nothing to copy on a restore of it).
+    core_is_memo: Cell<bool>,
+    /// The first whole step from the memo's state, that its repetitions are answered from.
+    base: Option<RepeatBase>,
+    /// A step answered from the base and not made yet: the structure holds its start, and makes it
+    /// (a whole step with these inputs, as without the repeat) when its state is needed.
+    pending: Option<PendingStep>,
+    /// The rail outputs (the layout of [`rail_motion_vector`]) a repeated step answered: they stay the
+    /// outputs of this state, also once the step is made.
+    answered: Option<Vec<f64>>,
+    /// Steps answered from a first attempt since instantiation.
+    repeats_answered: u64,
 }
+
+/// A step the unit answered without making it: its length and end-of-step inputs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct PendingStep {
+    h: f64,
+    loads: Vec<WheelsetLoad>,
+    ground: GroundAcceleration,
+    wind: Vec<f64>,
+}
+
+/// The first whole step from a saved state: the state's memo id, the step's length and inputs, the
+/// positions it started from and its rail outputs.
+#[derive(Debug, Clone)]
+struct RepeatBase {
+    memo_id: u64,
+    h: f64,
+    start: Vec<f64>,
+    inputs: BridgeInputs,
+    rails: Vec<f64>,
+}
+
+/// A saved state kept decoded: its bytes, an id, and its content.
+#[derive(Debug)]
+struct Memo {
+    id: u64,
+    bytes: Vec<u8>,
+    params: BridgeParams,
+    inputs: BridgeInputs,
+    state: BridgeUnitState<StructureState>,
+}
+
+/// Environment variable that, set to `full` when a unit is instantiated, turns off the answering of
+/// repeated steps from their first attempt ([`BridgeModel::set_repeat_fast`]).
+pub const REPEAT_SWITCH: &str = "RAILBRIDGE_BRIDGE_REPEAT";
 
 /// The bridge unit's FMU-state payload; `S` is the structure's own state type ([`StructureState`],
 /// which the structure checks on restore). Adding a field here is all a new piece of state needs; the
@@ -351,6 +409,10 @@ struct BridgeUnitState<S> {
     static_due: bool,
     /// The structure's own state, when it is built and current.
     structure: Option<S>,
+    /// A step answered from an earlier attempt and not made yet (the structure holds its start).
+    pending: Option<PendingStep>,
+    /// The rail outputs such a step answered.
+    answered: Option<Vec<f64>>,
 }
 
 
@@ -370,6 +432,215 @@ impl BridgeModel {
             static_due: false,
             motion_cache: vec![None; 2 * WHEELSETS],
             last_step: None,
+            repeat_fast: std::env::var(REPEAT_SWITCH).map_or(true, |v| v.trim() != "full"),
+            cheap_response: None,
+            memo: RefCell::new(None),
+            at_memo: Cell::new(false),
+            core_is_memo: Cell::new(false),
+            base: None,
+            pending: None,
+            answered: None,
+            repeats_answered: 0,
+        }
+    }
+
+    /// Steps answered from their first attempt since instantiation (see
+    /// [`set_repeat_fast`](Self::set_repeat_fast)).
+    pub fn repeats_answered(&self) -> u64 {
+        self.repeats_answered
+    }
+
+    /// Answer a step repeated from a saved state (restored by fmi3SetFMUState, as an iterating master
+    /// does) with the same length, wheelset positions, ground acceleration and wind, but other wheel
+    /// forces, from the first attempt: its rail outputs plus the structure's response to the change of
+    /// forces ([`StructuralModel::end_force_rail_response`]), the step itself made only when the state
+    /// is needed (on by default; off, every step is a whole step, as with the environment variable
+    /// `RAILBRIDGE_BRIDGE_REPEAT=full` at instantiation). The outputs agree with a whole step's to
+    /// round-off; the states the unit steps through are the same.
+    pub fn set_repeat_fast(&mut self, on: bool) {
+        self.repeat_fast = on;
+        self.base = None;
+    }
+
+    /// The structure's state changed otherwise than by a restore: it is no longer the memo's.
+    fn left_memo(&mut self) {
+        self.at_memo.set(false);
+        self.core_is_memo.set(false);
+    }
+
+    /// Make the step answered from an earlier attempt, if one is pending (the rail outputs it answered
+    /// stay the outputs).
+    fn settle(&mut self) -> Result<(), ModelError> {
+        let Some(p) = self.pending.take() else { return Ok(()) };
+        self.whole_step(&p)?;
+        if self.at_memo.get() {
+            // The memo's state is this one: keep it made, for the restores to come.
+            if let (Some(m), Some(s)) = (self.memo.get_mut().as_mut(), self.span.as_ref()) {
+                m.state.structure = Some(s.save_state());
+                m.state.pending = None;
+                m.state.max_az_v1 = self.max_az_v1;
+                self.core_is_memo.set(true);
+                return Ok(());
+            }
+        }
+        self.core_is_memo.set(false);
+        Ok(())
+    }
+
+    /// A whole step of the structure (the v1 span's running maximum kept here).
+    fn whole_step(&mut self, p: &PendingStep) -> Result<(), ModelError> {
+        let span = self.span.as_mut().ok_or_else(|| ModelError::new("internal: stepping before initialization"))?;
+        span.set_wind(&p.wind);
+        let result = span.step(p.h, &p.loads, p.ground).map_err(Self::structure_error);
+        if span.max_deck_acceleration().is_none() {
+            let az = span.span_midspan(0).az.abs();
+            if az > self.max_az_v1 {
+                self.max_az_v1 = az;
+            }
+        }
+        result
+    }
+
+    /// The step just asked for, if it repeats the base from the memo's state with other wheel forces
+    /// alone: answered from the base; `Ok(false)` when it is not such a step or the structure has no
+    /// cheap response.
+    fn repeated_step(&mut self, h: f64) -> Result<bool, ModelError> {
+        let memo_id = self.memo.get_mut().as_ref().map(|m| m.id);
+        let Some(base) = self.base.as_ref() else { return Ok(false) };
+        let same = |a: &[WheelsetLoad], b: &[WheelsetLoad]| a.iter().zip(b).all(|(x, y)| x.x.to_bits() == y.x.to_bits());
+        let (i, j) = (&self.inputs, &base.inputs);
+        let repeat = self.repeat_fast
+            && self.at_memo.get()
+            && self.pending.is_none()
+            && Some(base.memo_id) == memo_id
+            && base.h.to_bits() == h.to_bits()
+            && same(&i.loads, &j.loads)
+            && i.ground == j.ground
+            && i.wind.iter().zip(&j.wind).all(|(a, b)| a.to_bits() == b.to_bits());
+        if !repeat || self.cheap_response == Some(false) {
+            return Ok(false);
+        }
+        let seed: Vec<WheelsetLoad> = i
+            .loads
+            .iter()
+            .zip(&j.loads)
+            .map(|(a, b)| {
+                let mut d = *a;
+                for (r, rb) in d.rails.iter_mut().zip(&b.rails) {
+                    *r = crate::interface::RailLoad { fx: r.fx - rb.fx, fy: r.fy - rb.fy, fz: r.fz - rb.fz, mx: r.mx - rb.mx };
+                }
+                d
+            })
+            .collect();
+        let (start, rails0) = (base.start.clone(), base.rails.clone());
+        let span = self.span.as_mut().ok_or_else(|| ModelError::new("internal: stepping before initialization"))?;
+        let Some(d) = span.end_force_rail_response(h, &start, &seed).map_err(Self::structure_error)? else {
+            self.cheap_response = Some(false);
+            return Ok(false);
+        };
+        self.cheap_response = Some(true);
+        let rails: Vec<f64> = rails0.iter().zip(&d).map(|(a, b)| a + b).collect();
+        if rails.iter().any(|x| !x.is_finite()) {
+            return Ok(false);
+        }
+        self.pending = Some(PendingStep { h, loads: self.inputs.loads.clone(), ground: self.inputs.ground, wind: self.inputs.wind.to_vec() });
+        self.at_memo.set(false);
+        self.moved();
+        self.fill_motion(&rails);
+        self.answered = Some(rails);
+        self.last_step = Some((h, start));
+        self.repeats_answered += 1;
+        Ok(true)
+    }
+
+    /// fmi3SetFMUState of the state last saved (the same bytes): its content is taken from the memo,
+    /// and the structure's state is copied only when it moved since. `Ok(false)` for other bytes.
+    fn restore_memo(&mut self, bytes: &[u8]) -> Result<bool, ModelError> {
+        let Some(m) = self.memo.get_mut().take() else { return Ok(false) };
+        let result = self.restore_from(&m, bytes);
+        *self.memo.get_mut() = Some(m);
+        result
+    }
+
+    fn restore_from(&mut self, m: &Memo, bytes: &[u8]) -> Result<bool, ModelError> {
+        if m.bytes != bytes || self.stale() || self.built_from.as_ref() != Some(&m.params) {
+            return Ok(false);
+        }
+        let st = &m.state;
+        if !self.core_is_memo.get() {
+            let (span, structure) = (self.span.as_mut().expect("not stale"), st.structure.as_ref().expect("a memo has a structure"));
+            span.restore_state(structure).map_err(Self::structure_error)?;
+        }
+        self.inputs.clone_from(&m.inputs);
+        self.max_az_v1 = st.max_az_v1;
+        self.initialized = st.initialized;
+        self.static_due = st.static_due;
+        self.pending.clone_from(&st.pending);
+        self.answered.clone_from(&st.answered);
+        self.moved();
+        self.last_step = None;
+        self.at_memo.set(true);
+        self.core_is_memo.set(true);
+        Ok(true)
+    }
+
+    /// fmi3SetFMUState of any other bytes: decoded, and every value checked before it is used.
+    fn restore_decoded(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        let st: BridgeUnitState<StructureState> = table::decode("bridge", bytes)?;
+        // Every value is checked as fmi3Set* checks it before anything is built from it.
+        table::check_settable("bridge", table(), &st.settable)?;
+        if !st.max_az_v1.is_finite() || st.max_az_v1 < 0.0 {
+            return Err(ModelError::new(format!("bridge state: expected a finite deck.max_az >= 0, found {}", st.max_az_v1)));
+        }
+        check_repeat_state(&st)?;
+        let mut params = BridgeParams::default();
+        let mut inputs = self.inputs.clone();
+        for (v, x) in table::settable(table()).zip(&st.settable) {
+            apply_settable(&mut params, &mut inputs, v.vr, x).map_err(|e| ModelError::new(format!("bridge state: {}: {e}", v.label())))?;
+        }
+        // Reuse the built structure when it matches (no re-assembly on every restore of the same unit).
+        let reusable = !self.stale() && self.built_from.as_ref() == Some(&params);
+        let span = match st.structure {
+            Some(state) => {
+                let mut s = if reusable {
+                    self.span.take().ok_or_else(|| ModelError::new("internal: no structure"))?
+                } else {
+                    self.cheap_response = None;
+                    self.base = None;
+                    self.build_from(&params)?
+                };
+                if let Err(err) = s.restore_state(&state) {
+                    if reusable {
+                        self.span = Some(s);
+                    }
+                    return Err(Self::structure_error(err));
+                }
+                Some(s)
+            }
+            None => None,
+        };
+        if let Some(s) = &span {
+            self.freqs = lowest(s.frequencies(MODES));
+        }
+        self.built_from = span.as_ref().map(|_| params.clone());
+        self.params = params;
+        self.inputs = inputs;
+        self.max_az_v1 = st.max_az_v1;
+        self.span = span;
+        self.initialized = st.initialized;
+        self.static_due = st.static_due;
+        self.pending = st.pending;
+        self.answered = st.answered;
+        self.moved();
+        self.left_memo();
+        self.last_step = None;
+        Ok(())
+    }
+
+    /// Seed the rail-motion cache from a vector of [`rail_motion_vector`]'s layout.
+    fn fill_motion(&mut self, rails: &[f64]) {
+        for (slot, m) in self.motion_cache.iter_mut().zip(rails.chunks(6)) {
+            *slot = Some(RailMotion { uy: m[0], uz: m[1], rx: m[2], vy: m[3], vz: m[4], wx: m[5] });
         }
     }
 
@@ -420,7 +691,10 @@ impl BridgeModel {
             self.span = Some(s);
             self.built_from = Some(self.params.clone());
             self.static_due = !self.initialized;
+            self.cheap_response = None;
+            self.base = None;
             self.moved();
+            self.left_memo();
         }
         if self.static_due && !self.initialized {
             let s = self.span.as_mut().expect("built above");
@@ -433,16 +707,20 @@ impl BridgeModel {
             }
             self.static_due = false;
             self.moved();
+            self.left_memo();
         }
         Ok(self.span.as_mut().expect("built above"))
     }
     /// The structure built at initialization, for solvers that advance it in process (the monolithic
     /// reference); the unit's outputs are recomputed from it afterwards.
     pub fn structure_mut(&mut self) -> Option<&mut (dyn StructuralModel + 'static)> {
-        if self.stale() {
+        if self.stale() || self.settle().is_err() {
             return None;
         }
         self.moved();
+        self.answered = None;
+        self.base = None;
+        self.left_memo();
         self.span.as_deref_mut()
     }
 
@@ -451,6 +729,11 @@ impl BridgeModel {
         if let Some(m) = self.motion_cache[slot] {
             return Ok(m);
         }
+        if let Some(a) = &self.answered {
+            let m = &a[6 * slot..6 * slot + 6];
+            return Ok(RailMotion { uy: m[0], uz: m[1], rx: m[2], vy: m[3], vz: m[4], wx: m[5] });
+        }
+        self.settle()?;
         let m = self.built()?.rail_motion(k - 1, side);
         self.motion_cache[slot] = Some(m);
         Ok(m)
@@ -496,6 +779,37 @@ fn lowest(freqs: Vec<f64>) -> [f64; MODES] {
     out
 }
 
+/// The parts of a state payload about a repeated step: a pending step only on a built, initialized
+/// structure, of a positive finite length and finite inputs of the unit's sizes; answered outputs
+/// finite and one per rail output.
+fn check_repeat_state<S>(st: &BridgeUnitState<S>) -> Result<(), ModelError> {
+    let bad = |what: String| Err(ModelError::new(format!("bridge state: {what}")));
+    if let Some(p) = &st.pending {
+        if st.structure.is_none() || !st.initialized {
+            return bad("a pending step without an initialized structure".into());
+        }
+        if !(p.h.is_finite() && p.h > 0.0) {
+            return bad(format!("expected a pending step length > 0, found {}", p.h));
+        }
+        if p.loads.len() != WHEELSETS || p.wind.len() != SPANS {
+            return bad(format!("expected a pending step with {WHEELSETS} wheelsets and {SPANS} wind values, found {} and {}", p.loads.len(), p.wind.len()));
+        }
+        let values = p.loads.iter().flat_map(|l| std::iter::once(l.x).chain(l.rails.iter().flat_map(|r| [r.fx, r.fy, r.fz, r.mx])));
+        if let Some(x) = values.chain([p.ground.ay, p.ground.az]).chain(p.wind.iter().copied()).find(|x| !x.is_finite()) {
+            return bad(format!("expected finite inputs of the pending step, found {x}"));
+        }
+    }
+    if let Some(a) = &st.answered {
+        if a.len() != 12 * WHEELSETS {
+            return bad(format!("expected {} answered rail outputs, found {}", 12 * WHEELSETS, a.len()));
+        }
+        if let Some(x) = a.iter().find(|x| !x.is_finite()) {
+            return bad(format!("expected finite answered rail outputs, found {x}"));
+        }
+    }
+    Ok(())
+}
+
 /// Where the unit keeps the value of its Float64 input `vr` (`None`: not an input).
 fn input_slot(inputs: &mut BridgeInputs, vr: u32) -> Option<&mut f64> {
     Some(match vr {
@@ -530,6 +844,7 @@ impl FmuModel for BridgeModel {
                 s.set_current_wind(&self.inputs.wind);
                 s.set_current_inputs(&self.inputs.loads, self.inputs.ground);
                 self.moved();
+                self.left_memo();
             }
         }
         Ok(())
@@ -542,6 +857,7 @@ impl FmuModel for BridgeModel {
         let f = |x: f64| Ok(Value::Float64(x));
         match vr {
             VR_MAX_AZ => {
+                self.settle()?;
                 let v1 = self.max_az_v1;
                 let s = self.built()?;
                 f(s.max_deck_acceleration().unwrap_or(v1))
@@ -552,6 +868,7 @@ impl FmuModel for BridgeModel {
             }
             v if span_mid_of(v).is_some() => {
                 let (j, q) = span_mid_of(v).expect("checked");
+                self.settle()?;
                 let m = self.built()?.span_midspan(j - 1);
                 f([m.uy, m.uz, m.ay, m.az][q])
             }
@@ -575,28 +892,42 @@ impl FmuModel for BridgeModel {
         s.set_current_inputs(&loads, ground);
         self.max_az_v1 = 0.0;
         self.moved();
+        self.left_memo();
+        (self.pending, self.answered, self.base) = (None, None, None);
         self.last_step = None;
         self.initialized = true;
         Ok(())
     }
 
     fn do_step(&mut self, _t: f64, h: f64) -> Result<(), ModelError> {
-        let span = self.span.as_mut().ok_or_else(|| ModelError::new("internal: stepping before initialization"))?;
+        if self.span.is_none() {
+            return Err(ModelError::new("internal: stepping before initialization"));
+        }
+        if self.repeated_step(h)? {
+            return Ok(());
+        }
+        self.settle()?;
+        let from_memo = self.at_memo.get() && self.repeat_fast && self.cheap_response != Some(false);
+        let span = self.span.as_mut().expect("checked above");
         let start = span.held_positions();
         self.last_step = None;
-        span.set_wind(&self.inputs.wind);
-        let result = span.step(h, &self.inputs.loads, self.inputs.ground).map_err(Self::structure_error);
-        if span.max_deck_acceleration().is_none() {
-            let az = span.span_midspan(0).az.abs();
-            if az > self.max_az_v1 {
-                self.max_az_v1 = az;
-            }
-        }
+        self.answered = None;
+        self.base = None;
+        let step = PendingStep { h, loads: self.inputs.loads.clone(), ground: self.inputs.ground, wind: self.inputs.wind.to_vec() };
+        let result = self.whole_step(&step);
         self.moved();
-        if result.is_ok() {
-            self.last_step = Some((h, start));
+        self.left_memo();
+        result?;
+        if from_memo {
+            // The first attempt from a saved state: what its repetitions are answered from.
+            let span = self.span.as_ref().expect("checked above");
+            let rails = rail_motion_vector(span.as_ref(), WHEELSETS);
+            self.fill_motion(&rails);
+            let memo_id = self.memo.get_mut().as_ref().map_or(0, |m| m.id);
+            self.base = Some(RepeatBase { memo_id, h, start: start.clone(), inputs: self.inputs.clone(), rails });
         }
-        result
+        self.last_step = Some((h, start));
+        Ok(())
     }
 
     fn save_state(&self) -> Vec<u8> {
@@ -606,53 +937,32 @@ impl FmuModel for BridgeModel {
             (Some(s), false) => Some(s.save_state()),
             _ => None,
         };
-        table::encode(&BridgeUnitState { settable, max_az_v1: self.max_az_v1, initialized: self.initialized, static_due: self.static_due, structure })
+        let current = structure.is_some();
+        let state = BridgeUnitState {
+            settable,
+            max_az_v1: self.max_az_v1,
+            initialized: self.initialized,
+            static_due: self.static_due,
+            structure,
+            pending: self.pending.clone(),
+            answered: self.answered.clone(),
+        };
+        let bytes = table::encode(&state);
+        // Kept for the restores to come (an iterating master restores this state before every
+        // repetition of the step).
+        let mut memo = self.memo.borrow_mut();
+        let id = memo.as_ref().map_or(1, |m| m.id + 1);
+        *memo = current.then(|| Memo { id, bytes: bytes.clone(), params: self.params.clone(), inputs: self.inputs.clone(), state });
+        self.at_memo.set(current);
+        self.core_is_memo.set(current);
+        bytes
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
-        let st: BridgeUnitState<StructureState> = table::decode("bridge", bytes)?;
-        // Every value is checked as fmi3Set* checks it before anything is built from it.
-        table::check_settable("bridge", table(), &st.settable)?;
-        if !st.max_az_v1.is_finite() || st.max_az_v1 < 0.0 {
-            return Err(ModelError::new(format!("bridge state: expected a finite deck.max_az >= 0, found {}", st.max_az_v1)));
+        if self.restore_memo(bytes)? {
+            return Ok(());
         }
-        let mut params = BridgeParams::default();
-        let mut inputs = self.inputs.clone();
-        for (v, x) in table::settable(table()).zip(&st.settable) {
-            apply_settable(&mut params, &mut inputs, v.vr, x).map_err(|e| ModelError::new(format!("bridge state: {}: {e}", v.label())))?;
-        }
-        // Reuse the built structure when it matches (no re-assembly on every restore of the same unit).
-        let reusable = !self.stale() && self.built_from.as_ref() == Some(&params);
-        let span = match st.structure {
-            Some(state) => {
-                let mut s = if reusable {
-                    self.span.take().ok_or_else(|| ModelError::new("internal: no structure"))?
-                } else {
-                    self.build_from(&params)?
-                };
-                if let Err(err) = s.restore_state(&state) {
-                    if reusable {
-                        self.span = Some(s);
-                    }
-                    return Err(Self::structure_error(err));
-                }
-                Some(s)
-            }
-            None => None,
-        };
-        if let Some(s) = &span {
-            self.freqs = lowest(s.frequencies(MODES));
-        }
-        self.built_from = span.as_ref().map(|_| params.clone());
-        self.params = params;
-        self.inputs = inputs;
-        self.max_az_v1 = st.max_az_v1;
-        self.span = span;
-        self.initialized = st.initialized;
-        self.static_due = st.static_due;
-        self.moved();
-        self.last_step = None;
-        Ok(())
+        self.restore_decoded(bytes)
     }
 
     /// The derivative of the outputs of the last step with respect to the end-of-step inputs it took

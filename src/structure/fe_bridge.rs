@@ -822,7 +822,8 @@ impl FeBridge {
     }
     /// [`StructuralModel::step_sensitivity`] for wheel forces alone from the solved columns of
     /// `cache`: `Δa = (1 + α)·K_eff⁻¹·Δf` at the equations read, `Δu = β·h²·Δa`, `Δv = γ·h·Δa`.
-    fn sensitivity_from_columns(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<StepSensitivity, StructureError> {
+    /// `midspan`: also the midspan response (else left at zero, for spans none).
+    fn sensitivity_from_columns(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache, midspan: bool) -> Result<StepSensitivity, StructureError> {
         if cache.h != h {
             cache.columns.clear();
             cache.h = h;
@@ -840,7 +841,7 @@ impl FeBridge {
                 }
             }
         }
-        let n_spans = self.span_count();
+        let n_spans = if midspan { self.span_count() } else { 0 };
         let mut out = StepSensitivity { rails: vec![0.0; 12 * seed.len()], midspan: vec![MidspanResponse::default(); n_spans] };
         if load_w.is_empty() {
             return Ok(out);
@@ -1329,9 +1330,25 @@ impl StructuralModel for FeBridge {
         }
         check_inputs(seed, ground, &[])?;
         let mut cache = std::mem::take(&mut self.influence);
-        let result = self.sensitivity_from_columns(h, start_positions, seed, &mut cache);
+        let result = self.sensitivity_from_columns(h, start_positions, seed, &mut cache, true);
         self.influence = cache;
         result
+    }
+
+    /// Full-order single-step bridges: from the solved columns of the factorised effective matrix, as
+    /// [`StructuralModel::step_sensitivity`] (the midspan left out); `None` for modal or sub-stepped ones.
+    fn end_force_rail_response(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad]) -> Result<Option<Vec<f64>>, StructureError> {
+        if self.layout.modal.is_some() || self.options.substeps != 1 {
+            return Ok(None);
+        }
+        if seed.len() != self.core.n_wheelsets {
+            return Err(StructureError::WheelsetCount { expected: self.core.n_wheelsets, got: seed.len() });
+        }
+        check_inputs(seed, GroundAcceleration::default(), &[])?;
+        let mut cache = std::mem::take(&mut self.influence);
+        let result = self.sensitivity_from_columns(h, start_positions, seed, &mut cache, false);
+        self.influence = cache;
+        Ok(Some(result?.rails))
     }
 
     /// Full-order single-step bridges give the columns from their factorised effective matrix

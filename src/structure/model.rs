@@ -52,30 +52,32 @@ impl StructureState {
                 return Err(StructureError::StateLength { field, expected, got });
             }
         }
-        let mut values: Vec<(String, f64)> = vec![
-            ("time".into(), self.time),
-            ("ground.ay".into(), self.ground.ay),
-            ("ground.az".into(), self.ground.az),
-        ];
+        // Scan first; name the offending entry only when there is one (a restore checks every state).
+        let bad = |x: &f64| !x.is_finite();
+        let scalars = [("time", self.time), ("ground.ay", self.ground.ay), ("ground.az", self.ground.az)];
+        if let Some((name, x)) = scalars.iter().find(|(_, x)| bad(x)) {
+            return Err(StructureError::NonFiniteState { entry: (*name).into(), value: *x });
+        }
         for (k, l) in self.loads.iter().enumerate() {
-            values.push((format!("loads[{k}].x"), l.x));
+            if bad(&l.x) {
+                return Err(StructureError::NonFiniteState { entry: format!("loads[{k}].x"), value: l.x });
+            }
             for (s, r) in l.rails.iter().enumerate() {
                 for (q, x) in ["fx", "fy", "fz", "mx"].iter().zip([r.fx, r.fy, r.fz, r.mx]) {
-                    values.push((format!("loads[{k}].rails[{s}].{q}"), x));
+                    if bad(&x) {
+                        return Err(StructureError::NonFiniteState { entry: format!("loads[{k}].rails[{s}].{q}"), value: x });
+                    }
                 }
             }
         }
         for (name, field) in [("wind", &self.wind), ("wind_end", &self.wind_end), ("u", &self.u), ("v", &self.v), ("a", &self.a)] {
-            if let Some((i, &x)) = field.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-                values.push((format!("{name}[{i}]"), x));
+            if let Some((i, &x)) = field.iter().enumerate().find(|(_, x)| bad(x)) {
+                return Err(StructureError::NonFiniteState { entry: format!("{name}[{i}]"), value: x });
             }
         }
-        if let Some(m) = self.max_deck_az {
-            values.push(("max_deck_az".into(), m));
-        }
-        match values.into_iter().find(|(_, x)| !x.is_finite()) {
-            Some((entry, value)) => Err(StructureError::NonFiniteState { entry, value }),
-            None => Ok(()),
+        match self.max_deck_az {
+            Some(m) if bad(&m) => Err(StructureError::NonFiniteState { entry: "max_deck_az".into(), value: m }),
+            _ => Ok(()),
         }
     }
 
@@ -286,6 +288,16 @@ pub trait StructuralModel: std::fmt::Debug + Send {
     /// overrides it.
     fn step_sensitivity(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], ground: GroundAcceleration) -> Result<StepSensitivity, StructureError> {
         step_sensitivity_from_rest(self, h, start_positions, seed, ground)
+    }
+
+    /// The rail part of [`step_sensitivity`](Self::step_sensitivity) for wheel forces alone (the
+    /// layout of [`rail_motion_vector`], every slot), when the model has a way cheaper than a whole
+    /// step: the bridge unit then answers a step repeated from the same state with other forces as the
+    /// first attempt's outputs plus this response to the change of forces. `None` (the default) when
+    /// the model has no cheaper way; the unit then steps.
+    fn end_force_rail_response(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad]) -> Result<Option<Vec<f64>>, StructureError> {
+        let _ = (h, start_positions, seed);
+        Ok(None)
     }
 }
 
