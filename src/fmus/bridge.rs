@@ -457,9 +457,16 @@ impl BridgeModel {
     /// is needed (on by default; off, every step is a whole step, as with the environment variable
     /// `RAILBRIDGE_BRIDGE_REPEAT=full` at instantiation). The outputs agree with a whole step's to
     /// round-off; the states the unit steps through are the same.
+    ///
+    /// Off, the unit also keeps no memo of the state last saved: every restore decodes and checks its
+    /// bytes (the unit's behaviour before repeated steps were answered).
     pub fn set_repeat_fast(&mut self, on: bool) {
         self.repeat_fast = on;
         self.base = None;
+        if !on {
+            *self.memo.get_mut() = None;
+            self.left_memo();
+        }
     }
 
     /// The structure's state changed otherwise than by a restore: it is no longer the memo's.
@@ -556,6 +563,9 @@ impl BridgeModel {
     /// fmi3SetFMUState of the state last saved (the same bytes): its content is taken from the memo,
     /// and the structure's state is copied only when it moved since. `Ok(false)` for other bytes.
     fn restore_memo(&mut self, bytes: &[u8]) -> Result<bool, ModelError> {
+        if !self.repeat_fast {
+            return Ok(false);
+        }
         let Some(m) = self.memo.get_mut().take() else { return Ok(false) };
         let result = self.restore_from(&m, bytes);
         *self.memo.get_mut() = Some(m);
@@ -952,6 +962,7 @@ impl FmuModel for BridgeModel {
         // repetition of the step).
         let mut memo = self.memo.borrow_mut();
         let id = memo.as_ref().map_or(1, |m| m.id + 1);
+        let current = current && self.repeat_fast;
         *memo = current.then(|| Memo { id, bytes: bytes.clone(), params: self.params.clone(), inputs: self.inputs.clone(), state });
         self.at_memo.set(current);
         self.core_is_memo.set(current);
