@@ -119,6 +119,19 @@ impl HhtIntegrator {
         Ok((beta * h * h, gamma * h))
     }
 
+    /// [`HhtIntegrator::end_load_response`] for `k` load changes stored one after the other in `df`
+    /// (column-major), solved together.
+    pub fn end_load_responses(&mut self, sys: &LinearDynamics, h: f64, df: &mut [f64], k: usize) -> Result<(f64, f64), FemError> {
+        self.ensure_factor(sys, h)?;
+        let HhtParameters { alpha, beta, gamma } = self.params;
+        let (_, f) = self.factor.as_ref().expect("factorised above");
+        f.solve_many_in_place(df, k);
+        for x in df.iter_mut() {
+            *x *= 1.0 + alpha;
+        }
+        Ok((beta * h * h, gamma * h))
+    }
+
     /// The factors `(β·h², γ·h)` of [`HhtIntegrator::end_load_response`].
     pub fn response_factors(&self, h: f64) -> (f64, f64) {
         (self.params.beta * h * h, self.params.gamma * h)

@@ -71,6 +71,19 @@ impl SpdFactor {
         }
     }
 
+    /// Solve `A·X = B` in place for the `k` right-hand sides stored one after the other in `x`
+    /// (column-major, `x.len()` a multiple of `k`): the factor is read once for all of them.
+    pub fn solve_many_in_place(&self, x: &mut [f64], k: usize) {
+        if k == 0 || x.is_empty() {
+            return;
+        }
+        let n = x.len() / k;
+        match self {
+            SpdFactor::Band(f) => x.chunks_mut(n).for_each(|c| f.solve_in_place(c)),
+            SpdFactor::Sparse(f) => f.solve_in_place(faer::MatMut::from_column_major_slice_mut(x, n, k)),
+        }
+    }
+
     /// Solve `A·x = rhs` in place.
     pub fn solve_in_place(&self, x: &mut [f64]) {
         match self {

@@ -121,15 +121,25 @@ impl InfluenceCache {
     /// marking them used by the current call; drops the columns unused for [`INFLUENCE_KEEP`] calls.
     fn ensure(&mut self, core: &mut SteppingCore, asm: &Assembled, eqs: impl Iterator<Item = usize>) -> Result<(), StructureError> {
         let (now, h, neq) = (self.calls, self.h, core.u.len());
+        let mut missing: Vec<usize> = Vec::new();
         for i in eqs {
             match self.columns.get_mut(&i) {
                 Some(entry) => entry.0 = now,
-                None => {
-                    let mut col = vec![0.0; neq];
-                    col[i] = 1.0;
-                    core.integ.end_load_response(&core.sys, h, &mut col).map_err(|source| singular(asm, source))?;
-                    self.columns.insert(i, (now, col));
-                }
+                None => missing.push(i),
+            }
+        }
+        missing.sort_unstable();
+        missing.dedup();
+        if !missing.is_empty() {
+            // Solved together: the factor is read once for all the new columns (a wheelset entering
+            // a rail element needs those of both its nodes on both rails at once).
+            let mut block = vec![0.0; neq * missing.len()];
+            for (c, &i) in missing.iter().enumerate() {
+                block[c * neq + i] = 1.0;
+            }
+            core.integ.end_load_responses(&core.sys, h, &mut block, missing.len()).map_err(|source| singular(asm, source))?;
+            for (c, &i) in missing.iter().enumerate() {
+                self.columns.insert(i, (now, block[c * neq..(c + 1) * neq].to_vec()));
             }
         }
         if now % 100 == 0 {
@@ -847,31 +857,55 @@ impl FeBridge {
             return Ok(out);
         }
         cache.ensure(&mut self.core, &self.layout.asm, load_w.iter().map(|&(i, _)| i))?;
-        let cols: Vec<(&[f64], f64)> = load_w.iter().map(|&(i, w)| (cache.columns[&i].1.as_slice(), w)).collect();
-        let da = |j: usize| -> f64 { cols.iter().map(|(c, w)| w * c[j]).sum() };
-        let (fu, fv) = self.core.integ.response_factors(h);
-        for (k, l) in seed.iter().enumerate() {
-            for side in Side::BOTH {
-                let mut d = [0.0; 3];
-                for (j, c) in self.layout.rail_read_weights(side, l.x) {
-                    let a = da(j);
-                    for m in 0..3 {
-                        d[m] += c[m] * a;
-                    }
-                }
-                let o = &mut out.rails[12 * k + 6 * side.index()..12 * k + 6 * side.index() + 6];
-                for m in 0..3 {
-                    o[m] = fu * d[m];
-                    o[3 + m] = fv * d[m];
-                }
+        // One weight per loaded equation (wheels on the same element share equations).
+        load_w.sort_unstable_by_key(|&(i, _)| i);
+        let mut loads: Vec<(usize, f64)> = Vec::with_capacity(load_w.len());
+        for (i, w) in load_w {
+            match loads.last_mut() {
+                Some(last) if last.0 == i => last.1 += w,
+                _ => loads.push((i, w)),
             }
         }
-        for (j, m) in out.midspan.iter_mut().enumerate() {
-            let x = self.layout.span_mids[j];
-            let line = if self.layout.def.deck.continuous { &self.layout.deck_lines[0] } else { &self.layout.deck_lines[j] };
+        // The equations read (rails at every wheelset, midspans), each once and in order, and Δa at
+        // them, column by column (each column read at nearby entries).
+        let rail_reads: Vec<Vec<(usize, [f64; 3])>> =
+            seed.iter().flat_map(|l| Side::BOTH.map(|side| self.layout.rail_read_weights(side, l.x))).collect();
+        let mid_reads: Vec<Vec<(usize, [f64; 4])>> = (0..n_spans)
+            .map(|j| {
+                let line = if self.layout.def.deck.continuous { &self.layout.deck_lines[0] } else { &self.layout.deck_lines[j] };
+                self.layout.line_weights(line, self.layout.span_mids[j])
+            })
+            .collect();
+        let mut read: Vec<usize> = rail_reads.iter().flatten().map(|&(j, _)| j).chain(mid_reads.iter().flatten().map(|&(j, _)| j)).collect();
+        read.sort_unstable();
+        read.dedup();
+        let mut da = vec![0.0; read.len()];
+        for &(i, w) in &loads {
+            let col = &cache.columns[&i].1;
+            for (d, &j) in da.iter_mut().zip(&read) {
+                *d += w * col[j];
+            }
+        }
+        let da_at = |j: usize| da[read.binary_search(&j).expect("every equation read is listed")];
+        let (fu, fv) = self.core.integ.response_factors(h);
+        for (slot, weights) in rail_reads.iter().enumerate() {
+            let mut d = [0.0; 3];
+            for &(j, c) in weights {
+                let a = da_at(j);
+                for m in 0..3 {
+                    d[m] += c[m] * a;
+                }
+            }
+            let o = &mut out.rails[6 * slot..6 * slot + 6];
+            for m in 0..3 {
+                o[m] = fu * d[m];
+                o[3 + m] = fv * d[m];
+            }
+        }
+        for (m, weights) in out.midspan.iter_mut().zip(&mid_reads) {
             let (mut uy, mut uz) = (0.0, 0.0);
-            for (i, c) in self.layout.line_weights(line, x) {
-                let a = da(i);
+            for &(i, c) in weights {
+                let a = da_at(i);
                 uy += c[1] * a;
                 uz += c[2] * a;
             }
