@@ -105,6 +105,18 @@ pub struct InfluenceCache {
     /// [`StructuralModel::step_sensitivity`]: the step (its length and start and end positions) of
     /// the last call; calls for the same step count as one.
     step_key: Vec<f64>,
+    /// [`StructuralModel::step_sensitivity`]: the columns' entries at the equations read, for the
+    /// equations loaded, as the last call gathered them (the calls for one step, repeated with other
+    /// forces, load and read the same equations).
+    gathered: Option<Gathered>,
+}
+
+/// Entries `K_eff⁻¹[read[r], loads[c]]` at `m[c·read.len() + r]`.
+#[derive(Debug)]
+struct Gathered {
+    loads: Vec<usize>,
+    read: Vec<usize>,
+    m: Vec<f64>,
 }
 
 impl InfluenceCache {
@@ -836,6 +848,7 @@ impl FeBridge {
     fn sensitivity_from_columns(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache, midspan: bool) -> Result<StepSensitivity, StructureError> {
         if cache.h != h {
             cache.columns.clear();
+            cache.gathered = None;
             cache.h = h;
         }
         let key: Vec<f64> = std::iter::once(h).chain(start_positions.iter().copied()).chain(seed.iter().map(|l| l.x)).collect();
@@ -879,11 +892,24 @@ impl FeBridge {
         let mut read: Vec<usize> = rail_reads.iter().flatten().map(|&(j, _)| j).chain(mid_reads.iter().flatten().map(|&(j, _)| j)).collect();
         read.sort_unstable();
         read.dedup();
-        let mut da = vec![0.0; read.len()];
-        for &(i, w) in &loads {
-            let col = &cache.columns[&i].1;
-            for (d, &j) in da.iter_mut().zip(&read) {
-                *d += w * col[j];
+        let eqs: Vec<usize> = loads.iter().map(|&(i, _)| i).collect();
+        let nr = read.len();
+        if cache.gathered.as_ref().map_or(true, |g| g.loads != eqs || g.read != read) {
+            // Each column is read at scattered entries: gathered once for the step's repetitions.
+            let mut m = vec![0.0; eqs.len() * nr];
+            for (row, i) in m.chunks_mut(nr.max(1)).zip(&eqs) {
+                let col = &cache.columns[i].1;
+                for (x, &j) in row.iter_mut().zip(&read) {
+                    *x = col[j];
+                }
+            }
+            cache.gathered = Some(Gathered { loads: eqs, read: read.clone(), m });
+        }
+        let g = cache.gathered.as_ref().expect("gathered above");
+        let mut da = vec![0.0; nr];
+        for (row, &(_, w)) in g.m.chunks(nr.max(1)).zip(&loads) {
+            for (d, x) in da.iter_mut().zip(row) {
+                *d += w * x;
             }
         }
         let da_at = |j: usize| da[read.binary_search(&j).expect("every equation read is listed")];
@@ -934,6 +960,7 @@ impl FeBridge {
         }
         if cache.h != h {
             cache.columns.clear();
+            cache.gathered = None;
             cache.h = h;
         }
         // Load weights: equation → coefficient, per load component.
