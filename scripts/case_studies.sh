@@ -1,0 +1,167 @@
+#!/bin/bash
+# Regenerates the Alverca case study of docs/case-studies.md: the sweeps of Tables 2 and 3 (the
+# seed's single record and the 3-record envelope), the time histories of Figs. 4 and 5, the
+# running-safety charts of Fig. 6 and the tables side by side with the paper's.
+#
+#   bash scripts/case_studies.sh [all|sweeps|figures|tables]   (default: all)
+#
+# Environment: RB (the railbridge binary, default target/release/railbridge), RUNS (the sweeps'
+# output folder, default runs), JOBS (points at once, default 1), DOC (where the figures and tables
+# go, default docs/case-studies). Run from the repository root after
+#   cargo run --release -p fmu-build && cargo build --release --bin railbridge
+# Sweeps resume: a re-run skips the points already in DIR/points.csv.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+RB=${RB:-target/release/railbridge}
+RUNS=${RUNS:-runs}
+JOBS=${JOBS:-1}
+DOC=${DOC:-docs/case-studies}
+SEED=examples/seed
+
+log() { echo "$(date +%T) $*" >&2; }
+
+# seed_records SINGLE_DIR TARGET_DIR R: a sweep with R records per point whose record 0 is the
+# single-record sweep's point (same seed: the same scenario, bit for bit), and whose no-earthquake
+# points are the same scenario for every record (the record's seed only changes the earthquake):
+# copy those rows into TARGET_DIR/points.csv (where missing) instead of running them again. The
+# sweep checks each row against its own point (speed, intensity, record, seed) when it resumes.
+seed_records() {
+    local single=$1/points.csv target=$2 r=$3
+    [ -f "$single" ] || return 0
+    mkdir -p "$target"
+    [ -f "$target/points.csv" ] || head -1 "$single" > "$target/points.csv"
+    awk -F, -v R="$r" -v T="$target/points.csv" '
+        BEGIN { while ((getline l < T) > 0) { split(l, f, ","); have[f[1]] = 1 } }
+        NR == 1 { next }
+        {
+            rest = $0; for (k = 0; k < 6; k++) rest = substr(rest, index(rest, ",") + 1)
+            n = ($3 + 0 == 0) ? R : 1
+            for (k = 0; k < n; k++) {
+                idx = $1 * R + k
+                if (!(idx in have)) { print idx "," $2 "," $3 "," $4 "," k "," ($6 + k) "," rest >> T; have[idx] = 1 }
+            }
+        }' "$single"
+}
+
+sweep() { # sweep NAME [options]: examples/seed/alverca_NAME.toml into RUNS/NAME
+    local name=$1; shift
+    log "sweep $name"
+    nice -n 19 "$RB" sweep "$SEED/alverca_$name.toml" --out "$RUNS/$name" --jobs "$JOBS" "$@" || log "sweep $name: exit status $?"
+}
+
+# ensure_history NAME SPEED AG: the time histories of a point of RUNS/NAME (record 0), for the
+# figures: when its points/K/results.csv is missing (a sweep run without --keep-histories), its row
+# is taken out of the table and the sweep runs it again (the same point: the same numbers).
+ensure_history() {
+    local name=$1 t=$RUNS/$1/points.csv k
+    [ -f "$t" ] || return 0
+    k=$(awk -F, -v v="$2" -v a="$3" 'NR > 1 && $2 + 0 == v + 0 && $3 + 0 == a + 0 && $5 == 0 { print $1 }' "$t" | head -1)
+    if [ -n "$k" ] && [ ! -f "$RUNS/$name/points/$k/results.csv" ]; then
+        log "$name: point $k has no time histories: running it again"
+        awk -F, -v k="$k" 'NR == 1 || $1 != k' "$t" > "$t.tmp" && mv "$t.tmp" "$t"
+        sweep "$name" --keep-histories
+    fi
+}
+
+sweeps() {
+    sweep table2 --keep-histories
+    ensure_history table2 350 0
+    ensure_history table2 350 1.42
+    sweep table3 --keep-histories
+    ensure_history table3 200 1.05
+    ensure_history table3 350 1.05
+    seed_records "$RUNS/table2" "$RUNS/table2_3records" 3
+    sweep table2_3records
+    seed_records "$RUNS/table3" "$RUNS/table3_3records" 3
+    sweep table3_3records
+}
+
+# The point directory of a sweep's point at a speed and intensity (record 0).
+point_dir() { # point_dir SWEEP SPEED AG
+    awk -F, -v v="$2" -v a="$3" 'NR > 1 && $2 + 0 == v + 0 && $3 + 0 == a + 0 && $5 == 0 { print $1 }' "$RUNS/$1/points.csv" | head -1 | sed "s|^|$RUNS/$1/points/|"
+}
+
+figures() {
+    mkdir -p "$DOC"
+    # Fig. 4: left wheel of the second wheelset, 350 km/h, regular-operation-limit track, no
+    # earthquake and T = 310 years.
+    local a b
+    a=$(point_dir table2 350 0) b=$(point_dir table2 350 1.42)
+    "$RB" plot "$a/results.csv" "$b/results.csv" --label "no earthquake" --label "T = 310 years (a_g = 1.42 m/s²)" \
+        --signal train.wheelset[2].left.nadal --signal train.wheelset[2].left.unloading \
+        --title "Fig. 4: left wheel of the 2nd wheelset, 350 km/h, regular-operation-limit track" --out "$DOC/fig4"
+    # Fig. 5: left wheel of the first wheelset, T = 150 years, alert-limit track, 200 and 350 km/h.
+    a=$(point_dir table3 200 1.05) b=$(point_dir table3 350 1.05)
+    "$RB" plot "$a/results.csv" "$b/results.csv" --label "200 km/h" --label "350 km/h" \
+        --signal train.wheelset[1].left.nadal --signal train.wheelset[1].left.unloading \
+        --title "Fig. 5: left wheel of the 1st wheelset, T = 150 years, alert-limit track" --out "$DOC/fig5"
+    # Fig. 6: the running-safety charts (overall and per criterion) of the 40-point alert-limit
+    # sweep examples/seed/alverca_2car_chart.toml (its table: docs/alverca_2car_chart_points.csv, or
+    # RUNS/chart when CHART=1 runs it again).
+    if [ "${CHART:-0}" = 1 ]; then
+        log "sweep 2car_chart"
+        nice -n 19 "$RB" sweep "$SEED/alverca_2car_chart.toml" --out "$RUNS/chart" --jobs "$JOBS"
+        "$RB" chart "$RUNS/chart" --out "$DOC/fig6"
+    else
+        "$RB" chart docs/alverca_2car_chart_points.csv --out "$DOC/fig6"
+    fi
+    rm -f "$DOC"/fig6/*.svg
+}
+
+tables() {
+    mkdir -p "$DOC"
+    python3 - "$RUNS" "$DOC" <<'EOF'
+import csv, os, sys
+runs, doc = sys.argv[1], sys.argv[2]
+# The paper's Tables 2 and 3 (unloading, Prud'homme, Nadal).
+paper2 = {0.0: (0.72, 0.37, 0.26), 0.862: (0.76, 0.89, 0.71), 1.05: (0.82, 1.17, 0.70), 1.25: (0.89, 1.35, 1.02), 1.42: (0.89, 1.42, 1.05)}
+level = {0.0: "no earthquake", 0.862: "T = 95 years", 1.05: "T = 150 years", 1.25: "T = 225 years", 1.42: "T = 310 years"}
+paper3 = {200.0: (0.88, 0.90, 0.75), 250.0: (0.89, 0.95, 0.82), 300.0: (0.90, 0.97, 0.95), 350.0: (1.00, 1.68, 2.64)}
+crit = ("unloading", "prudhomme", "nadal")
+
+def rows(name):
+    p = os.path.join(runs, name, "points.csv")
+    if not os.path.isfile(p):
+        return []
+    with open(p) as f:
+        return [r for r in csv.DictReader(f) if not r["status"].startswith("error")]
+
+def cell(ours, paper):
+    if ours is None:
+        return "not run"
+    d = (ours - paper) / paper * 100
+    flag = " **" if abs(d) > 20 else ""
+    return f"{ours:.2f} ({d:+.0f} %){flag}"
+
+def table(single, env, key, keys, paper, label, head, out):
+    s, e = rows(single), rows(env)
+    n_env = len({r["record"] for r in e})
+    lines = [f"| {head} | criterion | paper | ours, seed record | ours, envelope of 3 records | records done |", "|---|---|---|---|---|---|"]
+    csvl = [f"{key},criterion,paper,ours_single,ours_envelope,records_done,status_single"]
+    for k in keys:
+        one = [r for r in s if float(r[key]) == k]
+        many = [r for r in e if float(r[key]) == k]
+        for c, pv in zip(crit, paper[k]):
+            o = float(one[0][c]) if one else None
+            m = max(float(r[c]) for r in many) if len(many) == 3 else None
+            done = f"{len(many)}/3"
+            lines.append(f"| {label(k)} | {c} | {pv:.2f} | {cell(o, pv)} | {cell(m, pv)} | {done} |")
+            csvl.append(f"{k},{c},{pv},{'' if o is None else o},{'' if m is None else m},{len(many)},{one[0]['status'] if one else 'not run'}")
+        st = one[0]["status"] if one else "not run"
+        lines.append(f"| {label(k)} | verdict (seed record) | | {st} | | |")
+    open(os.path.join(doc, out + ".md"), "w").write("\n".join(lines) + "\n")
+    open(os.path.join(doc, out + ".csv"), "w").write("\n".join(csvl) + "\n")
+
+table("table2", "table2_3records", "ag", sorted(paper2), paper2, lambda k: f"{level[k]} ({k} m/s²)", "seismic level", "table2")
+table("table3", "table3_3records", "speed_kmh", sorted(paper3), paper3, lambda k: f"{k:.0f} km/h", "speed", "table3")
+EOF
+    log "tables in $DOC/table2.md, $DOC/table3.md"
+}
+
+case "${1:-all}" in
+    sweeps) sweeps ;;
+    figures) figures ;;
+    tables) tables ;;
+    all) sweeps; figures; tables ;;
+    *) echo "usage: $0 [all|sweeps|figures|tables]" >&2; exit 2 ;;
+esac
