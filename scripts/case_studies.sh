@@ -63,10 +63,31 @@ ensure_history() {
     fi
 }
 
+# seed_from_chart CHART_TABLE TARGET_DIR AG SPEED...: the chart sweep examples/seed/alverca_2car_chart.toml
+# and Table 3 (alverca_table3.toml) share their scenario (alert-limit track, record seed 1): its
+# points at a_g = AG and those speeds are Table 3's points, bit for bit (checked at 200 km/h: the same
+# row). Copy them (where missing), renumbered as Table 3's points 0, 1, ...
+seed_from_chart() {
+    local chart=$1 target=$2 ag=$3; shift 3
+    [ -f "$chart" ] || return 0
+    mkdir -p "$target"
+    [ -f "$target/points.csv" ] || head -1 "$chart" > "$target/points.csv"
+    local k=0 v
+    for v in "$@"; do
+        awk -F, -v v="$v" -v a="$ag" -v k="$k" -v T="$target/points.csv" '
+            BEGIN { while ((getline l < T) > 0) { split(l, f, ","); have[f[1]] = 1 } }
+            NR > 1 && $2 + 0 == v + 0 && $3 + 0 == a + 0 && $5 == 0 && !(k in have) {
+                rest = $0; rest = substr(rest, index(rest, ",") + 1); print k "," rest >> T; exit
+            }' "$chart"
+        k=$((k + 1))
+    done
+}
+
 sweeps() {
     sweep table2 --keep-histories
     ensure_history table2 350 0
     ensure_history table2 350 1.42
+    seed_from_chart docs/alverca_2car_chart_points.csv "$RUNS/table3" 1.05 200 250 300 350
     sweep table3 --keep-histories
     ensure_history table3 200 1.05
     ensure_history table3 350 1.05
@@ -78,26 +99,36 @@ sweeps() {
 
 # The point directory of a sweep's point at a speed and intensity (record 0).
 point_dir() { # point_dir SWEEP SPEED AG
+    [ -f "$RUNS/$1/points.csv" ] || { echo "$RUNS/$1/points/none"; return 0; }
     awk -F, -v v="$2" -v a="$3" 'NR > 1 && $2 + 0 == v + 0 && $3 + 0 == a + 0 && $5 == 0 { print $1 }' "$RUNS/$1/points.csv" | head -1 | sed "s|^|$RUNS/$1/points/|"
+}
+
+# two_runs OUT TITLE SIGNAL1 SIGNAL2 DIR1 LABEL1 DIR2 LABEL2: one plot of two points' histories
+# (left out, with a note, when a point has not been run with its histories yet).
+two_runs() {
+    local out=$1 title=$2 s1=$3 s2=$4 a=$5 la=$6 b=$7 lb=$8
+    if [ ! -f "$a/results.csv" ] || [ ! -f "$b/results.csv" ]; then
+        log "$out: not drawn (no time histories in '$a' or '$b' yet)"
+        return 0
+    fi
+    "$RB" plot "$a/results.csv" "$b/results.csv" --label "$la" --label "$lb" --signal "$s1" --signal "$s2" --title "$title" --out "$out"
+    rm -f "$out.svg" "$out.csv"   # the page shows the PNG; the series are in the runs
 }
 
 figures() {
     mkdir -p "$DOC"
     # Fig. 4: left wheel of the second wheelset, 350 km/h, regular-operation-limit track, no
     # earthquake and T = 310 years.
-    local a b
-    a=$(point_dir table2 350 0) b=$(point_dir table2 350 1.42)
-    "$RB" plot "$a/results.csv" "$b/results.csv" --label "no earthquake" --label "T = 310 years (a_g = 1.42 m/s²)" \
-        --signal train.wheelset[2].left.nadal --signal train.wheelset[2].left.unloading \
-        --title "Fig. 4: left wheel of the 2nd wheelset, 350 km/h, regular-operation-limit track" --out "$DOC/fig4"
+    two_runs "$DOC/fig4" "Fig. 4: left wheel of the 2nd wheelset, 350 km/h, regular-operation-limit track" \
+        train.wheelset[2].left.nadal train.wheelset[2].left.unloading \
+        "$(point_dir table2 350 0)" "no earthquake" "$(point_dir table2 350 1.42)" "T = 310 years (a_g = 1.42 m/s²)"
     # Fig. 5: left wheel of the first wheelset, T = 150 years, alert-limit track, 200 and 350 km/h.
-    a=$(point_dir table3 200 1.05) b=$(point_dir table3 350 1.05)
-    "$RB" plot "$a/results.csv" "$b/results.csv" --label "200 km/h" --label "350 km/h" \
-        --signal train.wheelset[1].left.nadal --signal train.wheelset[1].left.unloading \
-        --title "Fig. 5: left wheel of the 1st wheelset, T = 150 years, alert-limit track" --out "$DOC/fig5"
+    two_runs "$DOC/fig5" "Fig. 5: left wheel of the 1st wheelset, T = 150 years, alert-limit track" \
+        train.wheelset[1].left.nadal train.wheelset[1].left.unloading \
+        "$(point_dir table3 200 1.05)" "200 km/h" "$(point_dir table3 350 1.05)" "350 km/h"
     # Fig. 6: the running-safety charts (overall and per criterion) of the 40-point alert-limit
-    # sweep examples/seed/alverca_2car_chart.toml (its table: docs/alverca_2car_chart_points.csv, or
-    # RUNS/chart when CHART=1 runs it again).
+    # sweep examples/seed/alverca_2car_chart.toml: its table docs/alverca_2car_chart_points.csv, or
+    # RUNS/chart when CHART=1 runs it again (about 40 points of 1-3 minutes).
     if [ "${CHART:-0}" = 1 ]; then
         log "sweep 2car_chart"
         nice -n 19 "$RB" sweep "$SEED/alverca_2car_chart.toml" --out "$RUNS/chart" --jobs "$JOBS"
@@ -105,7 +136,7 @@ figures() {
     else
         "$RB" chart docs/alverca_2car_chart_points.csv --out "$DOC/fig6"
     fi
-    rm -f "$DOC"/fig6/*.svg
+    rm -f "$DOC"/fig6/*.svg "$DOC"/fig6/chart_nadal.png "$DOC"/fig6/chart_prudhomme.png "$DOC"/fig6/chart_unloading.png   # in chart_panels.png
 }
 
 tables() {
@@ -126,34 +157,48 @@ def rows(name):
     with open(p) as f:
         return [r for r in csv.DictReader(f) if not r["status"].startswith("error")]
 
-def cell(ours, paper):
+def cell(ours, paper, note=""):
     if ours is None:
         return "not run"
     d = (ours - paper) / paper * 100
-    flag = " **" if abs(d) > 20 else ""
-    return f"{ours:.2f} ({d:+.0f} %){flag}"
+    flag = " †" if abs(d) > 20 else ""
+    return f"{ours:.2f} ({d:+.0f} %){flag}{note}"
 
 def table(single, env, key, keys, paper, label, head, out):
     s, e = rows(single), rows(env)
-    n_env = len({r["record"] for r in e})
-    lines = [f"| {head} | criterion | paper | ours, seed record | ours, envelope of 3 records | records done |", "|---|---|---|---|---|---|"]
-    csvl = [f"{key},criterion,paper,ours_single,ours_envelope,records_done,status_single"]
+    names = {"unloading": "unloading", "prudhomme": "Prud'homme", "nadal": "Nadal"}
+    h = f"| {head} |" + "".join(f" {names[c]}: paper | ours, 1 record | ours, max of 3 |" for c in crit) + " verdict, 1 record | verdict, 3 records |"
+    lines = [h, "|" + "---|" * (3 * len(crit) + 3)]
+    csvl = [f"{key},criterion,paper,ours_1_record,ours_max_of_records,records_done,status_1_record"]
     for k in keys:
         one = [r for r in s if float(r[key]) == k]
         many = [r for r in e if float(r[key]) == k]
+        line = f"| {label(k)} |"
         for c, pv in zip(crit, paper[k]):
             o = float(one[0][c]) if one else None
-            m = max(float(r[c]) for r in many) if len(many) == 3 else None
-            done = f"{len(many)}/3"
-            lines.append(f"| {label(k)} | {c} | {pv:.2f} | {cell(o, pv)} | {cell(m, pv)} | {done} |")
+            m = max(float(r[c]) for r in many) if many else None
+            note = "" if len(many) in (0, 3) else f" ({len(many)} of 3 records)"
+            line += f" {pv:.2f} | {cell(o, pv)} | {cell(m, pv, note)} |"
             csvl.append(f"{k},{c},{pv},{'' if o is None else o},{'' if m is None else m},{len(many)},{one[0]['status'] if one else 'not run'}")
-        st = one[0]["status"] if one else "not run"
-        lines.append(f"| {label(k)} | verdict (seed record) | | {st} | | |")
+        unsafe = [r["status"] for r in many if not r["status"].startswith("safe")]
+        ve = "not run" if not many else (f"{len(unsafe)} of {len(many)} unsafe" if unsafe else f"safe ({len(many)} of 3)" if len(many) < 3 else "safe")
+        line += f" {one[0]['status'] if one else 'not run'} | {ve} |"
+        lines.append(line)
     open(os.path.join(doc, out + ".md"), "w").write("\n".join(lines) + "\n")
     open(os.path.join(doc, out + ".csv"), "w").write("\n".join(csvl) + "\n")
 
-table("table2", "table2_3records", "ag", sorted(paper2), paper2, lambda k: f"{level[k]} ({k} m/s²)", "seismic level", "table2")
+table("table2", "table2_3records", "ag", sorted(paper2), paper2, lambda k: f"{level[k]} ({k:g} m/s²)", "seismic level", "table2")
 table("table3", "table3_3records", "speed_kmh", sorted(paper3), paper3, lambda k: f"{k:.0f} km/h", "speed", "table3")
+# Into the page, between <!-- tableN --> and <!-- /tableN -->.
+page = os.path.join(os.path.dirname(doc.rstrip("/")), "case-studies.md")
+if os.path.isfile(page):
+    text = open(page).read()
+    for t in ("table2", "table3"):
+        a, b = f"<!-- {t} -->", f"<!-- /{t} -->"
+        if a in text and b in text:
+            md = open(os.path.join(doc, t + ".md")).read()
+            text = text[: text.index(a) + len(a)] + "\n" + md + text[text.index(b):]
+    open(page, "w").write(text)
 EOF
     log "tables in $DOC/table2.md, $DOC/table3.md"
 }

@@ -397,7 +397,16 @@ fn draw_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &ChartData, 
     // Labels sit to the right of their point, except in the right third of the chart, where they end
     // at it (so the last speed's label is not cut off by the plot's edge).
     let right_from = v0 + (v1 - v0) * 0.67;
+    // A run of speeds with the same note at the edge of the grid ("within up to here") is labelled
+    // once, at its first speed, so that the repeated notes do not run into each other.
+    let mut shown: Vec<(f64, f64, String)> = Vec::new();
     for (v, y, mark) in labels {
+        let repeat = shown.last().is_some_and(|(_, py, pm)| *pm == mark && *py == y) && !mark.starts_with(|c: char| c.is_ascii_digit());
+        if !repeat {
+            shown.push((v, y, mark));
+        }
+    }
+    for (v, y, mark) in shown {
         let (style, dx) = if v > right_from && v1 > v0 {
             (TextStyle::from(font(15.0).into_font()).color(&BLACK).pos(Pos::new(HPos::Right, VPos::Top)), -(px(6.0) as i32))
         } else {
