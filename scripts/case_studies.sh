@@ -141,6 +141,11 @@ figures() {
 
 tables() {
     mkdir -p "$DOC"
+    # The sweeps' results tables beside the page (what its tables are made from).
+    local n
+    for n in table2 table3 table2_3records table3_3records; do
+        [ -f "$RUNS/$n/points.csv" ] && cp "$RUNS/$n/points.csv" "$DOC/points_$n.csv"
+    done
     python3 - "$RUNS" "$DOC" <<'EOF'
 import csv, os, sys
 runs, doc = sys.argv[1], sys.argv[2]
