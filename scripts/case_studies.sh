@@ -25,20 +25,21 @@ log() { echo "$(date +%T) $*" >&2; }
 # points are the same scenario for every record (the record's seed only changes the earthquake):
 # copy those rows into TARGET_DIR/points.csv (where missing) instead of running them again. The
 # sweep checks each row against its own point (speed, intensity, record, seed) when it resumes.
-seed_records() {
-    local single=$1/points.csv target=$2 r=$3
+seed_records() { # seed_records SOURCE_DIR TARGET_DIR R_TARGET [R_SOURCE, default 1]
+    local single=$1/points.csv target=$2 r=$3 rs=${4:-1}
     [ -f "$single" ] || return 0
     mkdir -p "$target"
     [ -f "$target/points.csv" ] || head -1 "$single" > "$target/points.csv"
-    awk -F, -v R="$r" -v T="$target/points.csv" '
+    awk -F, -v R="$r" -v RS_="$rs" -v T="$target/points.csv" '
         BEGIN { while ((getline l < T) > 0) { split(l, f, ","); have[f[1]] = 1 } }
         NR == 1 { next }
         {
             rest = $0; for (k = 0; k < 6; k++) rest = substr(rest, index(rest, ",") + 1)
-            n = ($3 + 0 == 0) ? R : 1
-            for (k = 0; k < n; k++) {
-                idx = $1 * R + k
-                if (!(idx in have)) { print idx "," $2 "," $3 "," $4 "," k "," ($6 + k) "," rest >> T; have[idx] = 1 }
+            p = int($1 / RS_); rec = $5 + 0; base = $6 - rec
+            if ($3 + 0 == 0) { if (rec != 0) next; k0 = 0; k1 = R - 1 } else { if (rec >= R) next; k0 = rec; k1 = rec }
+            for (k = k0; k <= k1; k++) {
+                idx = p * R + k
+                if (!(idx in have)) { print idx "," $2 "," $3 "," $4 "," k "," (base + k) "," rest >> T; have[idx] = 1 }
             }
         }' "$single"
 }
@@ -95,6 +96,12 @@ sweeps() {
     sweep table2_3records
     seed_records "$RUNS/table3" "$RUNS/table3_3records" 3
     sweep table3_3records
+    if [ "${RECORDS7:-0}" = 1 ]; then # EN 1998-1's mean of 7 records: 56 more points
+        seed_records "$RUNS/table2_3records" "$RUNS/table2_7records" 7 3
+        sweep table2_7records
+        seed_records "$RUNS/table3_3records" "$RUNS/table3_7records" 7 3
+        sweep table3_7records
+    fi
 }
 
 # The point directory of a sweep's point at a speed and intensity (record 0).
@@ -143,7 +150,7 @@ tables() {
     mkdir -p "$DOC"
     # The sweeps' results tables beside the page (what its tables are made from).
     local n
-    for n in table2 table3 table2_3records table3_3records; do
+    for n in table2 table3 table2_3records table3_3records table2_7records table3_7records; do
         [ -f "$RUNS/$n/points.csv" ] && cp "$RUNS/$n/points.csv" "$DOC/points_$n.csv"
     done
     python3 - "$RUNS" "$DOC" <<'EOF'
@@ -169,31 +176,35 @@ def cell(ours, paper, note=""):
     flag = " †" if abs(d) > 20 else ""
     return f"{ours:.2f} ({d:+.0f} %){flag}{note}"
 
-def table(single, env, key, keys, paper, label, head, out):
-    s, e = rows(single), rows(env)
+def table(name, key, keys, paper, label, head, out):
+    one, three, seven = rows(name), rows(name + "_3records"), rows(name + "_7records")
     names = {"unloading": "unloading", "prudhomme": "Prud'homme", "nadal": "Nadal"}
-    h = f"| {head} |" + "".join(f" {names[c]}: paper | ours, 1 record | ours, max of 3 |" for c in crit) + " verdict, 1 record | verdict, 3 records |"
-    lines = [h, "|" + "---|" * (3 * len(crit) + 3)]
-    csvl = [f"{key},criterion,paper,ours_1_record,ours_max_of_records,records_done,status_1_record"]
+    lines = [f"| {head} | criterion | paper | ours, 1 record | ours, max of 3 records | ours, mean of 7 records |", "|---|---|---|---|---|---|"]
+    csvl = [f"{key},criterion,paper,ours_1_record,ours_max_of_3,records_of_3_done,ours_mean_of_7,records_of_7_done"]
+    def at(rs, k):
+        return [r for r in rs if float(r[key]) == k]
+    def verdict(rs, n):
+        if not rs:
+            return "not run"
+        bad = [r for r in rs if not r["status"].startswith("safe")]
+        done = "" if len(rs) == n else f", {len(rs)} of {n} records run"
+        return (f"unsafe in {len(bad)} of {len(rs)}" if n > 1 else rs[0]["status"]) + done if bad else "safe" + done
     for k in keys:
-        one = [r for r in s if float(r[key]) == k]
-        many = [r for r in e if float(r[key]) == k]
-        line = f"| {label(k)} |"
+        o, t, v = at(one, k), at(three, k), at(seven, k)
         for c, pv in zip(crit, paper[k]):
-            o = float(one[0][c]) if one else None
-            m = max(float(r[c]) for r in many) if many else None
-            note = "" if len(many) in (0, 3) else f" ({len(many)} of 3 records)"
-            line += f" {pv:.2f} | {cell(o, pv)} | {cell(m, pv, note)} |"
-            csvl.append(f"{k},{c},{pv},{'' if o is None else o},{'' if m is None else m},{len(many)},{one[0]['status'] if one else 'not run'}")
-        unsafe = [r["status"] for r in many if not r["status"].startswith("safe")]
-        ve = "not run" if not many else (f"{len(unsafe)} of {len(many)} unsafe" if unsafe else f"safe ({len(many)} of 3)" if len(many) < 3 else "safe")
-        line += f" {one[0]['status'] if one else 'not run'} | {ve} |"
-        lines.append(line)
+            x1 = float(o[0][c]) if o else None
+            x3 = max(float(r[c]) for r in t) if t else None
+            x7 = sum(float(r[c]) for r in v) / len(v) if v else None
+            n3 = "" if len(t) in (0, 3) else f" ({len(t)} of 3 run)"
+            n7 = "" if len(v) in (0, 7) else f" ({len(v)} of 7 run)"
+            lines.append(f"| {label(k)} | {names[c]} | {pv:.2f} | {cell(x1, pv)} | {cell(x3, pv, n3)} | {cell(x7, pv, n7)} |")
+            csvl.append(",".join(str(z) for z in (k, c, pv, "" if x1 is None else x1, "" if x3 is None else x3, len(t), "" if x7 is None else x7, len(v))))
+        lines.append(f"| {label(k)} | *verdict* | | {verdict(o, 1)} | {verdict(t, 3)} | {verdict(v, 7)} |")
     open(os.path.join(doc, out + ".md"), "w").write("\n".join(lines) + "\n")
     open(os.path.join(doc, out + ".csv"), "w").write("\n".join(csvl) + "\n")
 
-table("table2", "table2_3records", "ag", sorted(paper2), paper2, lambda k: f"{level[k]} ({k:g} m/s²)", "seismic level", "table2")
-table("table3", "table3_3records", "speed_kmh", sorted(paper3), paper3, lambda k: f"{k:.0f} km/h", "speed", "table3")
+table("table2", "ag", sorted(paper2), paper2, lambda k: f"{level[k]} ({k:g} m/s²)", "seismic level", "table2")
+table("table3", "speed_kmh", sorted(paper3), paper3, lambda k: f"{k:.0f} km/h", "speed", "table3")
 # Into the page, between <!-- tableN --> and <!-- /tableN -->.
 page = os.path.join(os.path.dirname(doc.rstrip("/")), "case-studies.md")
 if os.path.isfile(page):
