@@ -183,12 +183,22 @@ def table(name, key, keys, paper, label, head, out):
     csvl = [f"{key},criterion,paper,ours_1_record,ours_max_of_3,records_of_3_done,ours_mean_of_7,records_of_7_done"]
     def at(rs, k):
         return [r for r in rs if float(r[key]) == k]
-    def verdict(rs, n):
+    limits = {"nadal": 0.8, "prudhomme": 1.0, "unloading": 0.9}
+    def verdict(rs, n, env):
+        # The envelope's verdict (EN 1998-1: the maximum of fewer than 7 records, the mean of 7 or
+        # more): unsafe when its value of a criterion is beyond the limit or a record derailed or
+        # diverged; and how many records were unsafe on their own.
         if not rs:
             return "not run"
-        bad = [r for r in rs if not r["status"].startswith("safe")]
-        done = "" if len(rs) == n else f", {len(rs)} of {n} records run"
-        return (f"unsafe in {len(bad)} of {len(rs)}" if n > 1 else rs[0]["status"]) + done if bad else "safe" + done
+        failed = [r["status"].split(" ")[0] for r in rs if r["status"].startswith(("derailed", "diverged"))]
+        over = [c for c in crit if env(float(r[c]) for r in rs) > limits[c]] + sorted(set(failed))
+        bad = sum(not r["status"].startswith("safe") for r in rs)
+        text = ("unsafe (" + " ".join(over) + ")") if over else "safe"
+        if n > 1:
+            text += f", {bad} of {len(rs)} records unsafe alone"
+        if len(rs) != n:
+            text += f" ({len(rs)} of {n} run)"
+        return text
     for k in keys:
         o, t, v = at(one, k), at(three, k), at(seven, k)
         for c, pv in zip(crit, paper[k]):
@@ -199,7 +209,8 @@ def table(name, key, keys, paper, label, head, out):
             n7 = "" if len(v) in (0, 7) else f" ({len(v)} of 7 run)"
             lines.append(f"| {label(k)} | {names[c]} | {pv:.2f} | {cell(x1, pv)} | {cell(x3, pv, n3)} | {cell(x7, pv, n7)} |")
             csvl.append(",".join(str(z) for z in (k, c, pv, "" if x1 is None else x1, "" if x3 is None else x3, len(t), "" if x7 is None else x7, len(v))))
-        lines.append(f"| {label(k)} | *verdict* | | {verdict(o, 1)} | {verdict(t, 3)} | {verdict(v, 7)} |")
+        mean = lambda xs: (lambda l: sum(l) / len(l))(list(xs))
+        lines.append(f"| {label(k)} | *verdict* | | {verdict(o, 1, max)} | {verdict(t, 3, max)} | {verdict(v, 7, mean)} |")
     open(os.path.join(doc, out + ".md"), "w").write("\n".join(lines) + "\n")
     open(os.path.join(doc, out + ".csv"), "w").write("\n".join(csvl) + "\n")
 
