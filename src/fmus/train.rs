@@ -11,10 +11,11 @@
 //! | 30–33 | outputs `train.Q0`, `max.nadal`, `max.prudhomme`, `max.unloading` |
 //! | 40 + c | input `car[c].wind.u` |
 //! | 60 + b | output `bogie[b].unloading` |
+//! | 70–76 | outputs `derailed`, `derailment.{wheelset,side,time,mechanism,dy,dz}` |
 //! | 100·k + 0 | output `wheelset[k].x` |
 //! | 100·k + 1..4, 5..8 | outputs `wheelset[k].{left,right}.{Fx,Fy,Fz,Mx}` |
 //! | 100·k + 10..15, 20..25 | inputs `wheelset[k].{left,right}.{uy,uz,rx,vy,vz,wx}` |
-//! | 100·k + 30..34, 40..44 | outputs `wheelset[k].{left,right}.{Q,Y,nadal,dy,dz}` |
+//! | 100·k + 30..36, 40..46 | outputs `wheelset[k].{left,right}.{Q,Y,nadal,dy,dz,flange,Qpeak}` |
 //! | 100·k + 50 | output `wheelset[k].prudhomme` |
 //!
 //! The unit has room for [`WHEELSETS`] wheelsets ([`CARS`] cars of four); a train file with fewer
@@ -47,7 +48,7 @@ pub use crate::interface::ABSENT_X;
 pub const DEFAULT_TRAIN: &str = "shinkansen_4car";
 
 /// `instantiationToken` of the train unit; changes whenever the variable table changes.
-pub const TOKEN: &str = "{3e9b7c12-6d4a-4f8e-9b21-7a5c0d8e4f37}";
+pub const TOKEN: &str = "{3e9b7c12-6d4a-4f8e-9b21-7a5c0d8e4f38}";
 
 /// The train unit, as registered in [`crate::fmus::UNITS`].
 pub const UNIT: Unit = Unit { model_identifier: "train", instantiation_token: TOKEN, description, create };
@@ -73,11 +74,16 @@ const VR_MAX_PRUDHOMME: u32 = 32;
 const VR_MAX_UNLOADING: u32 = 33;
 const VR_WIND: u32 = 40;
 const VR_UNLOADING: u32 = 60;
+/// `derailed`, then `derailment.wheelset`, `.side`, `.time`, `.mechanism`, `.dy`, `.dz`.
+const VR_DERAILED: u32 = 70;
+/// Names of the derailment outputs, from [`VR_DERAILED`] on.
+pub const DERAILMENT_OUTPUTS: [&str; 7] =
+    ["derailed", "derailment.wheelset", "derailment.side", "derailment.time", "derailment.mechanism", "derailment.dy", "derailment.dz"];
 /// Offsets of `wheelset[k].<side>.Q` (by [`Side::index`]) in the wheelset block; `Y`, `nadal`, `dy`,
-/// `dz` follow.
+/// `dz`, `flange`, `Qpeak` follow.
 const OFF_WHEEL: [u32; 2] = [30, 40];
 const OFF_PRUDHOMME: u32 = 50;
-const WHEEL_QUANTITIES: [&str; 5] = ["Q", "Y", "nadal", "dy", "dz"];
+const WHEEL_QUANTITIES: [&str; 7] = ["Q", "Y", "nadal", "dy", "dz", "flange", "Qpeak"];
 
 /// Largest number of internal sub-steps one `fmi3DoStep` may take (communication step / `time_step`):
 /// a step asking for more is refused with an error instead of running unboundedly long.
@@ -85,7 +91,7 @@ pub const MAX_SUBSTEPS: f64 = 100_000.0;
 
 pub use layout::{vr_force, vr_motion, vr_wheelset_x};
 
-/// Value reference of `wheelset[k].<side>.<Q|Y|nadal|dy|dz>` (`q` index in that list).
+/// Value reference of `wheelset[k].<side>.<Q|Y|nadal|dy|dz|flange|Qpeak>` (`q` index in that list).
 pub fn vr_wheel(k: usize, side: Side, q: usize) -> u32 {
     vr_wheelset_x(k) + OFF_WHEEL[side.index()] + q as u32
 }
@@ -261,13 +267,16 @@ fn build_description() -> ModelDescription {
                 .describe(format!("Unloading factor 1 - (Qi + Qj)/(2 Q0) of bogie {b}, 1")),
         );
     }
-    let wheel_units: [Option<&'static str>; 5] = [Some("N"), Some("N"), None, Some("m"), Some("m")];
+    vars.extend(derailment_variables());
+    let wheel_units: [Option<&'static str>; 7] = [Some("N"), Some("N"), None, Some("m"), Some("m"), None, Some("N")];
     let wheel_words = [
         "vertical wheel-rail contact force, positive pressing",
         "lateral wheel-rail contact force on the rail, positive to the left",
         "Nadal factor Y/Q with Y positive pushing this rail outwards",
         "wheel-to-rail lateral relative displacement (wheelset minus rail)",
         "wheel-to-rail vertical relative displacement at the nominal contact point, positive lifted",
+        "1 when a flange point of the wheel carries load, else 0",
+        "largest vertical contact force over the internal sub-steps of the last step (the landing peak a step-end value misses)",
     ];
     for k in 1..=WHEELSETS {
         vars.push(
@@ -317,6 +326,36 @@ fn build_description() -> ModelDescription {
         units: units(),
         default_experiment: Some(DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 }),
         variables: vars,
+    }
+}
+
+/// The derailment outputs (Float64, so that every master and recorder reads them like the criteria).
+fn derailment_variables() -> Vec<Variable> {
+    let words = [
+        "1 once a wheel has derailed (flange climb, lateral displacement beyond the flange, or wheel lift), else 0",
+        "Wheelset of the first derailment (from 1; 0 while none)",
+        "Side of the first derailed wheel: +1 left, -1 right (0 while none)",
+        "Time of the first derailment, s (0 while none)",
+        "Mechanism of the first derailment: 1 flange climb, 2 lateral displacement beyond the flange, 3 wheel lift (0 while none)",
+        "Wheel-to-rail lateral displacement of the derailed wheel then, m",
+        "Wheel-to-rail vertical displacement of the derailed wheel then, m",
+    ];
+    let units = [None, None, None, Some("s"), None, Some("m"), Some("m")];
+    (0..DERAILMENT_OUTPUTS.len())
+        .map(|i| {
+            let mut v = Variable::output(DERAILMENT_OUTPUTS[i], VR_DERAILED + i as u32).describe(words[i]);
+            v.unit = units[i];
+            v
+        })
+        .collect()
+}
+
+/// The value of derailment output `i` (of [`DERAILMENT_OUTPUTS`]) for the model's first derailment.
+fn derailment_value(model: &TrainModel, i: usize) -> f64 {
+    match model.derailment() {
+        None => 0.0,
+        Some(_) if i == 0 => 1.0,
+        Some(d) => d.to_values()[i - 1],
     }
 }
 
@@ -585,6 +624,9 @@ impl FmuModel for TrainUnit {
             VR_MAX_NADAL => return f(model.maxima().nadal),
             VR_MAX_PRUDHOMME => return f(model.maxima().prudhomme),
             VR_MAX_UNLOADING => return f(model.maxima().unloading),
+            v if (VR_DERAILED..VR_DERAILED + DERAILMENT_OUTPUTS.len() as u32).contains(&v) => {
+                return f(derailment_value(model, (v - VR_DERAILED) as usize));
+            }
             v if (vr_unloading(1)..=vr_unloading(BOGIES)).contains(&v) => {
                 let b = (v - vr_unloading(1)) as usize;
                 return f(model.unloading().get(b).copied().unwrap_or(0.0));
@@ -617,7 +659,7 @@ impl FmuModel for TrainUnit {
             WheelsetVar::Other(off) => match wheel(off) {
                 Some((side, q)) => {
                     let s = side.index();
-                    f([w.q[s], w.y[s], w.nadal[s], w.dy[s], w.dz[s]][q])
+                    f([w.q[s], w.y[s], w.nadal[s], w.dy[s], w.dz[s], if w.flange[s] { 1.0 } else { 0.0 }, w.q_peak[s]][q])
                 }
                 None => unknown(),
             },

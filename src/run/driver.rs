@@ -8,12 +8,19 @@
 //! [`CoupledSystem::start`] → the recorded variables chosen ([`CoupledSystem::watch`]) and the first row
 //! written → per step: inputs at `t + h`, [`CoupledSystem::step`], the row when due →
 //! [`CoupledSystem::finish`].
+//!
+//! A train unit with the derailment outputs (`derailed`, `derailment.*`, see `fmus::train`) is read
+//! after every step; the step at whose end it reports a derailment is the run's last: its row is
+//! written (whatever the recording interval), the run ends as a finished run and its summary says
+//! which wheel derailed, when and how ([`RunSummary::derailment`]).
 
 use super::record::{self, Extreme, Recorded, Recorder};
 use super::signal::Signal;
 use crate::master::coupling::{CouplingError, TimeSplit};
 use crate::master::loader::LoadError;
+use crate::fmus::train::DERAILMENT_OUTPUTS;
 use crate::monolithic::MonolithicError;
+use crate::safety::derailment::Derailment;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -150,6 +157,9 @@ pub struct RunSummary {
     pub unconnected: Vec<String>,
     /// Simulated time reached, s.
     pub end_time: f64,
+    /// The first derailment, which ended the run (None: no wheel derailed, or the train unit has no
+    /// derailment outputs).
+    pub derailment: Option<Derailment>,
 }
 
 /// The counters of the time loop.
@@ -160,6 +170,7 @@ struct Tally {
     unconverged_times: Vec<f64>,
     t: f64,
     wall: std::time::Instant,
+    derailment: Option<Derailment>,
 }
 
 impl Tally {
@@ -177,6 +188,7 @@ impl Tally {
             jacobians: system.jacobians(),
             unconnected: system.unconnected(),
             end_time: self.t,
+            derailment: self.derailment,
         }
     }
 }
@@ -230,7 +242,7 @@ fn set_starts(system: &mut dyn CoupledSystem, set: &[(String, String)]) -> Resul
 }
 
 /// Everything before the first step: start values, signals, the system started, the recorder.
-fn prepare(system: &mut dyn CoupledSystem, cfg: &DriveConfig) -> Result<(Inputs, Recorder, Vec<f64>), RunError> {
+fn prepare(system: &mut dyn CoupledSystem, cfg: &DriveConfig) -> Result<(Inputs, Recorder, Vec<f64>, Option<Probe>), RunError> {
     cfg.check_times()?;
     set_starts(system, &cfg.set)?;
     system.initialize()?;
@@ -246,13 +258,53 @@ fn prepare(system: &mut dyn CoupledSystem, cfg: &DriveConfig) -> Result<(Inputs,
     })?;
     let labels = system.labels();
     let rec = record::resolve(&cfg.record, labels, |u, n| system.float64(u, n), |u| system.outputs(u)).map_err(RunError::Setup)?;
+    let (rec, probe) = with_derailment(system, rec);
     let recorder = Recorder::create(&cfg.out, &rec).map_err(|source| RunError::Io { path: cfg.out.display().to_string(), source })?;
     system.watch(&rec);
-    Ok((inputs, recorder, vec![0.0; rec.len()]))
+    Ok((inputs, recorder, vec![0.0; rec.len()], probe))
+}
+
+/// The columns of the train's derailment outputs ([`DERAILMENT_OUTPUTS`]) among the recorded ones.
+type Probe = [usize; 7];
+
+/// The recorded variables with the train's derailment outputs added (at the end) when it has them
+/// and they are not recorded already, and their columns; `None` for a train without them.
+fn with_derailment(system: &dyn CoupledSystem, mut rec: Vec<Recorded>) -> (Vec<Recorded>, Option<Probe>) {
+    let label = system.labels()[0].to_string();
+    let mut cols = [0; 7];
+    for (i, name) in DERAILMENT_OUTPUTS.iter().enumerate() {
+        let Some(vr) = system.float64(0, name) else { return (rec, None) };
+        cols[i] = match rec.iter().position(|r| r.0 == 0 && r.1 == vr) {
+            Some(j) => j,
+            None => {
+                rec.push((0, vr, record::column(&label, name)));
+                rec.len() - 1
+            }
+        };
+    }
+    (rec, Some(cols))
+}
+
+/// The derailment the train reports in `row`, if it reports one.
+fn derailment_in(row: &[f64], cols: &Probe) -> Result<Option<Derailment>, RunError> {
+    if !(row[cols[0]] > 0.5) {
+        return Ok(None);
+    }
+    let mut v = [0.0; 7];
+    for (x, &c) in v.iter_mut().zip(&cols[1..]) {
+        *x = row[c];
+    }
+    // The flange-contact flag is not an output: unknown.
+    v[6] = -1.0;
+    Derailment::from_values(&v, usize::MAX).map(Some).map_err(|e| RunError::Setup(format!("the train reports derailed = {} but its {e}", row[cols[0]])))
 }
 
 fn write_row(system: &mut dyn CoupledSystem, recorder: &mut Recorder, row: &mut [f64], t: f64) -> Result<(), RunError> {
     system.read_outputs(row)?;
+    write_read_row(recorder, row, t)
+}
+
+fn write_read_row(recorder: &mut Recorder, row: &[f64], t: f64) -> Result<(), RunError> {
     recorder.write_row(t, row).map_err(|source| RunError::Io { path: recorder.path().to_string(), source })
 }
 
@@ -260,8 +312,8 @@ fn write_row(system: &mut dyn CoupledSystem, recorder: &mut Recorder, row: &mut 
 /// are on disk and the error comes with the summary so far (none when the run failed before its first
 /// step).
 pub fn drive(system: &mut dyn CoupledSystem, cfg: &DriveConfig) -> Result<RunSummary, (RunError, Option<RunSummary>)> {
-    let (inputs, mut recorder, mut row) = prepare(system, cfg).map_err(|e| (e, None))?;
-    let mut tally = Tally { steps: 0, sum_it: 0, max_it: 0, unconverged_times: Vec::new(), t: 0.0, wall: std::time::Instant::now() };
+    let (inputs, mut recorder, mut row, probe) = prepare(system, cfg).map_err(|e| (e, None))?;
+    let mut tally = Tally { steps: 0, sum_it: 0, max_it: 0, unconverged_times: Vec::new(), t: 0.0, wall: std::time::Instant::now(), derailment: None };
     write_row(system, &mut recorder, &mut row, 0.0).map_err(|e| (e, None))?;
     let n_steps = (cfg.stop / cfg.step - 1e-9).ceil() as usize;
     let mut next_out = cfg.output_interval;
@@ -285,13 +337,27 @@ pub fn drive(system: &mut dyn CoupledSystem, cfg: &DriveConfig) -> Result<RunSum
         if let Some(p) = &cfg.progress {
             p(tally.t, cfg.stop, &rep);
         }
-        if cfg.output_interval <= 0.0 || tally.t >= next_out - 1e-9 * cfg.step || last {
-            if let Err(e) = write_row(system, &mut recorder, &mut row, tally.t) {
+        // With derailment outputs the outputs are read after every step: a derailment ends the run
+        // with its row written.
+        let derailed = match &probe {
+            Some(cols) => match system.read_outputs(&mut row).and_then(|()| derailment_in(&row, cols)) {
+                Ok(d) => d,
+                Err(e) => return Err((e, Some(tally.summary(system, &recorder)))),
+            },
+            None => None,
+        };
+        if cfg.output_interval <= 0.0 || tally.t >= next_out - 1e-9 * cfg.step || last || derailed.is_some() {
+            let written = if probe.is_some() { write_read_row(&mut recorder, &row, tally.t) } else { write_row(system, &mut recorder, &mut row, tally.t) };
+            if let Err(e) = written {
                 return Err((e, Some(tally.summary(system, &recorder))));
             }
             while next_out <= tally.t + 1e-9 * cfg.step && cfg.output_interval > 0.0 {
                 next_out += cfg.output_interval;
             }
+        }
+        if derailed.is_some() {
+            tally.derailment = derailed;
+            break;
         }
     }
     system.finish();

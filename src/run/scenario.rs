@@ -59,8 +59,10 @@ pub enum Status {
     Safe,
     /// These criteria exceed their limits.
     Unsafe(Vec<&'static str>),
-    /// A wheel lifted above its rail by more than [`DERAILMENT_LIFT`].
-    Derailed,
+    /// A wheel derailed: the text starts with `DERAILED:` and names the wheel, the time and the
+    /// mechanism (the train's derailment watch, or a recorded wheel lift beyond [`DERAILMENT_LIFT`]
+    /// for a train unit without derailment outputs).
+    Derailed(String),
     /// The coupling failed to converge at this time, s.
     Diverged(f64),
     /// Another failure (setup, a unit's error, writing).
@@ -72,7 +74,7 @@ impl fmt::Display for Status {
         match self {
             Status::Safe => write!(f, "safe"),
             Status::Unsafe(c) => write!(f, "unsafe ({})", c.join(" ")),
-            Status::Derailed => write!(f, "derailed"),
+            Status::Derailed(d) => write!(f, "{d}"),
             Status::Diverged(t) => write!(f, "diverged at {t}"),
             Status::Error(e) => write!(f, "error: {}", e.replace(['\n', '\r'], " ")),
         }
@@ -100,6 +102,8 @@ pub struct PointOutcome {
     pub criteria: Vec<CriterionMax>,
     /// Largest wheel lift above the rail, m, with its output (NaN, empty when not recorded).
     pub lift: (f64, String),
+    /// The first derailment, which ended the run.
+    pub derailment: Option<crate::safety::derailment::Derailment>,
     /// The verdict.
     pub status: Status,
     /// Steps made.
@@ -201,7 +205,13 @@ fn outcome(sum: &RunSummary, stop: f64, wall: f64, results: PathBuf, failure: Op
     let status = match failure {
         Some(RunError::Coupling(CouplingError::NotConverged { time, .. })) => Status::Diverged(*time),
         Some(e) => Status::Error(e.to_string()),
-        None if lift.0 > DERAILMENT_LIFT => Status::Derailed,
+        None if sum.derailment.is_some() => Status::Derailed(sum.derailment.map(|d| d.to_string()).unwrap_or_default()),
+        None if lift.0 > DERAILMENT_LIFT => Status::Derailed(format!(
+            "DERAILED: {} lifted {:.1} mm above its rail in the recorded results (more than the {:.0} mm flange height)",
+            lift.1,
+            lift.0 * 1e3,
+            DERAILMENT_LIFT * 1e3
+        )),
         None => {
             let over: Vec<&'static str> = criteria.iter().filter(|c| c.exceeded()).map(|c| c.criterion.name).collect();
             if over.is_empty() {
@@ -214,6 +224,7 @@ fn outcome(sum: &RunSummary, stop: f64, wall: f64, results: PathBuf, failure: Op
     PointOutcome {
         criteria,
         lift,
+        derailment: sum.derailment,
         status,
         steps: sum.steps,
         unconverged: sum.unconverged,
@@ -225,12 +236,12 @@ fn outcome(sum: &RunSummary, stop: f64, wall: f64, results: PathBuf, failure: Op
     }
 }
 
-/// Largest value of the recorded wheel lifts (columns ending in `.dz`) of a results file.
+/// Largest value of the recorded wheel lifts (the wheels' columns ending in `.dz`) of a results file.
 fn largest_lift(results: &Path) -> (f64, String) {
     let Ok(text) = std::fs::read_to_string(results) else { return (f64::NAN, String::new()) };
     let mut lines = text.lines();
     let Some(header) = lines.next() else { return (f64::NAN, String::new()) };
-    let cols: Vec<(usize, &str)> = header.split(',').enumerate().filter(|(_, n)| n.ends_with(".dz")).collect();
+    let cols: Vec<(usize, &str)> = header.split(',').enumerate().filter(|(_, n)| n.ends_with(".dz") && n.contains("wheelset[")).collect();
     let mut best = (f64::NAN, String::new());
     for line in lines {
         let v: Vec<&str> = line.split(',').collect();

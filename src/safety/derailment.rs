@@ -66,6 +66,24 @@ pub enum Mechanism {
 }
 
 impl Mechanism {
+    /// Every mechanism, in the order of their codes 1, 2, 3.
+    pub const ALL: [Mechanism; 3] = [Mechanism::FlangeClimb, Mechanism::LateralBeyondFlange, Mechanism::Lift];
+
+    /// The code the train unit publishes (`derailment.mechanism`): 1 flange climb, 2 lateral
+    /// displacement beyond the flange, 3 wheel lift (0 is "none").
+    pub fn code(self) -> u8 {
+        match self {
+            Mechanism::FlangeClimb => 1,
+            Mechanism::LateralBeyondFlange => 2,
+            Mechanism::Lift => 3,
+        }
+    }
+
+    /// The mechanism of a [`Self::code`]; None for any other value.
+    pub fn from_code(code: f64) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| f64::from(m.code()) == code)
+    }
+
     /// The name used in verdicts: `flange climb`, `lateral displacement beyond the flange`, `wheel lift`.
     pub fn name(self) -> &'static str {
         match self {
@@ -103,6 +121,52 @@ pub struct Derailment {
     pub mechanism: Mechanism,
     /// The wheel's state then.
     pub state: WheelRail,
+}
+
+impl Derailment {
+    /// The derailment as the plain numbers a unit state or a unit's outputs carry:
+    /// `[wheelset, side (+1 left, −1 right), time, mechanism code, dy, dz, flange contact (1, 0, or −1
+    /// unknown)]`.
+    pub fn to_values(&self) -> [f64; 7] {
+        let flange = match self.state.flange_contact {
+            Some(true) => 1.0,
+            Some(false) => 0.0,
+            None => -1.0,
+        };
+        [self.wheelset as f64, self.side.sign(), self.time, f64::from(self.mechanism.code()), self.state.dy, self.state.dz, flange]
+    }
+
+    /// From [`Self::to_values`], every value checked: a wheelset number from 1 to `wheelsets`, a side
+    /// of ±1, a finite time, a mechanism code, finite displacements and a flange flag of 1, 0 or −1.
+    /// The error names the value, what was expected and what was found.
+    pub fn from_values(v: &[f64; 7], wheelsets: usize) -> Result<Self, String> {
+        let bad = |what: &str, expected: String, found: f64| Err(format!("derailment {what}: expected {expected}, found {found}"));
+        let k = v[0];
+        if !(k.fract() == 0.0 && k >= 1.0 && k <= wheelsets as f64) {
+            return bad("wheelset", format!("a wheelset number from 1 to {wheelsets}"), k);
+        }
+        let side = match v[1] {
+            s if s == 1.0 => Side::Left,
+            s if s == -1.0 => Side::Right,
+            s => return bad("side", "+1 (left) or -1 (right)".into(), s),
+        };
+        if !v[2].is_finite() {
+            return bad("time", "a finite time".into(), v[2]);
+        }
+        let Some(mechanism) = Mechanism::from_code(v[3]) else { return bad("mechanism", "a code 1, 2 or 3".into(), v[3]) };
+        for (i, name) in [(4, "dy"), (5, "dz")] {
+            if !v[i].is_finite() {
+                return bad(name, "a finite displacement".into(), v[i]);
+            }
+        }
+        let flange_contact = match v[6] {
+            f if f == 1.0 => Some(true),
+            f if f == 0.0 => Some(false),
+            f if f == -1.0 => None,
+            f => return bad("flange contact", "1, 0 or -1 (unknown)".into(), f),
+        };
+        Ok(Self { wheelset: k as usize, side, time: v[2], mechanism, state: WheelRail { dy: v[4], dz: v[5], flange_contact } })
+    }
 }
 
 impl std::fmt::Display for Derailment {

@@ -18,6 +18,9 @@ use crate::safety::{self, RunningMaxima};
 use crate::track::Irregularity;
 use std::sync::Arc;
 
+mod substep;
+pub use substep::{EVENT_LOAD_CHANGE, EVENT_MAX_LEVELS};
+
 /// Settings of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrainSettings {
@@ -172,6 +175,11 @@ pub struct WheelsetOutput {
     pub dz: [f64; 2],
     /// Pose of the wheelset: lateral (m), vertical (m), roll (rad), yaw (rad).
     pub pose: [f64; 4],
+    /// A flange point of the wheel carries load (the contact law's flag).
+    pub flange: [bool; 2],
+    /// Largest Q over the internal sub-steps of the last step, N (the landing impact's peak, which a
+    /// step-end value misses).
+    pub q_peak: [f64; 2],
 }
 
 /// Sprung mass on one axle.
@@ -213,6 +221,8 @@ pub struct TrainModel {
     outputs: Vec<WheelsetOutput>,
     unloading: Vec<f64>,
     maxima: RunningMaxima,
+    /// The first derailment of the run (part of the state).
+    derailment: crate::safety::derailment::DerailmentWatch,
     /// The threads of [`TrainSettings::threads`] (none: serial).
     pool: Option<Arc<rayon::ThreadPool>>,
 }
@@ -315,6 +325,7 @@ impl TrainModel {
             outputs: vec![WheelsetOutput::default(); n],
             unloading: vec![0.0; nb],
             maxima: RunningMaxima::default(),
+            derailment: Default::default(),
             pool,
         })
     }
@@ -519,6 +530,7 @@ impl TrainModel {
             }
         }
         self.maxima = RunningMaxima::default();
+        self.derailment.first = None;
         let inp = self.inputs.clone();
         self.update_outputs(0.0, &inp);
         Ok(())
@@ -545,18 +557,16 @@ impl TrainModel {
         let backup = self.save_state();
         let start = self.inputs.clone();
         let t0 = self.time;
+        let mut peaks = vec![[0.0f64; 2]; self.wheelset_count()];
         for i in 1..=n {
-            let s = i as f64 / n as f64;
-            let inp = if i == n { end.clone() } else { start.lerp(&end, s) };
-            let t = t0 + h * s;
-            if let Err(e) = self.substep(&hht, t, &inp) {
+            let span = substep::Span { t0, h, start: &start, end: &end, from: (i - 1) as f64 / n as f64, to: i as f64 / n as f64 };
+            if let Err(e) = self.resolved_substep(&hht, &span, 0, &mut peaks) {
                 // Leave the model as it was at t0: a failed step has no effect.
                 self.restore_state(&backup).expect("own snapshot");
                 return Err(e);
             }
-            self.time = t;
-            self.update_outputs(t, &inp);
         }
+        self.publish_peaks(&peaks);
         self.time = t0 + h;
         self.inputs = end;
         Ok(())
@@ -628,6 +638,8 @@ impl TrainModel {
                         o.nadal[s] = safety::nadal(o.y[s], o.q[s], sign);
                         o.dy[s] = st.y - rails[s].dy;
                         o.dz[s] = st.z + sign * e * st.roll - rails[s].dz;
+                        o.flange[s] = res.wheels[s].flange_contact;
+                        o.q_peak[s] = o.q[s];
                     }
                     o.pose = [st.y, st.z, st.roll, st.yaw];
                     o.prudhomme = safety::prudhomme(o.y[0], o.y[1], q0);
@@ -639,6 +651,7 @@ impl TrainModel {
                         + d.unsprung_mass * (GRAVITY + inputs.ground.az);
                     for side in 0..2 {
                         o.q[side] = 0.5 * n;
+                        o.q_peak[side] = o.q[side];
                         o.rails[side].fz = -0.5 * n;
                     }
                     o.prudhomme = 0.0;
@@ -646,6 +659,7 @@ impl TrainModel {
                 CarSystem::Force(f) => {
                     for side in 0..2 {
                         o.q[side] = 0.5 * f.axle_load;
+                        o.q_peak[side] = o.q[side];
                         o.rails[side].fz = -0.5 * f.axle_load;
                     }
                 }
@@ -676,7 +690,7 @@ impl TrainModel {
                 CarSystem::Force(_) => CarState::Force,
             })
             .collect();
-        TrainState { time: self.time, inputs: self.inputs.clone(), cars, maxima: self.maxima.to_array() }
+        TrainState { time: self.time, inputs: self.inputs.clone(), cars, maxima: self.maxima.to_array(), derailment: self.derailment.first.map(|d| d.to_values()), q_peak: self.saved_peaks() }
     }
 
     /// Restore a state saved by [`Self::save_state`] of a model built with the same definition. A state
@@ -690,6 +704,7 @@ impl TrainModel {
         };
         finite("time", &[d.time])?;
         finite("maxima", &d.maxima)?;
+        let (derailment, peaks) = self.checked_extras(d)?;
         if d.inputs.rails.len() != self.inputs.rails.len() || d.inputs.wind.len() != self.inputs.wind.len() {
             return Err(bad(format!(
                 "expected inputs of {} wheelsets and {} cars, found {} and {}",
@@ -746,6 +761,8 @@ impl TrainModel {
         let inp = self.inputs.clone();
         self.update_outputs(t, &inp);
         self.maxima = maxima;
+        self.derailment.first = derailment;
+        self.publish_peaks(&peaks);
         Ok(())
     }
 
@@ -770,6 +787,7 @@ impl TrainModel {
             outputs: self.outputs.clone(),
             unloading: self.unloading.clone(),
             maxima: self.maxima,
+            derailment: self.derailment,
         }
     }
 
@@ -787,6 +805,7 @@ impl TrainModel {
         self.outputs.clone_from(&s.outputs);
         self.unloading.clone_from(&s.unloading);
         self.maxima = s.maxima;
+        self.derailment = s.derailment;
     }
 
     /// Put the cars' states of `s` back (a state this model saved itself).
@@ -813,6 +832,10 @@ pub struct TrainState {
     pub cars: Vec<CarState>,
     /// Running maxima (Nadal, Prud'homme, unloading).
     pub maxima: [f64; 3],
+    /// The first derailment of the run, as [`crate::safety::derailment::Derailment::to_values`].
+    pub derailment: Option<[f64; 7]>,
+    /// Largest wheel loads `[left, right]` of every wheelset over the last step's sub-steps, N.
+    pub q_peak: Vec<[f64; 2]>,
 }
 
 /// An in-process copy of a [`TrainModel`] ([`TrainModel::snapshot`]).
@@ -824,6 +847,7 @@ pub struct TrainSnapshot {
     outputs: Vec<WheelsetOutput>,
     unloading: Vec<f64>,
     maxima: RunningMaxima,
+    derailment: crate::safety::derailment::DerailmentWatch,
 }
 
 #[derive(Debug, Clone)]

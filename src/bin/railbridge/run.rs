@@ -72,10 +72,11 @@ fn report(o: &PointOutcome) {
             println!("  {kind:10} {:7.3} (limit {limit}) {}  at t = {:.3} s on {}", c.value, if c.exceeded() { "EXCEEDED" } else { "ok  " }, c.time, c.signal);
         }
     }
-    let safe = o.criteria.iter().all(|c| !c.exceeded());
-    println!("running safety: {}", if safe { "SAFE (every criterion within its limit)" } else { "UNSAFE (a criterion exceeds its limit)" });
-    if o.status == railbridge::run::scenario::Status::Derailed {
-        println!("  a wheel lifted {:.1} mm above its rail ({}): derailed", o.lift.0 * 1e3, o.lift.1);
+    let derailed = matches!(o.status, railbridge::run::scenario::Status::Derailed(_));
+    let safe = o.criteria.iter().all(|c| !c.exceeded()) && !derailed;
+    println!("running safety: {}", if derailed { "UNSAFE (derailed)" } else if safe { "SAFE (every criterion within its limit)" } else { "UNSAFE (a criterion exceeds its limit)" });
+    if let railbridge::run::scenario::Status::Derailed(d) = &o.status {
+        println!("  {d}");
     }
     println!("results: {}", o.results.display());
 }

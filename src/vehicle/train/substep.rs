@@ -1,0 +1,190 @@
+//! Sub-steps resolved around contact events, the peak wheel loads of a step, and the derailment
+//! watch of the train model.
+//!
+//! **Contact events.** A wheel that lands on its rail is stopped by the Hertz spring in about 2 ms
+//! (a wheelset of 1.8 t on 1e11 N/m^1.5); a 1 ms step puts one or two points on that impact and the
+//! peak force depends on the step. So every internal sub-step is checked after it is taken: if any
+//! wheel's contact opened or closed, its flange contact started or ended, or its vertical or lateral
+//! force changed by more than [`EVENT_LOAD_CHANGE`] of the car's static wheel load Q0, the sub-step is
+//! undone and taken as two halves, each checked the same way, down to [`EVENT_MAX_LEVELS`] halvings
+//! (1/64 of the sub-step: 15.6 µs at 1 ms). The inputs are interpolated linearly across the halves, as
+//! across the sub-steps. Away from events nothing changes: the check costs one copy of the cars'
+//! states per sub-step.
+//!
+//! **Outputs.** The interface publishes the values at the end of a communication step (INTERFACE.md,
+//! step semantics), so the forces on the rails stay step-end values: the structure sees the same
+//! forces whatever the internal resolution. The largest wheel load over the sub-steps of the last
+//! step is published besides (`WheelsetOutput::q_peak`): the landing peak a step-end sample misses.
+//!
+//! **Derailment.** After every accepted sub-step each wheel's lateral and vertical displacement
+//! relative to its rail and its flange-contact flag go to the [`DerailmentWatch`], which keeps the
+//! first derailment (wheelset, side, time, mechanism); it is part of the model's state.
+
+use super::{CarSnapshot, CarSystem, TrainError, TrainInputs, TrainModel, TrainState};
+use crate::interface::Side;
+use crate::safety::derailment::{Derailment, DerailmentWatch, WheelRail};
+use crate::vehicle::integrator::Hht;
+
+/// A change of a wheel's vertical or lateral force within one sub-step, as a fraction of the car's
+/// static wheel load, beyond which the sub-step is halved. 0.25: about 16 kN for a 63 kN wheel; at the
+/// deepest halving (15.6 µs at 1 ms) a Hertz landing of 620 kN over 2.3 ms rises by about 13 kN per
+/// sub-step, so the impact is resolved by about 150 sub-steps whatever the communication step.
+pub const EVENT_LOAD_CHANGE: f64 = 0.25;
+
+/// Largest number of halvings of a sub-step around a contact event (6: 1/64 of the sub-step).
+pub const EVENT_MAX_LEVELS: usize = 6;
+
+/// The part `from..to` (fractions) of the communication step `t0 .. t0 + h` whose inputs go linearly
+/// from `start` to `end`.
+#[derive(Clone, Copy)]
+pub(super) struct Span<'a> {
+    pub t0: f64,
+    pub h: f64,
+    pub start: &'a TrainInputs,
+    pub end: &'a TrainInputs,
+    pub from: f64,
+    pub to: f64,
+}
+
+/// Contact of one wheel at one instant, as the event check compares it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct WheelContact {
+    q: f64,
+    y: f64,
+    touching: bool,
+    flange: bool,
+}
+
+impl TrainModel {
+    /// Take the sub-step `span` with `hht` (its size), halving it around contact events (see the
+    /// module's documentation) while `level` < [`EVENT_MAX_LEVELS`]. Every accepted sub-step updates
+    /// the outputs, the running maxima, the derailment watch and the step's peak wheel loads `peaks`.
+    pub(super) fn resolved_substep(&mut self, hht: &Hht, span: &Span, level: usize, peaks: &mut [[f64; 2]]) -> Result<(), TrainError> {
+        let t = span.t0 + span.h * span.to;
+        let inp = if span.to == 1.0 { span.end.clone() } else { span.start.lerp(span.end, span.to) };
+        let saved = (level < EVENT_MAX_LEVELS).then(|| (self.car_snapshots(), self.wheel_contacts()));
+        self.substep(hht, t, &inp)?;
+        if let Some((cars, before)) = saved {
+            if self.contact_event(&before) {
+                self.restore_car_snapshots(&cars);
+                let half = Hht::new(hht.alpha, 0.5 * hht.h)?;
+                let mid = 0.5 * (span.from + span.to);
+                for (from, to) in [(span.from, mid), (mid, span.to)] {
+                    self.resolved_substep(&half, &Span { from, to, ..*span }, level + 1, peaks)?;
+                }
+                return Ok(());
+            }
+        }
+        self.time = t;
+        self.update_outputs(t, &inp);
+        self.watch_derailment(t);
+        for (p, o) in peaks.iter_mut().zip(&self.outputs) {
+            for s in 0..2 {
+                p[s] = p[s].max(o.q[s]);
+            }
+        }
+        Ok(())
+    }
+
+    /// Put the step's peak wheel loads into the outputs.
+    pub(super) fn publish_peaks(&mut self, peaks: &[[f64; 2]]) {
+        for (o, p) in self.outputs.iter_mut().zip(peaks) {
+            o.q_peak = *p;
+        }
+    }
+
+    /// The first derailment of the run, if a wheel has derailed (see [`DerailmentWatch`]).
+    pub fn derailment(&self) -> Option<Derailment> {
+        self.derailment.first
+    }
+
+    /// The derailment watch (its limits and its first derailment).
+    pub fn derailment_watch(&self) -> &DerailmentWatch {
+        &self.derailment
+    }
+
+    fn watch_derailment(&mut self, t: f64) {
+        if self.derailment.first.is_some() {
+            return;
+        }
+        let wheels: Vec<(usize, Side, WheelRail)> = self
+            .outputs
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| matches!(self.cars[self.wheelset_car[*k].0], CarSystem::Full(_)))
+            .flat_map(|(k, o)| Side::BOTH.map(|s| (k + 1, s, WheelRail { dy: o.dy[s.index()], dz: o.dz[s.index()], flange_contact: Some(o.flange[s.index()]) })))
+            .collect();
+        self.derailment.check(t, wheels.iter().map(|(k, s, w)| (*k, *s, w)));
+    }
+
+    /// The derailment and the peak wheel loads of a saved state, checked: the derailment's every value
+    /// (wheelset in the train, side, finite time and displacements, mechanism code), one finite pair
+    /// of peaks per wheelset.
+    pub(super) fn checked_extras(&self, d: &TrainState) -> Result<(Option<Derailment>, Vec<[f64; 2]>), TrainError> {
+        let derailment = match &d.derailment {
+            Some(v) => Some(Derailment::from_values(v, self.wheelset_count()).map_err(TrainError::State)?),
+            None => None,
+        };
+        if d.q_peak.len() != self.wheelset_count() {
+            return Err(TrainError::State(format!("q_peak: expected {} wheelsets, found {}", self.wheelset_count(), d.q_peak.len())));
+        }
+        if let Some((k, p)) = d.q_peak.iter().enumerate().find(|(_, p)| !(p[0].is_finite() && p[1].is_finite())) {
+            return Err(TrainError::State(format!("q_peak[{k}]: expected finite wheel loads, found {p:?}")));
+        }
+        Ok((derailment, d.q_peak.clone()))
+    }
+
+    /// The step's peak wheel loads, for the saved state.
+    pub(super) fn saved_peaks(&self) -> Vec<[f64; 2]> {
+        self.outputs.iter().map(|o| o.q_peak).collect()
+    }
+
+    fn car_snapshots(&self) -> Vec<CarSnapshot> {
+        self.cars
+            .iter()
+            .map(|car| match car {
+                CarSystem::Full(f) => CarSnapshot::Full(Box::new(f.snapshot())),
+                CarSystem::Sprung(s) => CarSnapshot::Sprung(s.clone()),
+                CarSystem::Force(_) => CarSnapshot::Force,
+            })
+            .collect()
+    }
+
+    fn restore_car_snapshots(&mut self, saved: &[CarSnapshot]) {
+        for (car, s) in self.cars.iter_mut().zip(saved) {
+            match (car, s) {
+                (CarSystem::Full(f), CarSnapshot::Full(st)) => f.restore_snapshot(st),
+                (CarSystem::Sprung(sp), CarSnapshot::Sprung(st)) => sp.clone_from(st),
+                _ => {}
+            }
+        }
+    }
+
+    /// Every full car's wheels now (car by car, wheelset by wheelset, left then right), with the
+    /// car's static wheel load.
+    fn wheel_contacts(&self) -> Vec<(f64, [[WheelContact; 2]; 4])> {
+        self.cars
+            .iter()
+            .enumerate()
+            .filter_map(|(c, car)| match car {
+                CarSystem::Full(f) => Some((
+                    self.q0[c],
+                    f.contact.map(|ws| ws.wheels.map(|w| WheelContact { q: w.q, y: w.y, touching: w.in_contact, flange: w.flange_contact })),
+                )),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Whether a wheel's contact opened or closed, its flange contact changed, or its forces changed by
+    /// more than [`EVENT_LOAD_CHANGE`]·Q0 since `before`.
+    fn contact_event(&self, before: &[(f64, [[WheelContact; 2]; 4])]) -> bool {
+        let now = self.wheel_contacts();
+        now.iter().zip(before).any(|((q0, a), (_, b))| {
+            let limit = EVENT_LOAD_CHANGE * q0;
+            a.iter().flatten().zip(b.iter().flatten()).any(|(x, y)| {
+                x.touching != y.touching || x.flange != y.flange || (x.q - y.q).abs() > limit || (x.y - y.y).abs() > limit
+            })
+        })
+    }
+}
