@@ -13,8 +13,10 @@
 //!
 //! Without gravity and preload during the compression (the textbook Hertz impact, ½·m·v² =
 //! (2/5)·K·d^(5/2) with v = √(2·(F0/m)·(h − δ0))) the peak is lower; both are printed.
-//! The train model is stepped at 1, 0.5 and 0.25 ms; the peak is the largest step-end wheel force of
-//! the first landing, and the first flight lasts the free-fall time √(2·(h − δ0)·m_w/F0).
+//! The train model is stepped at 1, 0.5 and 0.25 ms; the peak is the largest wheel force of the first
+//! landing over the internal sub-steps (`WheelsetOutput::q_peak`: the model halves its sub-steps
+//! around the contact events and through the impact, `vehicle::train::substep`), and the first flight
+//! lasts the free-fall time √(2·(h − δ0)·m_w/F0).
 
 use railbridge::interface::RailMotion;
 use railbridge::vehicle::definition::TrainDefinition;
@@ -61,16 +63,21 @@ fn drop_peak(step: f64) -> (f64, f64, f64, f64) {
     for _ in 0..steps {
         m.step(step, inp.clone()).unwrap();
         t += step;
-        let q = m.wheelsets()[0].q[0];
+        let w = &m.wheelsets()[0];
+        let (q, q_sub) = (w.q[0], w.q_peak[0]);
+        if off.is_some() && q_sub > peak {
+            peak = q_sub;
+            t_peak = t;
+        }
+        // Lifted: no force at all, over the whole step, and the wheel above its rail.
+        if off.is_some() && on.is_none() && q <= 0.0 {
+            assert!(q == 0.0 && q_sub == 0.0 && w.dz[0] > 0.0, "step {step}, t {t}: lifted wheel with Q {q} N, peak {q_sub} N, dz {} m", w.dz[0]);
+        }
         match (off, on) {
             (None, _) if q <= 0.0 => off = Some(t),
             (Some(_), None) if q > 0.0 => on = Some(t),
             (Some(_), Some(_)) if q <= 0.0 => break,
             _ => {}
-        }
-        if on.is_some() && q > peak {
-            peak = q;
-            t_peak = t;
         }
     }
     let flight = on.unwrap_or(f64::NAN) - off.unwrap_or(f64::NAN);
@@ -94,14 +101,17 @@ fn landing_peak_against_the_hertz_impact_solution() {
         let ke = 2.0 * q0 * (H - d0) - 0.5 * kp * (H - d0).powi(2);
         let f_textbook = kh * (ke / (0.8 * kh)).powf(0.4).powf(1.5);
         eprintln!(
-            "step {:.2} ms: peak {:.1} kN at {:.2} ms (flight {:.2} ms); closed form {:.1} kN (without gravity during the compression {:.1} kN); ratio {:.3}; q0 {:.1} kN",
+            "step {:.2} ms: peak {:.1} kN at {:.2} ms (flight {:.2} ms); closed form {:.1} kN (without gravity during the compression {:.1} kN); ratio {:.4}; q0 {:.1} kN",
             step * 1e3, peak / 1e3, t_peak * 1e3, lifted * 1e3, f_max / 1e3, f_textbook / 1e3, peak / f_max, q0 / 1e3
         );
         rows.push((step, peak / f_max));
     }
-    // Measured: 0.797, 0.933, 0.974 of the closed form at 1, 0.5, 0.25 ms (step-end sampling of a
-    // 2.3 ms impact). The error falls with the step, and at 0.25 ms is within 5 %.
-    assert!(rows.windows(2).all(|w| (1.0 - w[1].1).abs() < (1.0 - w[0].1).abs()), "{rows:?}");
-    let (_, finest) = rows[2];
-    assert!((finest - 1.0).abs() < 0.05, "0.25 ms: {finest:.3} of the closed form");
+    // Step-end sampling of the 2.3 ms impact without sub-steps gave 0.797, 0.933, 0.974 of the closed
+    // form at 1, 0.5, 0.25 ms. With the impact resolved by sub-steps of 15.6 µs the peak is within 1 %
+    // of the closed form at every step, and the three steps agree within 0.5 % of it.
+    for &(step, ratio) in &rows {
+        assert!((ratio - 1.0).abs() < 0.01, "step {step} s: {ratio:.4} of the closed form");
+    }
+    let (lo, hi) = rows.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(r.1), hi.max(r.1)));
+    assert!(hi - lo < 0.005, "peaks at the three steps spread by {:.4} of the closed form: {rows:?}", hi - lo);
 }

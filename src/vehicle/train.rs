@@ -19,7 +19,7 @@ use crate::track::Irregularity;
 use std::sync::Arc;
 
 mod substep;
-pub use substep::{EVENT_LOAD_CHANGE, EVENT_MAX_LEVELS};
+pub use substep::{EVENT_IMPACT_LOAD, EVENT_LOAD_CHANGE, EVENT_MIN_STEP};
 
 /// Settings of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -560,7 +560,7 @@ impl TrainModel {
         let mut peaks = vec![[0.0f64; 2]; self.wheelset_count()];
         for i in 1..=n {
             let span = substep::Span { t0, h, start: &start, end: &end, from: (i - 1) as f64 / n as f64, to: i as f64 / n as f64 };
-            if let Err(e) = self.resolved_substep(&hht, &span, 0, &mut peaks) {
+            if let Err(e) = self.resolved_substep(&hht, &span, &mut peaks) {
                 // Leave the model as it was at t0: a failed step has no effect.
                 self.restore_state(&backup).expect("own snapshot");
                 return Err(e);

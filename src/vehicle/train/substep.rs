@@ -4,12 +4,19 @@
 //! **Contact events.** A wheel that lands on its rail is stopped by the Hertz spring in about 2 ms
 //! (a wheelset of 1.8 t on 1e11 N/m^1.5); a 1 ms step puts one or two points on that impact and the
 //! peak force depends on the step. So every internal sub-step is checked after it is taken: if any
-//! wheel's contact opened or closed, its flange contact started or ended, or its vertical or lateral
-//! force changed by more than [`EVENT_LOAD_CHANGE`] of the car's static wheel load Q0, the sub-step is
-//! undone and taken as two halves, each checked the same way, down to [`EVENT_MAX_LEVELS`] halvings
-//! (1/64 of the sub-step: 15.6 µs at 1 ms). The inputs are interpolated linearly across the halves, as
-//! across the sub-steps. Away from events nothing changes: the check costs one copy of the cars'
-//! states per sub-step.
+//! wheel's contact opened or closed, its flange contact started or ended, its vertical or lateral
+//! force changed by more than [`EVENT_LOAD_CHANGE`] of the car's static wheel load Q0, or its vertical
+//! force exceeds [`EVENT_IMPACT_LOAD`]·Q0 at either end (an impact), the sub-step is undone and taken
+//! as two halves, each checked the same way, until a half is no longer than [`EVENT_MIN_STEP`]
+//! (15.6 µs: 1/64 of 1 ms, 1/32 of 0.5 ms, 1/16 of 0.25 ms). The inputs are interpolated linearly
+//! across the halves, as across the sub-steps. Away from events nothing changes: the check costs one
+//! copy of the cars' states per sub-step.
+//!
+//! Why the impact load and not the load change alone: a piece whose two ends lie on either side of
+//! the impact's peak can have nearly equal end loads and pass the change test while its peak lies
+//! 50 kN above both (measured on the drop test at 1 ms: 583 kN instead of 624 kN). Above
+//! [`EVENT_IMPACT_LOAD`]·Q0 every piece is therefore as short as [`EVENT_MIN_STEP`], whatever the
+//! communication step, and the peak is sampled at the same resolution at 1, 0.5 and 0.25 ms.
 //!
 //! **Outputs.** The interface publishes the values at the end of a communication step (INTERFACE.md,
 //! step semantics), so the forces on the rails stay step-end values: the structure sees the same
@@ -31,8 +38,14 @@ use crate::vehicle::integrator::Hht;
 /// sub-step, so the impact is resolved by about 150 sub-steps whatever the communication step.
 pub const EVENT_LOAD_CHANGE: f64 = 0.25;
 
-/// Largest number of halvings of a sub-step around a contact event (6: 1/64 of the sub-step).
-pub const EVENT_MAX_LEVELS: usize = 6;
+/// A wheel load above this multiple of the car's static wheel load Q0 marks an impact: the sub-steps
+/// covering it are halved down to [`EVENT_MIN_STEP`]. 2: above the dynamic loads of regular running
+/// (EN 14363 allows Q up to 90 kN + Q0, 2.4·Q0 for a 63 kN wheel, as a limit, not as a usual value).
+pub const EVENT_IMPACT_LOAD: f64 = 2.0;
+
+/// Shortest piece of a sub-step halved around a contact event, s (15.625 µs: 1/64 of 1 ms); a piece of
+/// this length or shorter is accepted as it is.
+pub const EVENT_MIN_STEP: f64 = 1e-3 / 64.0;
 
 /// The part `from..to` (fractions) of the communication step `t0 .. t0 + h` whose inputs go linearly
 /// from `start` to `end`.
@@ -57,12 +70,13 @@ struct WheelContact {
 
 impl TrainModel {
     /// Take the sub-step `span` with `hht` (its size), halving it around contact events (see the
-    /// module's documentation) while `level` < [`EVENT_MAX_LEVELS`]. Every accepted sub-step updates
-    /// the outputs, the running maxima, the derailment watch and the step's peak wheel loads `peaks`.
-    pub(super) fn resolved_substep(&mut self, hht: &Hht, span: &Span, level: usize, peaks: &mut [[f64; 2]]) -> Result<(), TrainError> {
+    /// module's documentation) while it is longer than [`EVENT_MIN_STEP`]. Every accepted sub-step
+    /// updates the outputs, the running maxima, the derailment watch and the step's peak wheel loads
+    /// `peaks`.
+    pub(super) fn resolved_substep(&mut self, hht: &Hht, span: &Span, peaks: &mut [[f64; 2]]) -> Result<(), TrainError> {
         let t = span.t0 + span.h * span.to;
         let inp = if span.to == 1.0 { span.end.clone() } else { span.start.lerp(span.end, span.to) };
-        let saved = (level < EVENT_MAX_LEVELS).then(|| (self.car_snapshots(), self.wheel_contacts()));
+        let saved = (hht.h > EVENT_MIN_STEP * (1.0 + 1e-9)).then(|| (self.car_snapshots(), self.wheel_contacts()));
         self.substep(hht, t, &inp)?;
         if let Some((cars, before)) = saved {
             if self.contact_event(&before) {
@@ -70,7 +84,7 @@ impl TrainModel {
                 let half = Hht::new(hht.alpha, 0.5 * hht.h)?;
                 let mid = 0.5 * (span.from + span.to);
                 for (from, to) in [(span.from, mid), (mid, span.to)] {
-                    self.resolved_substep(&half, &Span { from, to, ..*span }, level + 1, peaks)?;
+                    self.resolved_substep(&half, &Span { from, to, ..*span }, peaks)?;
                 }
                 return Ok(());
             }
@@ -176,14 +190,19 @@ impl TrainModel {
             .collect()
     }
 
-    /// Whether a wheel's contact opened or closed, its flange contact changed, or its forces changed by
-    /// more than [`EVENT_LOAD_CHANGE`]·Q0 since `before`.
+    /// Whether a wheel's contact opened or closed, its flange contact changed, its forces changed by
+    /// more than [`EVENT_LOAD_CHANGE`]·Q0 since `before`, or its vertical force is above
+    /// [`EVENT_IMPACT_LOAD`]·Q0 now or in `before`.
     fn contact_event(&self, before: &[(f64, [[WheelContact; 2]; 4])]) -> bool {
         let now = self.wheel_contacts();
         now.iter().zip(before).any(|((q0, a), (_, b))| {
-            let limit = EVENT_LOAD_CHANGE * q0;
+            let (limit, impact) = (EVENT_LOAD_CHANGE * q0, EVENT_IMPACT_LOAD * q0);
             a.iter().flatten().zip(b.iter().flatten()).any(|(x, y)| {
-                x.touching != y.touching || x.flange != y.flange || (x.q - y.q).abs() > limit || (x.y - y.y).abs() > limit
+                x.touching != y.touching
+                    || x.flange != y.flange
+                    || (x.q - y.q).abs() > limit
+                    || (x.y - y.y).abs() > limit
+                    || x.q.max(y.q) > impact
             })
         })
     }
