@@ -124,7 +124,7 @@ fn check_derailed(solver: Solver) {
     }
     // The verdict of a scenario run with this summary.
     let status = Status::Derailed(d.to_string());
-    assert!(status.to_string().starts_with("DERAILED: wheelset"));
+    assert_eq!(status.to_string(), format!("derailed: {}", text.strip_prefix("DERAILED: ").unwrap()));
 }
 
 #[test]

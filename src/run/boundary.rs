@@ -87,7 +87,7 @@ pub fn samples(rows: &[Row], speed_kmh: f64, envelope: Envelope) -> Vec<Sample> 
                     }
                 })
                 .collect();
-            let derailed = |r: &Row| r.status.starts_with("DERAILED") || r.status == "derailed";
+            let derailed = |r: &Row| r.status.starts_with("derailed") || r.status.starts_with("DERAILED");
             let failed = at.iter().find(|r| derailed(r) || r.status.starts_with("diverged")).map(|r| if derailed(r) { "derailed".to_string() } else { r.status.split(' ').next().unwrap_or("").to_string() });
             Sample { intensity: x, values, failed }
         })

@@ -61,7 +61,8 @@ pub enum Status {
     Unsafe(Vec<&'static str>),
     /// A wheel derailed: the text starts with `DERAILED:` and names the wheel, the time and the
     /// mechanism (the train's derailment watch, or a recorded wheel lift beyond [`DERAILMENT_LIFT`]
-    /// for a train unit without derailment outputs).
+    /// for a train unit without derailment outputs). Displayed (the sweeps' `status` column) as
+    /// `derailed: wheelset k side wheel at t = … s by mechanism (…)`.
     Derailed(String),
     /// The coupling failed to converge at this time, s.
     Diverged(f64),
@@ -74,7 +75,7 @@ impl fmt::Display for Status {
         match self {
             Status::Safe => write!(f, "safe"),
             Status::Unsafe(c) => write!(f, "unsafe ({})", c.join(" ")),
-            Status::Derailed(d) => write!(f, "{d}"),
+            Status::Derailed(d) => write!(f, "derailed: {}", d.strip_prefix("DERAILED: ").unwrap_or(d)),
             Status::Diverged(t) => write!(f, "diverged at {t}"),
             Status::Error(e) => write!(f, "error: {}", e.replace(['\n', '\r'], " ")),
         }

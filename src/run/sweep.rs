@@ -70,7 +70,7 @@ pub struct Row {
     pub end_time: f64,
     /// Wall time, s.
     pub wall: f64,
-    /// The status text (`safe`, `unsafe (nadal)`, `DERAILED: wheelset k side wheel at t = … s by
+    /// The status text (`safe`, `unsafe (nadal)`, `derailed: wheelset k side wheel at t = … s by
     /// mechanism (…)`, `diverged at t`, `error: …`).
     pub status: String,
 }
