@@ -115,3 +115,92 @@ fn landing_peak_against_the_hertz_impact_solution() {
     let (lo, hi) = rows.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| (lo.min(r.1), hi.max(r.1)));
     assert!(hi - lo < 0.005, "peaks at the three steps spread by {:.4} of the closed form: {rows:?}", hi - lo);
 }
+
+/// The extreme Volga scenario (examples/seed/volga_extreme.toml: 2-car train, 420 km/h, mean wind
+/// 20 m/s, gust peak at span 3) at communication step `step`: a windward wheel lifts off (Q = 0 at
+/// every step end over an interval, lifted all along) and lands again, and the run is judged unsafe.
+/// Printed: the longest lift-off (wheel, start, duration, largest lift), its landing peak (largest
+/// sub-step wheel load `Qpeak` up to 50 ms after the landing), the largest Nadal factor, and the
+/// coupling iterations per step through the lift-off and landing against the run's mean.
+fn volga_extreme(step: f64) {
+    use railbridge::master::coupling::StepReport;
+    use railbridge::run::scenario::{run_scenario, PointOptions, ProgressFn, Status};
+    use railbridge::scenario::Scenario;
+    use std::sync::Mutex;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut s = Scenario::read(&root.join("examples/seed/volga_extreme.toml")).unwrap();
+    s.run.step = step;
+    let dir = std::env::temp_dir().join(format!("railbridge-volga-extreme-{}-{}", step * 1e6, std::process::id()));
+    let its: Arc<Mutex<Vec<(f64, usize, bool)>>> = Arc::default();
+    let sink = its.clone();
+    let progress: ProgressFn = Arc::new(move |t: f64, _: f64, r: &StepReport| sink.lock().unwrap().push((t, r.iterations, r.converged)));
+    let opts = PointOptions { resources: root.join("resources"), log: Arc::new(|_, _, _, _| {}), progress: Some(progress) };
+    let o = run_scenario(&s, &dir, &opts).unwrap_or_else(|e| panic!("the Volga run failed: {e}"));
+    let text = std::fs::read_to_string(&o.results).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap_or_else(|| panic!("{n} not recorded"));
+    // The longest interval of step ends with Q = 0, over the train's wheels.
+    let mut best: Option<(String, usize, usize)> = None;
+    for k in 1..=8 {
+        for side in ["left", "right"] {
+            let q = col(&format!("train.wheelset[{k}].{side}.Q"));
+            let mut start = None;
+            for (i, r) in rows.iter().enumerate() {
+                match (r[q] <= 0.0, start) {
+                    (true, None) => start = Some(i),
+                    (false, Some(s0)) => {
+                        if best.as_ref().map_or(true, |b| i - s0 > b.2 - b.1) {
+                            best = Some((format!("wheelset[{k}].{side}"), s0, i));
+                        }
+                        start = None;
+                    }
+                    _ => {}
+                }
+            }
+        }
+    }
+    let (wheel, i0, i1) = best.unwrap_or_else(|| panic!("step {step}: no wheel lifted off"));
+    let dz = col(&format!("train.{wheel}.dz"));
+    let qp = col(&format!("train.{wheel}.Qpeak"));
+    let lift = rows[i0..i1].iter().map(|r| r[dz]).fold(f64::INFINITY, f64::min);
+    let height = rows[i0..i1].iter().map(|r| r[dz]).fold(0.0, f64::max);
+    let t = |i: usize| rows[i][0];
+    let after = rows[i1..].iter().take_while(|r| r[0] <= t(i1) + 0.05).map(|r| r[qp]).fold(0.0, f64::max);
+    let overall = (1..=8)
+        .flat_map(|k| ["left", "right"].map(|s| col(&format!("train.wheelset[{k}].{s}.Qpeak"))))
+        .map(|c| rows.iter().map(|r| r[c]).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    let nadal = o.criteria.iter().find(|c| c.criterion.name == "nadal").map(|c| (c.value, c.time, c.signal.clone()));
+    let its = its.lock().unwrap();
+    let window = |a: f64, b: f64| {
+        let v: Vec<usize> = its.iter().filter(|x| x.0 >= a && x.0 <= b).map(|x| x.1).collect();
+        (v.iter().sum::<usize>() as f64 / v.len().max(1) as f64, v.iter().copied().max().unwrap_or(0), v.len())
+    };
+    let (mean_all, max_all, n_all) = window(0.0, f64::INFINITY);
+    let (mean_lift, max_lift, n_lift) = window(t(i0) - 0.01, t(i1) + 0.05);
+    let unconverged = its.iter().filter(|x| !x.2).count();
+    eprintln!(
+        "Volga extreme at {:.2} ms: {wheel} lifted from {:.3} s for {:.3} s, up to {:.1} mm (lowest {:.2} mm); landing peak {:.1} kN (largest Qpeak of the run {:.1} kN); max Nadal {nadal:?}; verdict {}",
+        step * 1e3, t(i0), t(i1) - t(i0), height * 1e3, lift * 1e3, after / 1e3, overall / 1e3, o.status
+    );
+    eprintln!(
+        "  coupling iterations per step: {mean_all:.2} mean, {max_all} max over {n_all} steps; through the lift-off and landing {mean_lift:.2} mean, {max_lift} max over {n_lift} steps; {unconverged} steps unconverged"
+    );
+    assert!(t(i1) - t(i0) >= 0.01, "step {step}: {wheel} lifted for only {} s", t(i1) - t(i0));
+    assert!(lift > 0.0, "step {step}: {wheel} has Q = 0 while not lifted (dz {lift} m)");
+    assert!(!matches!(o.status, Status::Safe), "step {step}: judged safe");
+}
+
+#[test]
+#[ignore = "heavy: the full Volga crossing (about 15 minutes); run with --ignored"]
+fn volga_extreme_lift_off_1ms() {
+    volga_extreme(1e-3);
+}
+
+#[test]
+#[ignore = "heavy: the full Volga crossing (about 30 minutes); run with --ignored"]
+fn volga_extreme_lift_off_05ms() {
+    volga_extreme(5e-4);
+}
