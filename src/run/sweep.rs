@@ -380,6 +380,20 @@ mod tests {
         assert_eq!(back.criteria[0].0, 0.123456789);
         assert!(parse_row(&line[..line.len() / 2]).is_none());
     }
+
+    #[test]
+    fn a_derailed_point_is_recorded_as_derailed_and_fails_its_intensity() {
+        use crate::interface::Side;
+        use crate::safety::derailment::{Derailment, Mechanism, WheelRail};
+        let d = Derailment { wheelset: 2, side: Side::Right, time: 0.5052, mechanism: Mechanism::Lift, state: WheelRail { dy: 0.015, dz: 0.028, flange_contact: Some(false) } };
+        let point = Point { index: 0, speed_kmh: 300.0, intensity: 20.0, return_period: None, record: 1, seed: 1 };
+        let r = Row::new(point, None, &Status::Derailed(d.to_string()));
+        let back = parse_row(&format_row(&r)).unwrap();
+        assert_eq!(back.status, "derailed: wheelset 2 right wheel at t = 0.5052 s by wheel lift (dy = 15.0 mm, dz = 28.0 mm)");
+        let samples = super::super::boundary::samples(&[back], 300.0, super::super::boundary::Envelope::Max);
+        assert_eq!(samples.len(), 1);
+        assert_eq!(samples[0].failed.as_deref(), Some("derailed"));
+    }
 }
 
 /// Refinements per speed at most (each halves the bracket of the overall boundary).
