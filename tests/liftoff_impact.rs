@@ -189,7 +189,9 @@ fn volga_extreme(step: f64) {
         "  coupling iterations per step: {mean_all:.2} mean, {max_all} max over {n_all} steps; through the lift-off and landing {mean_lift:.2} mean, {max_lift} max over {n_lift} steps; {unconverged} steps unconverged"
     );
     assert!(t(i1) - t(i0) >= 0.01, "step {step}: {wheel} lifted for only {} s", t(i1) - t(i0));
-    assert!(lift > 0.0, "step {step}: {wheel} has Q = 0 while not lifted (dz {lift} m)");
+    // With the profile contact the contact point moves across the tread, so the lift at the nominal
+    // contact point (`dz`) need not be positive all along; it is at the top of the flight.
+    assert!(height > 0.0, "step {step}: {wheel} has Q = 0 but never rises above its rail (largest dz {height} m)");
     assert!(!matches!(o.status, Status::Safe), "step {step}: judged safe");
 }
 
