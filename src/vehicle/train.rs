@@ -19,7 +19,7 @@ use crate::track::Irregularity;
 use std::sync::Arc;
 
 mod substep;
-pub use substep::{EVENT_IMPACT_LOAD, EVENT_LOAD_CHANGE, EVENT_MIN_STEP};
+pub use substep::{EVENT_IMPACT_CHANGE, EVENT_IMPACT_LOAD, EVENT_LOAD_CHANGE, EVENT_MIN_STEP};
 
 /// Settings of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -6,7 +6,8 @@
 //! peak force depends on the step. So every internal sub-step is checked after it is taken: if any
 //! wheel's contact opened or closed, its flange contact started or ended, its vertical or lateral
 //! force changed by more than [`EVENT_LOAD_CHANGE`] of the car's static wheel load Q0, or its vertical
-//! force exceeds [`EVENT_IMPACT_LOAD`]·Q0 at either end (an impact), the sub-step is undone and taken
+//! force exceeds [`EVENT_IMPACT_LOAD`]·Q0 at either end while changing by more than
+//! [`EVENT_IMPACT_CHANGE`]·Q0 (an impact), the sub-step is undone and taken
 //! as two halves, each checked the same way, until a half is no longer than [`EVENT_MIN_STEP`]
 //! (15.6 µs: 1/64 of 1 ms, 1/32 of 0.5 ms, 1/16 of 0.25 ms). The inputs are interpolated linearly
 //! across the halves, as across the sub-steps. Away from events nothing changes: the check costs one
@@ -15,8 +16,12 @@
 //! Why the impact load and not the load change alone: a piece whose two ends lie on either side of
 //! the impact's peak can have nearly equal end loads and pass the change test while its peak lies
 //! 50 kN above both (measured on the drop test at 1 ms: 583 kN instead of 624 kN). Above
-//! [`EVENT_IMPACT_LOAD`]·Q0 every piece is therefore as short as [`EVENT_MIN_STEP`], whatever the
-//! communication step, and the peak is sampled at the same resolution at 1, 0.5 and 0.25 ms.
+//! [`EVENT_IMPACT_LOAD`]·Q0 the pieces are therefore halved until their load changes by less than
+//! [`EVENT_IMPACT_CHANGE`]·Q0 (or down to [`EVENT_MIN_STEP`]), whatever the communication step: the
+//! drop test's peak is 0.998, 0.9995, 0.9997 of the Hertz closed form at 1, 0.5, 0.25 ms
+//! (`tests/liftoff_impact.rs`). Halving above the impact load whatever the change (tried first:
+//! 0.9997 at every step) made a strong crosswind run at 64 sub-steps per step while the leeward
+//! wheels carried a steady 2.5·Q0.
 //!
 //! **Outputs.** The interface publishes the values at the end of a communication step (INTERFACE.md,
 //! step semantics), so the forces on the rails stay step-end values: the structure sees the same
@@ -42,6 +47,11 @@ pub const EVENT_LOAD_CHANGE: f64 = 0.25;
 /// covering it are halved down to [`EVENT_MIN_STEP`]. 2: above the dynamic loads of regular running
 /// (EN 14363 allows Q up to 90 kN + Q0, 2.4·Q0 for a 63 kN wheel, as a limit, not as a usual value).
 pub const EVENT_IMPACT_LOAD: f64 = 2.0;
+
+/// Above [`EVENT_IMPACT_LOAD`]·Q0 a piece is halved when its wheel load changes by more than this
+/// fraction of Q0 (0.02: 1.3 kN for a 67 kN wheel): a load that is high but steady (the leeward
+/// wheels in a strong crosswind) is not an impact and keeps its sub-steps.
+pub const EVENT_IMPACT_CHANGE: f64 = 0.02;
 
 /// Shortest piece of a sub-step halved around a contact event, s (15.625 µs: 1/64 of 1 ms); a piece of
 /// this length or shorter is accepted as it is.
@@ -202,7 +212,7 @@ impl TrainModel {
                     || x.flange != y.flange
                     || (x.q - y.q).abs() > limit
                     || (x.y - y.y).abs() > limit
-                    || x.q.max(y.q) > impact
+                    || (x.q.max(y.q) > impact && (x.q - y.q).abs() > EVENT_IMPACT_CHANGE * q0)
             })
         })
     }
