@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# Old and new code side by side in one run: the Alverca crossing at 300 km/h on 4.5 mm irregularities,
+# co-simulated (IQN-ILS) and monolithic, each with the old build and then the new one, back to back.
+#   bash scripts/bench_side_by_side.sh OLD_CHECKOUT [TRAIN] [STOP_S]
+# OLD_CHECKOUT: a built checkout of the old commit (e.g. `git worktree add ../old c34d3d2`, then
+# `cargo build --release && cargo run --release -p fmu-build` in it).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+old=$(cd "$1" && pwd)
+train=${2:-shinkansen_4car}
+stop=${3:-2.0}
+new=$(pwd)
+out=$(mktemp -d)
+common=(--set train.file="$train" --set speed=83.3333333333 --set x_start=-25
+        --set irregularity.peak=0.0045 --set bridge.file=alverca --stop "$stop"
+        --continue-on-divergence --record train.max.nadal --out "$out/r.csv")
+echo "$train on alverca, 300 km/h, 4.5 mm irregularities, $stop s simulated; old = $old"
+run() {
+  local label=$1 dir=$2 kind=$3 t0 t1 log
+  shift 3
+  t0=$(date +%s.%N)
+  if [[ $kind == cosim ]]; then
+    log=$("$dir/target/release/railbridge" cosim --train "$dir/dist/train.fmu" --bridge "$dir/dist/bridge.fmu" --algorithm iqn-ils "${common[@]}" 2>&1 | grep -E '^(steps|wall)' || true)
+  else
+    log=$("$dir/target/release/railbridge" monolithic "${common[@]}" 2>&1 | grep -E '^(steps|wall)' || true)
+  fi
+  t1=$(date +%s.%N)
+  printf '%-18s %8.2f s wall  %s\n' "$label" "$(echo "$t1 - $t0" | bc)" "$(echo "$log" | tr '\n' ' ')"
+}
+for kind in cosim monolithic; do
+  run "old $kind" "$old" $kind
+  run "new $kind" "$new" $kind
+done
+rm -rf "$out"
