@@ -49,7 +49,7 @@ fn run_case(solver: Solver, peak: f64, stop: f64, output_interval: f64) -> (RunS
         vec![("train.file".into(), "shinkansen".into()), ("speed".into(), format!("{:?}", 300.0 / 3.6)), ("x_start".into(), "-30".into())];
     let inputs = if peak > 0.0 { vec![wind(&dir, peak)] } else { vec![] };
     let record = vec!["train.wheelset[1].left.dz".into(), "train.wheelset[1].right.dz".into(), "train.wheelset[1].left.Q".into()];
-    let drive = DriveConfig { set, inputs, step: H, stop, record, output_interval, out: out.clone(), progress: None };
+    let drive = DriveConfig { set, inputs, step: H, stop, run_in: 0.0, record, output_interval, out: out.clone(), progress: None };
     let sum = match solver {
         Solver::Cosim => {
             let cfg = RunConfig {
@@ -61,6 +61,7 @@ fn run_case(solver: Solver, peak: f64, stop: f64, output_interval: f64) -> (RunS
                 coupling: CouplingOptions::default(),
                 step: H,
                 stop,
+                run_in: 0.0,
                 record: drive.record,
                 output_interval,
                 out: out.clone(),
