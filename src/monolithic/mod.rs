@@ -134,6 +134,26 @@ struct Jacobian {
 /// Halvings of Newton steps per time step when an iterate is one the train cannot take.
 const MAX_BACKTRACKS: usize = 8;
 
+/// An iterate `f` the train cannot take (`e`: a contact beyond its physical range, far from the
+/// solution): backed off along the last Newton step, halving it (a line search), or, before any step,
+/// from the predicted forces to last step's (`previous`). The error stands when it is not the train's
+/// or neither is left.
+fn back_off(e: MonolithicError, f: &mut DVector<f64>, last_step: &mut Option<(DVector<f64>, DVector<f64>)>, predicted: &mut bool, previous: &[f64]) -> Result<(), MonolithicError> {
+    let MonolithicError::Train(_) = e else { return Err(e) };
+    match last_step.as_mut() {
+        Some((delta, _)) => {
+            *delta *= 0.5;
+            *f -= &*delta;
+        }
+        None if *predicted => {
+            *predicted = false;
+            f.copy_from_slice(previous);
+        }
+        None => return Err(e),
+    }
+    Ok(())
+}
+
 /// The monolithic solver's own state (converged forces, external inputs, kept Jacobian), apart from
 /// the models it advances, so that the models can live inside anything (the units, say) between steps.
 pub struct MonolithicSolver {
@@ -306,25 +326,11 @@ impl MonolithicSolver {
         loop {
             iterations += 1;
             if let Err(e) = eval(train, &f, &mut out, &mut t_train) {
-                // An iterate the train cannot take (a contact beyond its physical range, far from the
-                // solution): back along the last Newton step, halving it (a line search), or from the
-                // predicted forces to last step's; the error stands when neither is left.
-                let MonolithicError::Train(_) = e else { return Err(e) };
                 if backtracks >= MAX_BACKTRACKS || iterations >= self.opts.max_iterations {
                     return Err(e);
                 }
                 backtracks += 1;
-                match last_step.as_mut() {
-                    Some((delta, _)) => {
-                        *delta *= 0.5;
-                        f -= &*delta;
-                    }
-                    None if predicted => {
-                        predicted = false;
-                        f.copy_from(&DVector::from_column_slice(&self.forces));
-                    }
-                    None => return Err(e),
-                }
+                back_off(e, &mut f, &mut last_step, &mut predicted, &self.forces)?;
                 continue;
             }
             let r = DVector::from_iterator(nf, (0..nf).map(|j| out[j] - f[j]));
