@@ -502,8 +502,10 @@ fn check_track(f: &Fields, t: &Track, rail_height: f64) -> Result<(), FieldError
     f.non_negative("track.rail.head_above_axis", r.head_above_axis)?;
     f.positive("track.sleeper_spacing", t.sleeper_spacing)?;
     f.positive("track.sleeper_mass", t.sleeper_mass)?;
+    // A sleeper's radius of gyration between 1 mm and 10 m: a rotary inertia far below that (1e-300)
+    // makes the track's mass matrix numerically singular and the run garbage.
     for (i, v) in t.sleeper_inertia.iter().enumerate() {
-        f.positive(&format!("track.sleeper_inertia[{i}]"), *v)?;
+        f.within(&format!("track.sleeper_inertia[{i}]"), *v, 1e-6 * t.sleeper_mass, 100.0 * t.sleeper_mass, "kg·m² (sleeper_mass × (1 mm … 10 m)²)")?;
     }
     check_bearing(f, "track.pad", &t.pad)?;
     check_bearing(f, "track.ballast", &t.ballast)?;
