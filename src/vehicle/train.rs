@@ -560,7 +560,9 @@ impl TrainModel {
         let mut peaks = vec![[0.0f64; 2]; self.wheelset_count()];
         for i in 1..=n {
             let span = substep::Span { t0, h, start: &start, end: &end, from: (i - 1) as f64 / n as f64, to: i as f64 / n as f64 };
-            if let Err(e) = self.resolved_substep(&hht, &span, &mut peaks) {
+            // The first piece starts where the backup was taken: its car snapshots serve the piece.
+            let start_cars = (i == 1).then_some(&backup.cars[..]);
+            if let Err(e) = self.resolved_substep(&hht, &span, start_cars, &mut peaks) {
                 // Leave the model as it was at t0: a failed step has no effect.
                 self.restore_snapshot(&backup);
                 return Err(e);
@@ -785,15 +787,7 @@ impl TrainModel {
     /// [`Self::restore_snapshot`] puts it back without evaluating the contact again, and the model then
     /// is bit for bit what it was (a restore of [`Self::save_state`] gives the same values, recomputed).
     pub fn snapshot(&self) -> TrainSnapshot {
-        let cars = self
-            .cars
-            .iter()
-            .map(|car| match car {
-                CarSystem::Full(f) => CarSnapshot::Full(Box::new(f.snapshot())),
-                CarSystem::Sprung(s) => CarSnapshot::Sprung(s.clone()),
-                CarSystem::Force(_) => CarSnapshot::Force,
-            })
-            .collect();
+        let cars = self.car_snapshots();
         TrainSnapshot {
             time: self.time,
             inputs: self.inputs.clone(),

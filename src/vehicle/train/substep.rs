@@ -83,19 +83,32 @@ impl TrainModel {
     /// module's documentation) while it is longer than [`EVENT_MIN_STEP`]. Every accepted sub-step
     /// updates the outputs, the running maxima, the derailment watch and the step's peak wheel loads
     /// `peaks`.
-    pub(super) fn resolved_substep(&mut self, hht: &Hht, span: &Span, peaks: &mut [[f64; 2]]) -> Result<(), TrainError> {
+    /// `start`: the cars' snapshots at the piece's start when the caller holds them already (the
+    /// step's backup, or the parent piece's for its first half), so that they are not copied again.
+    pub(super) fn resolved_substep(&mut self, hht: &Hht, span: &Span, start: Option<&[CarSnapshot]>, peaks: &mut [[f64; 2]]) -> Result<(), TrainError> {
         let t = span.t0 + span.h * span.to;
         let inp = if span.to == 1.0 { span.end.clone() } else { span.start.lerp(span.end, span.to) };
-        let saved = (hht.h > EVENT_MIN_STEP * (1.0 + 1e-9)).then(|| (self.car_snapshots(), self.wheel_contacts()));
+        let own;
+        let saved = if hht.h > EVENT_MIN_STEP * (1.0 + 1e-9) {
+            let cars = match start {
+                Some(c) => c,
+                None => {
+                    own = self.car_snapshots();
+                    &own[..]
+                }
+            };
+            Some((cars, self.wheel_contacts()))
+        } else {
+            None
+        };
         self.substep(hht, t, &inp)?;
         if let Some((cars, before)) = saved {
             if self.contact_event(&before) {
-                self.restore_car_snapshots(&cars);
+                self.restore_car_snapshots(cars);
                 let half = Hht::new(hht.alpha, 0.5 * hht.h)?;
                 let mid = 0.5 * (span.from + span.to);
-                for (from, to) in [(span.from, mid), (mid, span.to)] {
-                    self.resolved_substep(&half, &Span { from, to, ..*span }, peaks)?;
-                }
+                self.resolved_substep(&half, &Span { from: span.from, to: mid, ..*span }, Some(cars), peaks)?;
+                self.resolved_substep(&half, &Span { from: mid, to: span.to, ..*span }, None, peaks)?;
                 return Ok(());
             }
         }
@@ -163,7 +176,7 @@ impl TrainModel {
         self.outputs.iter().map(|o| o.q_peak).collect()
     }
 
-    fn car_snapshots(&self) -> Vec<CarSnapshot> {
+    pub(super) fn car_snapshots(&self) -> Vec<CarSnapshot> {
         self.cars
             .iter()
             .map(|car| match car {
