@@ -1,9 +1,11 @@
 #!/bin/bash
-# Regenerates the Alverca case study of docs/case-studies.md: the sweeps of Tables 2 and 3 (the
+# Regenerates the case studies of docs/case-studies.md. Alverca: the sweeps of Tables 2 and 3 (the
 # seed's single record and the 3-record envelope), the time histories of Figs. 4 and 5, the
-# running-safety charts of Fig. 6 and the tables side by side with the paper's.
+# running-safety charts of Fig. 6 and the tables side by side with the paper's. Volga (`volga`): the
+# extreme run of Figs. 8 and 9 and the chart sweep of Fig. 10. `sensitivity`: the assumed properties
+# varied one at a time at points of both studies (scripts/sensitivity.py).
 #
-#   bash scripts/case_studies.sh [all|sweeps|figures|tables]   (default: all)
+#   bash scripts/case_studies.sh [all|sweeps|figures|tables|volga|sensitivity]   (default: all)
 #
 # Environment: RB (the railbridge binary, default target/release/railbridge), RUNS (the sweeps'
 # output folder, default runs), JOBS (points at once, default 1), DOC (where the figures and tables
@@ -230,10 +232,35 @@ EOF
     log "tables in $DOC/table2.md, $DOC/table3.md"
 }
 
+# The Volga crosswind study: the extreme scenario (Figs. 8 and 9: the unloading of the first bogie,
+# the vertical forces of the first wheelset's wheels, their vertical and lateral displacements
+# against the rails) and the running-safety chart (Fig. 10), with its table beside the page.
+volga() {
+    mkdir -p "$DOC" "$RUNS"
+    log "run volga_extreme"
+    [ -f "$RUNS/volga_extreme/results.csv" ] || nice -n 19 "$RB" run "$SEED/volga_extreme.toml" --out "$RUNS/volga_extreme"
+    "$RB" plot "$RUNS/volga_extreme/results.csv" --signal train.bogie[1].unloading \
+        --signal wheelset[1].right.Q --signal wheelset[1].left.Q --out "$DOC/fig8"
+    "$RB" plot "$RUNS/volga_extreme/results.csv" --signal wheelset[1].right.dz --signal wheelset[1].left.dz \
+        --signal wheelset[1].right.dy --signal wheelset[1].left.dy --out "$DOC/fig9"
+    rm -f "$DOC"/fig8.svg "$DOC"/fig8.csv "$DOC"/fig9.svg "$DOC"/fig9.csv   # the series are in the run
+    log "sweep volga_chart"
+    nice -n 19 "$RB" sweep "$SEED/volga_chart.toml" --out "$RUNS/volga_chart" --jobs "$JOBS" || log "sweep volga_chart: exit status $?"
+    cp "$RUNS/volga_chart/points.csv" "$DOC/points_volga_chart.csv"
+    "$RB" chart "$RUNS/volga_chart" --out "$DOC/fig10"
+    rm -f "$DOC"/fig10/*.svg "$DOC"/fig10/chart_nadal.png "$DOC"/fig10/chart_prudhomme.png "$DOC"/fig10/chart_unloading.png
+}
+
+sensitivity() {
+    python3 scripts/sensitivity.py --out "$RUNS/sensitivity" --jobs "$JOBS"
+}
+
 case "${1:-all}" in
     sweeps) sweeps ;;
     figures) figures ;;
     tables) tables ;;
-    all) sweeps; figures; tables ;;
-    *) echo "usage: $0 [all|sweeps|figures|tables]" >&2; exit 2 ;;
+    volga) volga ;;
+    sensitivity) sensitivity ;;
+    all) sweeps; figures; tables; volga; sensitivity ;;
+    *) echo "usage: $0 [all|sweeps|figures|tables|volga|sensitivity]" >&2; exit 2 ;;
 esac

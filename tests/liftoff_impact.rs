@@ -196,13 +196,13 @@ fn volga_extreme(step: f64) {
 }
 
 #[test]
-#[ignore = "heavy: the full Volga crossing (about 15 minutes); run with --ignored"]
+#[cfg_attr(debug_assertions, ignore = "heavy: the full Volga crossing (about a minute in release); runs in release")]
 fn volga_extreme_lift_off_1ms() {
     volga_extreme(1e-3);
 }
 
 #[test]
-#[ignore = "heavy: the full Volga crossing (about 30 minutes); run with --ignored"]
+#[ignore = "heavy: the full Volga crossing at 0.5 ms (about 2 minutes in release, twice the 1 ms test); run with --ignored"]
 fn volga_extreme_lift_off_05ms() {
     volga_extreme(5e-4);
 }

@@ -542,6 +542,27 @@ pub fn limit_of(signal: &str) -> Option<(&'static str, f64)> {
     CRITERIA.iter().find(|c| signal.ends_with(&format!(".{}", c.name)) || signal == c.name).map(|c| (c.name, c.limit))
 }
 
+/// How a signal is shown on a plot's axis: its unit and the factor from the results file's SI value
+/// (forces in kN, wheel–rail and structural displacements in mm; everything else as recorded).
+pub fn display_unit(signal: &str) -> (&'static str, f64) {
+    let last = signal.rsplit('.').next().unwrap_or(signal);
+    match last {
+        "Q" | "Y" | "Qpeak" | "Fx" | "Fy" | "Fz" | "Q0" => ("kN", 1e-3),
+        "dy" | "dz" | "uy" | "uz" | "ux" => ("mm", 1e3),
+        "Mx" | "My" | "Mz" => ("kN·m", 1e-3),
+        _ if limit_of(signal).is_some() => ("1", 1.0),
+        _ => ("", 1.0),
+    }
+}
+
+/// The axis label of a signal: its name with the unit shown.
+fn axis_label(signal: &str) -> String {
+    match display_unit(signal).0 {
+        "" => signal.to_string(),
+        u => format!("{signal} ({u})"),
+    }
+}
+
 /// Plot `signals` of the results file `results` as `stem.png` and `stem.svg`, one panel per signal
 /// with the criterion's limit, and the series as `stem.csv`. Returns the files written.
 pub fn plot(results: &Path, signals: &[String], stem: &Path) -> Result<Vec<PathBuf>, ChartError> {
@@ -629,15 +650,16 @@ fn draw_panels<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, panels: &[Pane
     let areas = root.split_evenly((panels.len(), 1));
     for (p, area) in panels.iter().zip(areas.iter()) {
         let limit = limit_of(&p.name);
-        let all = || p.lines.iter().flat_map(|l| l.2.iter().cloned());
+        let f = display_unit(&p.name).1;
+        let all = || p.lines.iter().flat_map(|l| l.2.iter().map(|v| v * f));
         let lo = all().fold(f64::INFINITY, f64::min).min(limit.map_or(f64::INFINITY, |l| l.1));
         let hi = all().fold(f64::NEG_INFINITY, f64::max).max(limit.map_or(f64::NEG_INFINITY, |l| l.1));
         let span = (hi - lo).abs().max(1e-12);
         let mut ch = ChartBuilder::on(area).margin(10).x_label_area_size(40).y_label_area_size(80).build_cartesian_2d(t0..t1, lo - 0.05 * span..hi + 0.05 * span).map_err(e)?;
-        ch.configure_mesh().x_desc("time (s)").y_desc(p.name.as_str()).label_style(("sans-serif", 14)).draw().map_err(e)?;
+        ch.configure_mesh().x_desc("time (s)").y_desc(axis_label(&p.name)).label_style(("sans-serif", 14)).draw().map_err(e)?;
         for (k, (label, t, v)) in p.lines.iter().enumerate() {
             let col = COLOURS[k % COLOURS.len()];
-            ch.draw_series(LineSeries::new(t.iter().cloned().zip(v.iter().cloned()), col.stroke_width(1))).map_err(e)?.label(label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+            ch.draw_series(LineSeries::new(t.iter().cloned().zip(v.iter().map(|v| v * f)), col.stroke_width(1))).map_err(e)?.label(label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
         }
         if let Some((cname, l)) = limit {
             ch.draw_series(LineSeries::new(vec![(t0, l), (t1, l)], BLACK.stroke_width(2))).map_err(e)?.label(format!("{cname} limit {l}")).legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
@@ -654,8 +676,9 @@ fn draw_histories<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, h: &Histori
     let panels = root.split_evenly((h.signals.len(), 1));
     for (k, ((name, v), area)) in h.signals.iter().zip(panels.iter()).enumerate() {
         let limit = limit_of(name);
-        let lo = v.iter().cloned().fold(f64::INFINITY, f64::min).min(limit.map_or(f64::INFINITY, |l| l.1));
-        let hi = v.iter().cloned().fold(f64::NEG_INFINITY, f64::max).max(limit.map_or(f64::NEG_INFINITY, |l| l.1));
+        let f = display_unit(name).1;
+        let lo = v.iter().map(|v| v * f).fold(f64::INFINITY, f64::min).min(limit.map_or(f64::INFINITY, |l| l.1));
+        let hi = v.iter().map(|v| v * f).fold(f64::NEG_INFINITY, f64::max).max(limit.map_or(f64::NEG_INFINITY, |l| l.1));
         let span = (hi - lo).abs().max(1e-12);
         let mut ch = ChartBuilder::on(area)
             .margin(10)
@@ -663,9 +686,9 @@ fn draw_histories<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, h: &Histori
             .y_label_area_size(80)
             .build_cartesian_2d(t0..t1, lo - 0.05 * span..hi + 0.05 * span)
             .map_err(e)?;
-        ch.configure_mesh().x_desc("time (s)").y_desc(name.as_str()).label_style(("sans-serif", 14)).draw().map_err(e)?;
+        ch.configure_mesh().x_desc("time (s)").y_desc(axis_label(name)).label_style(("sans-serif", 14)).draw().map_err(e)?;
         let col = COLOURS[k % COLOURS.len()];
-        ch.draw_series(LineSeries::new(h.time.iter().cloned().zip(v.iter().cloned()), col.stroke_width(1))).map_err(e)?.label(name.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
+        ch.draw_series(LineSeries::new(h.time.iter().cloned().zip(v.iter().map(|v| v * f)), col.stroke_width(1))).map_err(e)?.label(name.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col));
         if let Some((cname, l)) = limit {
             ch.draw_series(LineSeries::new(vec![(t0, l), (t1, l)], BLACK.stroke_width(2))).map_err(e)?.label(format!("{cname} limit {l}")).legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
         }
@@ -705,6 +728,16 @@ mod tests {
         for (p, q) in a.iter().zip(b) {
             assert!((p.0 - q.0).abs() < 1e-12 && (p.1 - q.1).abs() < 1e-12, "{a:?} vs {b:?}");
         }
+    }
+
+    #[test]
+    fn plots_show_forces_in_kn_and_displacements_in_mm() {
+        assert_eq!(display_unit("train.wheelset[1].right.Q"), ("kN", 1e-3));
+        assert_eq!(display_unit("train.wheelset[1].left.dy"), ("mm", 1e3));
+        assert_eq!(display_unit("bridge.span[3].mid.uy"), ("mm", 1e3));
+        assert_eq!(display_unit("train.bogie[1].unloading"), ("1", 1.0));
+        assert_eq!(display_unit("wind.u"), ("", 1.0));
+        assert_eq!(axis_label("train.wheelset[2].left.Y"), "train.wheelset[2].left.Y (kN)");
     }
 
     #[test]
