@@ -122,8 +122,8 @@ def cases() -> list[Case]:
     keep = ("primary ky x0.5", "primary ky x2", "yaw dampers x0.5", "yaw dampers x2", "irregularity seed 2")
     car = [v for v in shared if v.name in keep]
     volga = car + [v for v in wind_variants() if v.name not in ("gust length 300 m", "wind ramp 0.5 s")]
-    smooth = Variant("smooth track", "no irregularities (a self-excited lateral motion stays, a forced one goes)",
-                     scenario={"track.irregularity_peak": 0.0})
+    smooth = Variant("irregularity peak 2.5 mm", "irregularities scaled to the regular-operation limit, 2.5 mm peaks (base 4.5 mm)",
+                     scenario={"track.irregularity_peak": 0.0025})
     return [
         Case("table2_350_150y", "Table 2: 350 km/h, regular track, T = 150 years (record 1)",
              "examples/seed/alverca_regular_350.toml", 350.0, {}, shared),
