@@ -30,8 +30,17 @@ impl Envelope {
         }
     }
 
-    /// A sentence for the outputs.
-    pub fn describe(self, records: usize) -> String {
+    /// A sentence for the outputs. `seismic`: the records are earthquake records (EN 1998-1's rule
+    /// applies); otherwise they are irregularity samples of a wind sweep, combined by the same rule
+    /// but with no standard behind it.
+    pub fn describe(self, records: usize, seismic: bool) -> String {
+        if !seismic {
+            return match (self, records) {
+                (_, 1) => "1 irregularity sample per point".into(),
+                (Envelope::Max, n) => format!("maximum over {n} irregularity samples"),
+                (Envelope::Mean, n) => format!("mean over {n} irregularity samples"),
+            };
+        }
         match (self, records) {
             (_, 1) => "1 record per point (EN 1998-1 asks for at least 3)".into(),
             (Envelope::Max, n) if n < 3 => format!("maximum over {n} records (EN 1998-1 asks for at least 3)"),
@@ -233,5 +242,8 @@ mod tests {
     fn envelope_follows_en_1998_1() {
         assert_eq!(Envelope::for_records(3), Envelope::Max);
         assert_eq!(Envelope::for_records(7), Envelope::Mean);
+        assert_eq!(Envelope::Max.describe(1, true), "1 record per point (EN 1998-1 asks for at least 3)");
+        assert_eq!(Envelope::Max.describe(1, false), "1 irregularity sample per point");
+        assert_eq!(Envelope::Mean.describe(8, false), "mean over 8 irregularity samples");
     }
 }

@@ -328,7 +328,7 @@ fn draw_chart<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, d: &ChartData, 
     let (v0, v1) = (speeds[0], speeds[speeds.len() - 1]);
     let pad = ((v1 - v0) * 0.05).max(5.0);
     let ymax = d.rows.iter().map(|r| r.point.intensity).fold(0.0, f64::max).max(1e-3) * 1.4;
-    let title = format!("{} ({})", view.title(), d.envelope.describe(d.records));
+    let title = format!("{} ({})", view.title(), d.envelope.describe(d.records, d.intensity != "wind_mean"));
     let mut ch = ChartBuilder::on(root)
         .caption(title, font(24.0))
         .margin(px(15.0))

@@ -93,8 +93,9 @@ pub fn run(a: SweepArgs) -> anyhow::Result<()> {
 
 fn print_boundary(sweep: &Sweep, rows: &[Row]) {
     let env = Envelope::for_records(sweep.records);
-    let unit = if sweep.intensity_kind() == railbridge::scenario::sweep::IntensityKind::WindMean { "m/s" } else { "m/s²" };
-    println!("running-safety boundary ({}), intensity in {unit}:", env.describe(sweep.records));
+    let wind = sweep.intensity_kind() == railbridge::scenario::sweep::IntensityKind::WindMean;
+    let unit = if wind { "m/s" } else { "m/s²" };
+    println!("running-safety boundary ({}), intensity in {unit}:", env.describe(sweep.records, !wind));
     let mut head = format!("  {:>9}", "km/h");
     for c in CRITERIA {
         head.push_str(&format!(" {:>12}", c.name));
