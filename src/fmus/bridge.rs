@@ -350,6 +350,12 @@ pub struct BridgeModel {
     core_is_memo: Cell<bool>,
     /// The first whole step from the memo's state, that its repetitions are answered from.
     base: Option<RepeatBase>,
+    /// Ids given to bases so far.
+    bases_made: u64,
+    /// The id of the base the pending step was answered from (the structure then holds that base's
+    /// start): the step is made from the base's end state ([`BridgeModel::settle`]). `None` for a
+    /// pending step of a state restored from bytes other than the memo's.
+    pending_base: Option<u64>,
     /// A step answered from the base and not made yet: the structure holds its start, and makes it
     /// (a whole step with these inputs, as without the repeat) when its state is needed.
     pending: Option<PendingStep>,
@@ -358,7 +364,39 @@ pub struct BridgeModel {
     answered: Option<Vec<f64>>,
     /// Steps answered from a first attempt since instantiation.
     repeats_answered: u64,
+    /// Cost counters since instantiation (see [`BridgeCounters`]).
+    counters: BridgeCounters,
+    /// Write the counters to stderr when dropped ([`COUNTERS_SWITCH`]).
+    print_counters: bool,
+    /// fmi3GetFMUState calls (counted apart: saving takes `&self`).
+    saves: Cell<u64>,
 }
+
+/// What the unit did since instantiation, counted for the cost of its steps: written to stderr when
+/// the unit is freed if the environment variable [`COUNTERS_SWITCH`] is set at instantiation.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct BridgeCounters {
+    /// fmi3GetFMUState calls (an iterating master saves once per communication step).
+    pub saves: u64,
+    /// fmi3SetFMUState calls.
+    pub restores: u64,
+    /// fmi3DoStep calls.
+    pub do_steps: u64,
+    /// Whole structural steps (full sparse solves) made by fmi3DoStep for a step it could not answer.
+    pub whole_first: u64,
+    /// Whole structural steps made to settle a step answered earlier (its state needed).
+    pub whole_settle: u64,
+    /// Steps settled by composing the first attempt's end state with cached influence columns.
+    pub composed_settle: u64,
+    /// Steps answered from a first attempt plus cached columns.
+    pub repeats_answered: u64,
+    /// Influence columns solved by the structure.
+    pub columns_solved: u64,
+}
+
+/// Environment variable that, set (to anything) when a unit is instantiated, makes it write its
+/// [`BridgeCounters`] to stderr when it is freed.
+pub const COUNTERS_SWITCH: &str = "RAILBRIDGE_BRIDGE_COUNTERS";
 
 /// A step the unit answered without making it: its length and end-of-step inputs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -369,15 +407,19 @@ struct PendingStep {
     wind: Vec<f64>,
 }
 
-/// The first whole step from a saved state: the state's memo id, the step's length and inputs, the
-/// positions it started from and its rail outputs.
+/// The first whole step from a saved state: an id of its own, the state's memo id, the step's length
+/// and inputs, the positions it started from, its rail outputs and the structure's state it ended in.
 #[derive(Debug, Clone)]
 struct RepeatBase {
+    id: u64,
     memo_id: u64,
     h: f64,
     start: Vec<f64>,
     inputs: BridgeInputs,
     rails: Vec<f64>,
+    /// The structure's state at the end of the step: a repetition answered from it is made from it
+    /// by the structure's response to the change of forces ([`StructuralModel::step_by_force_change`]).
+    end: StructureState,
 }
 
 /// A saved state kept decoded: its bytes, an id, and its content.
@@ -388,6 +430,8 @@ struct Memo {
     params: BridgeParams,
     inputs: BridgeInputs,
     state: BridgeUnitState<StructureState>,
+    /// [`BridgeModel::pending_base`] when the state was saved.
+    pending_base: Option<u64>,
 }
 
 /// Environment variable that, set to `full` when a unit is instantiated, turns off the answering of
@@ -438,10 +482,21 @@ impl BridgeModel {
             at_memo: Cell::new(false),
             core_is_memo: Cell::new(false),
             base: None,
+            bases_made: 0,
+            pending_base: None,
             pending: None,
             answered: None,
             repeats_answered: 0,
+            counters: BridgeCounters::default(),
+            print_counters: std::env::var_os(COUNTERS_SWITCH).is_some(),
+            saves: Cell::new(0),
         }
+    }
+
+    /// The unit's cost counters since instantiation.
+    pub fn counters(&self) -> BridgeCounters {
+        let columns_solved = self.span.as_ref().map_or(0, |s| s.influence_columns_solved());
+        BridgeCounters { saves: self.saves.get(), repeats_answered: self.repeats_answered, columns_solved, ..self.counters }
     }
 
     /// Steps answered from their first attempt since instantiation (see
@@ -479,12 +534,16 @@ impl BridgeModel {
     /// stay the outputs).
     fn settle(&mut self) -> Result<(), ModelError> {
         let Some(p) = self.pending.take() else { return Ok(()) };
-        self.whole_step(&p)?;
+        if !self.made_from_base(&p)? {
+            self.counters.whole_settle += 1;
+            self.whole_step(&p)?;
+        }
         if self.at_memo.get() {
             // The memo's state is this one: keep it made, for the restores to come.
             if let (Some(m), Some(s)) = (self.memo.get_mut().as_mut(), self.span.as_ref()) {
                 m.state.structure = Some(s.save_state());
                 m.state.pending = None;
+                m.pending_base = None;
                 m.state.max_az_v1 = self.max_az_v1;
                 self.core_is_memo.set(true);
                 return Ok(());
@@ -492,6 +551,20 @@ impl BridgeModel {
         }
         self.core_is_memo.set(false);
         Ok(())
+    }
+
+    /// Make the pending step `p` from the end state of the base it was answered from, when it was
+    /// (the structure holds the base's start): the base's end plus the structure's response to the
+    /// change of forces. `Ok(false)` when it was not or the structure has no such response (the
+    /// caller then makes a whole step).
+    fn made_from_base(&mut self, p: &PendingStep) -> Result<bool, ModelError> {
+        let from = self.pending_base.take();
+        let Some(base) = self.base.as_ref().filter(|b| from == Some(b.id) && b.h.to_bits() == p.h.to_bits()) else { return Ok(false) };
+        let seed: Vec<WheelsetLoad> = p.loads.iter().zip(&base.inputs.loads).map(|(a, b)| force_change(a, b)).collect();
+        let span = self.span.as_mut().ok_or_else(|| ModelError::new("internal: stepping before initialization"))?;
+        let made = span.step_by_force_change(p.h, &base.end, &p.loads, &seed).map_err(Self::structure_error)?;
+        self.counters.composed_settle += u64::from(made);
+        Ok(made)
     }
 
     /// A whole step of the structure (the v1 span's running maximum kept here).
@@ -527,19 +600,8 @@ impl BridgeModel {
         if !repeat || self.cheap_response == Some(false) {
             return Ok(false);
         }
-        let seed: Vec<WheelsetLoad> = i
-            .loads
-            .iter()
-            .zip(&j.loads)
-            .map(|(a, b)| {
-                let mut d = *a;
-                for (r, rb) in d.rails.iter_mut().zip(&b.rails) {
-                    *r = crate::interface::RailLoad { fx: r.fx - rb.fx, fy: r.fy - rb.fy, fz: r.fz - rb.fz, mx: r.mx - rb.mx };
-                }
-                d
-            })
-            .collect();
-        let (start, rails0) = (base.start.clone(), base.rails.clone());
+        let seed: Vec<WheelsetLoad> = i.loads.iter().zip(&j.loads).map(|(a, b)| force_change(a, b)).collect();
+        let (start, rails0, base_id) = (base.start.clone(), base.rails.clone(), base.id);
         let span = self.span.as_mut().ok_or_else(|| ModelError::new("internal: stepping before initialization"))?;
         let Some(d) = span.end_force_rail_response(h, &start, &seed).map_err(Self::structure_error)? else {
             self.cheap_response = Some(false);
@@ -551,6 +613,7 @@ impl BridgeModel {
             return Ok(false);
         }
         self.pending = Some(PendingStep { h, loads: self.inputs.loads.clone(), ground: self.inputs.ground, wind: self.inputs.wind.to_vec() });
+        self.pending_base = Some(base_id);
         self.at_memo.set(false);
         self.moved();
         self.fill_motion(&rails);
@@ -586,6 +649,7 @@ impl BridgeModel {
         self.initialized = st.initialized;
         self.static_due = st.static_due;
         self.pending.clone_from(&st.pending);
+        self.pending_base = m.pending_base.filter(|_| st.pending.is_some());
         self.answered.clone_from(&st.answered);
         self.moved();
         self.last_step = None;
@@ -640,6 +704,7 @@ impl BridgeModel {
         self.initialized = st.initialized;
         self.static_due = st.static_due;
         self.pending = st.pending;
+        self.pending_base = None;
         self.answered = st.answered;
         self.moved();
         self.left_memo();
@@ -755,6 +820,19 @@ impl BridgeModel {
     }
 }
 
+impl Drop for BridgeModel {
+    fn drop(&mut self) {
+        if self.print_counters {
+            let c = self.counters();
+            let per = |n: u64| n as f64 / c.saves.max(1) as f64;
+            eprintln!(
+                "bridge counters: {} saves, {} restores, {} do_steps; whole steps {} first + {} settle ({:.3} per save), {} composed settles, {} repeats answered ({:.3} per save), {} columns solved ({:.3} per save)",
+                c.saves, c.restores, c.do_steps, c.whole_first, c.whole_settle, per(c.whole_first + c.whole_settle), c.composed_settle, c.repeats_answered, per(c.repeats_answered), c.columns_solved, per(c.columns_solved)
+            );
+        }
+    }
+}
+
 impl Default for BridgeModel {
     fn default() -> Self {
         Self::new(None)
@@ -770,6 +848,15 @@ fn count(v: &Value) -> Result<usize, ModelError> {
         n if n >= 0 => Ok(n as usize),
         n => Err(ModelError::new(format!("expected a non-negative Int32 but got {n}"))),
     }
+}
+
+/// The wheel forces of `a` minus those of `b`, at `a`'s position.
+fn force_change(a: &WheelsetLoad, b: &WheelsetLoad) -> WheelsetLoad {
+    let mut d = *a;
+    for (r, rb) in d.rails.iter_mut().zip(&b.rails) {
+        *r = RailLoad { fx: r.fx - rb.fx, fy: r.fy - rb.fy, fz: r.fz - rb.fz, mx: r.mx - rb.mx };
+    }
+    d
 }
 
 fn rail_field(r: &mut RailLoad, q: usize) -> &mut f64 {
@@ -913,6 +1000,7 @@ impl FmuModel for BridgeModel {
         if self.span.is_none() {
             return Err(ModelError::new("internal: stepping before initialization"));
         }
+        self.counters.do_steps += 1;
         if self.repeated_step(h)? {
             return Ok(());
         }
@@ -924,6 +1012,7 @@ impl FmuModel for BridgeModel {
         self.answered = None;
         self.base = None;
         let step = PendingStep { h, loads: self.inputs.loads.clone(), ground: self.inputs.ground, wind: self.inputs.wind.to_vec() };
+        self.counters.whole_first += 1;
         let result = self.whole_step(&step);
         self.moved();
         self.left_memo();
@@ -934,13 +1023,16 @@ impl FmuModel for BridgeModel {
             let rails = rail_motion_vector(span.as_ref(), WHEELSETS);
             self.fill_motion(&rails);
             let memo_id = self.memo.get_mut().as_ref().map_or(0, |m| m.id);
-            self.base = Some(RepeatBase { memo_id, h, start: start.clone(), inputs: self.inputs.clone(), rails });
+            self.bases_made += 1;
+            let end = self.span.as_ref().expect("checked above").save_state();
+            self.base = Some(RepeatBase { id: self.bases_made, memo_id, h, start: start.clone(), inputs: self.inputs.clone(), rails, end });
         }
         self.last_step = Some((h, start));
         Ok(())
     }
 
     fn save_state(&self) -> Vec<u8> {
+        self.saves.set(self.saves.get() + 1);
         let settable = table::settable_values(table(), &PARAMS, &self.params, &self.inputs, input_slot);
         // The structure's own state only when it is current (a stale one is rebuilt on demand anyway).
         let structure = match (&self.span, self.stale()) {
@@ -963,13 +1055,14 @@ impl FmuModel for BridgeModel {
         let mut memo = self.memo.borrow_mut();
         let id = memo.as_ref().map_or(1, |m| m.id + 1);
         let current = current && self.repeat_fast;
-        *memo = current.then(|| Memo { id, bytes: bytes.clone(), params: self.params.clone(), inputs: self.inputs.clone(), state });
+        *memo = current.then(|| Memo { id, bytes: bytes.clone(), params: self.params.clone(), inputs: self.inputs.clone(), state, pending_base: self.pending_base });
         self.at_memo.set(current);
         self.core_is_memo.set(current);
         bytes
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        self.counters.restores += 1;
         if self.restore_memo(bytes)? {
             return Ok(());
         }

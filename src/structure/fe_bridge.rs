@@ -109,6 +109,8 @@ pub struct InfluenceCache {
     /// equations loaded, as the last call gathered them (the calls for one step, repeated with other
     /// forces, load and read the same equations).
     gathered: Option<Gathered>,
+    /// Columns solved since the bridge was built (a cost counter).
+    solved: u64,
 }
 
 /// Entries `K_eff⁻¹[read[r], loads[c]]` at `m[c·read.len() + r]`.
@@ -150,6 +152,7 @@ impl InfluenceCache {
                 block[c * neq + i] = 1.0;
             }
             core.integ.end_load_responses(&core.sys, h, &mut block, missing.len()).map_err(|source| singular(asm, source))?;
+            self.solved += missing.len() as u64;
             for (c, &i) in missing.iter().enumerate() {
                 self.columns.insert(i, (now, block[c * neq..(c + 1) * neq].to_vec()));
             }
@@ -853,32 +856,13 @@ impl FeBridge {
         }
         let key: Vec<f64> = std::iter::once(h).chain(start_positions.iter().copied()).chain(seed.iter().map(|l| l.x)).collect();
         cache.count_step(&key);
-        // The load vector of the seed, equation → coefficient.
-        let mut load_w: Vec<(usize, f64)> = Vec::new();
-        for l in seed {
-            for side in Side::BOTH {
-                let r = l.rails[side.index()];
-                let comp = [r.fx, r.fy, r.fz, r.mx];
-                if comp.iter().any(|&c| c != 0.0) {
-                    load_w.extend(self.layout.rail_load_weights(side, l.x, comp));
-                }
-            }
-        }
+        let loads = self.layout.seed_load_weights(seed);
         let n_spans = if midspan { self.span_count() } else { 0 };
         let mut out = StepSensitivity { rails: vec![0.0; 12 * seed.len()], midspan: vec![MidspanResponse::default(); n_spans] };
-        if load_w.is_empty() {
+        if loads.is_empty() {
             return Ok(out);
         }
-        cache.ensure(&mut self.core, &self.layout.asm, load_w.iter().map(|&(i, _)| i))?;
-        // One weight per loaded equation (wheels on the same element share equations).
-        load_w.sort_unstable_by_key(|&(i, _)| i);
-        let mut loads: Vec<(usize, f64)> = Vec::with_capacity(load_w.len());
-        for (i, w) in load_w {
-            match loads.last_mut() {
-                Some(last) if last.0 == i => last.1 += w,
-                _ => loads.push((i, w)),
-            }
-        }
+        cache.ensure(&mut self.core, &self.layout.asm, loads.iter().map(|&(i, _)| i))?;
         // The equations read (rails at every wheelset, midspans), each once and in order, and Δa at
         // them, column by column (each column read at nearby entries).
         let rail_reads: Vec<Vec<(usize, [f64; 3])>> =
@@ -938,6 +922,38 @@ impl FeBridge {
             *m = MidspanResponse { uy: fu * uy, uz: fu * uz, ay: uy, az: uz };
         }
         Ok(out)
+    }
+
+    /// The running maximum |vertical deck acceleration| updated with the deck's current accelerations.
+    fn track_max_deck_az(&mut self) {
+        let mut max_az = self.core.max_deck_az.unwrap_or(0.0);
+        for &node in &self.deck_node_set {
+            if let Some(i) = self.layout.asm.eq[6 * node + 2] {
+                max_az = max_az.max(self.layout.field_value(&self.core.a, i).abs());
+            }
+        }
+        self.core.max_deck_az = Some(max_az);
+    }
+
+    /// [`StructuralModel::step_by_force_change`]: the end state `made` plus `Δa = (1 + α)·K_eff⁻¹·Δf`
+    /// of the seed's forces on every equation (one solve with the factorised effective matrix, no
+    /// matrix products: cheaper than a whole step and, on alverca, than summing the cached columns of
+    /// the ~160 loaded equations, which stream 13 MB), `Δu = β·h²·Δa`, `Δv = γ·h·Δa`; the running
+    /// maximum deck acceleration is that held now (the step's start) updated with the new
+    /// accelerations, as a whole step does.
+    fn step_from_force_change(&mut self, h: f64, made: &StructureState, loads_end: &[WheelsetLoad], seed: &[WheelsetLoad]) -> Result<bool, StructureError> {
+        let n = self.core.u.len();
+        if made.u.len() != n || made.v.len() != n || made.a.len() != n || made.loads.len() != loads_end.len() || made.wind.len() != self.core.wind.len() {
+            return Ok(false);
+        }
+        let mut da = vec![0.0; n];
+        for (i, w) in self.layout.seed_load_weights(seed) {
+            da[i] = w;
+        }
+        let (fu, fv) = self.core.integ.end_load_response(&self.core.sys, h, &mut da).map_err(|source| singular(&self.layout.asm, source))?;
+        self.core.take_made_step(made, loads_end, &da, fu, fv)?;
+        self.track_max_deck_az();
+        Ok(true)
     }
 
     /// The exact response of the rail motion at the end of a step of length `h` to unit end-of-step
@@ -1002,6 +1018,30 @@ impl FeBridge {
 }
 
 impl FeLayout {
+    /// The load vector of the wheel forces of `seed` at their positions, as one weight per loaded
+    /// equation (wheels on the same element share equations), in equation order.
+    fn seed_load_weights(&self, seed: &[WheelsetLoad]) -> Vec<(usize, f64)> {
+        let mut load_w: Vec<(usize, f64)> = Vec::new();
+        for l in seed {
+            for side in Side::BOTH {
+                let r = l.rails[side.index()];
+                let comp = [r.fx, r.fy, r.fz, r.mx];
+                if comp.iter().any(|&c| c != 0.0) {
+                    load_w.extend(self.rail_load_weights(side, l.x, comp));
+                }
+            }
+        }
+        load_w.sort_unstable_by_key(|&(i, _)| i);
+        let mut loads: Vec<(usize, f64)> = Vec::with_capacity(load_w.len());
+        for (i, w) in load_w {
+            match loads.last_mut() {
+                Some(last) if last.0 == i => last.1 += w,
+                _ => loads.push((i, w)),
+            }
+        }
+        loads
+    }
+
     /// Value of a state field (`u`, `v` or `a`) at equation `i` of the full model.
     fn field_value(&self, field: &[f64], i: usize) -> f64 {
         match &self.modal {
@@ -1271,13 +1311,7 @@ impl StructuralModel for FeBridge {
 
     fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
         self.core.step(&self.layout, h, loads_end, ground_end)?;
-        let mut max_az = self.core.max_deck_az.unwrap_or(0.0);
-        for &node in &self.deck_node_set {
-            if let Some(i) = self.layout.asm.eq[6 * node + 2] {
-                max_az = max_az.max(self.layout.field_value(&self.core.a, i).abs());
-            }
-        }
-        self.core.max_deck_az = Some(max_az);
+        self.track_max_deck_az();
         Ok(())
     }
 
@@ -1368,6 +1402,10 @@ impl StructuralModel for FeBridge {
         self.core.loads.iter().map(|l| l.x).collect()
     }
 
+    fn influence_columns_solved(&self) -> u64 {
+        self.influence.solved
+    }
+
     /// Time, ground acceleration, the running maximum deck acceleration, the wind held for `t` and
     /// set for `t + h`, the wheelset inputs held for `t`, and `u`, `v`, `a` (modal coordinates when
     /// the bridge steps in modes).
@@ -1410,6 +1448,25 @@ impl StructuralModel for FeBridge {
         let result = self.sensitivity_from_columns(h, start_positions, seed, &mut cache, false);
         self.influence = cache;
         Ok(Some(result?.rails))
+    }
+
+    /// Full-order single-step bridges: by one solve with their factorised effective matrix
+    /// ([`FeBridge::step_from_force_change`]); `false` for modal or sub-stepped ones.
+    fn step_by_force_change(&mut self, h: f64, made: &StructureState, loads_end: &[WheelsetLoad], seed: &[WheelsetLoad]) -> Result<bool, StructureError> {
+        if self.layout.modal.is_some() || self.options.substeps != 1 {
+            return Ok(false);
+        }
+        if !(h.is_finite() && h > 0.0) {
+            return Err(StructureError::InvalidStep { h });
+        }
+        for l in [loads_end, seed] {
+            if l.len() != self.core.n_wheelsets {
+                return Err(StructureError::WheelsetCount { expected: self.core.n_wheelsets, got: l.len() });
+            }
+        }
+        check_inputs(loads_end, made.ground, &made.wind)?;
+        check_inputs(seed, GroundAcceleration::default(), &[])?;
+        self.step_from_force_change(h, made, loads_end, seed)
     }
 
     /// Full-order single-step bridges give the columns from their factorised effective matrix

@@ -299,6 +299,24 @@ pub trait StructuralModel: std::fmt::Debug + Send {
         let _ = (h, start_positions, seed);
         Ok(None)
     }
+
+    /// Make a step of length `h` from the current state whose end-of-step inputs `loads_end` differ
+    /// from those of a step already made from this same state (ending in the state `made`) in the
+    /// wheel forces alone, by `seed` (`loads_end` minus the made step's forces, at the same positions;
+    /// same ground acceleration and wind): the end state is `made` plus the response to `seed` (the
+    /// model is linear in the end-of-step forces), equal to a whole step's to round-off. `Ok(false)`
+    /// (the default) when the model has no way cheaper than a whole step: the state is untouched and
+    /// the caller steps.
+    fn step_by_force_change(&mut self, h: f64, made: &StructureState, loads_end: &[WheelsetLoad], seed: &[WheelsetLoad]) -> Result<bool, StructureError> {
+        let _ = (h, made, loads_end, seed);
+        Ok(false)
+    }
+
+    /// Influence columns (`K_eff⁻¹·e_i`) the model has solved since it was built, a cost counter; 0
+    /// (the default) for a model without them.
+    fn influence_columns_solved(&self) -> u64 {
+        0
+    }
 }
 
 /// [`StructuralModel::step_sensitivity`] by a step from rest: the state is set to rest (no motion,

@@ -230,6 +230,27 @@ impl SteppingCore {
         Ok(())
     }
 
+    /// Take the end state of a step from the current state as `made` (the end of a step already made
+    /// from it) changed by `Δa = da` (`Δu = fu·Δa`, `Δv = fv·Δa`), holding the end-of-step wheelset
+    /// inputs `loads_end` (the running maximum deck acceleration is kept for the model to update).
+    /// A non-finite result is an error, as after a whole step.
+    pub(crate) fn take_made_step(&mut self, made: &StructureState, loads_end: &[WheelsetLoad], da: &[f64], fu: f64, fv: f64) -> Result<(), StructureError> {
+        for i in 0..da.len() {
+            self.u[i] = made.u[i] + fu * da[i];
+            self.v[i] = made.v[i] + fv * da[i];
+            self.a[i] = made.a[i] + da[i];
+        }
+        if self.u.iter().chain(&self.v).chain(&self.a).any(|x| !x.is_finite()) {
+            return Err(StructureError::NonFiniteSolution { time: made.time });
+        }
+        self.time = made.time;
+        self.ground = made.ground;
+        self.loads.copy_from_slice(loads_end);
+        self.wind.copy_from_slice(&made.wind);
+        self.wind_end.copy_from_slice(&made.wind_end);
+        Ok(())
+    }
+
     /// Everything that evolves.
     pub(crate) fn save_state(&self) -> StructureState {
         StructureState {
