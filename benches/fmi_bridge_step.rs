@@ -2,7 +2,10 @@
 //! pays it: set all 16 × 9 wheelset inputs and the ground, fmi3DoStep, get all 16 × 12 rail outputs;
 //! and the FMU-state calls a fixed-point master makes every iteration (get + set state). Both on the
 //! v1 span (`bridge.file` empty) and on the `alverca` FE bridge (10 spans with track, from the
-//! resources folder given at instantiation).
+//! resources folder given at instantiation). On alverca also a whole communication step as an
+//! iterating master (IQN-ILS) makes it: fmi3GetFMUState, a first attempt and three repetitions with
+//! other wheel forces, each after fmi3SetFMUState (the unit answers the repetitions from the first
+//! attempt and makes the last one from its end state when the next step needs it).
 #![allow(unsafe_code)]
 
 use std::ffi::{c_char, CString};
@@ -77,6 +80,54 @@ fn step_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f
     });
 }
 
+/// One communication step of an iterating master: save the state, then four attempts (set the inputs,
+/// fmi3DoStep, get the outputs), the last three after restoring the state and with wheel forces a few
+/// kN apart; the train (16 wheelsets 2.5 m apart, 80 m/s) restarts at `x0` after `run` metres.
+fn iterated_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f64) {
+    let mut in_vr = Vec::new();
+    let mut out_vr = Vec::new();
+    for k in 1..=WHEELSETS {
+        in_vr.push(vr_wheelset_x(k));
+        for s in Side::BOTH {
+            in_vr.extend((0..4).map(|q| vr_force(k, s, q)));
+            out_vr.extend((0..6).map(|q| vr_motion(k, s, q)));
+        }
+    }
+    let h = 1e-3;
+    let mut t = 0.0;
+    let mut vals = vec![0.0; in_vr.len()];
+    let mut out = vec![0.0; out_vr.len()];
+    let mut state: fmi3FMUState = null_mut();
+    let (mut a, mut b, mut e, mut last) = (0u8, 0u8, 0u8, 0.0);
+    c.bench_function(label, |bn| {
+        bn.iter(|| {
+            let t1 = t + h;
+            // SAFETY: live instance; the slot is ours; arrays of the lengths passed.
+            unsafe {
+                assert_eq!(fmi3GetFMUState(inst, &mut state), fmi3OK);
+                for attempt in 0..4 {
+                    if attempt > 0 {
+                        assert_eq!(fmi3SetFMUState(inst, state), fmi3OK);
+                    }
+                    for (k, chunk) in vals.chunks_mut(9).enumerate() {
+                        chunk[0] = x0 + (80.0 * t1) % run + 2.5 * (WHEELSETS - 1 - k) as f64;
+                        chunk[3] = -8e4 + 2e3 * attempt as f64;
+                        chunk[7] = -8e4 - 1e3 * attempt as f64;
+                    }
+                    assert_eq!(fmi3SetFloat64(inst, in_vr.as_ptr(), in_vr.len(), vals.as_ptr(), vals.len()), fmi3OK);
+                    assert_eq!(fmi3DoStep(inst, t, h, 0, &mut a, &mut b, &mut e, &mut last), fmi3OK);
+                    assert_eq!(fmi3GetFloat64(inst, out_vr.as_ptr(), out_vr.len(), out.as_mut_ptr(), out.len()), fmi3OK);
+                }
+            }
+            t = t1;
+        })
+    });
+    // SAFETY: the slot was returned by fmi3GetFMUState of this instance.
+    unsafe {
+        fmi3FreeFMUState(inst, &mut state);
+    }
+}
+
 fn bench(c: &mut Criterion) {
     let inst = instance(None);
     step_case(c, "bridge: set 144 inputs + fmi3DoStep + get 192 outputs (20 elements, K = 16)", inst, -40.0, 100.0);
@@ -104,6 +155,9 @@ fn bench(c: &mut Criterion) {
     });
     unsafe {
         fmi3FreeFMUState(fe, &mut state);
+    }
+    iterated_case(c, "bridge alverca: iterated communication step (get state, 4 attempts with set state, K = 16)", fe, 5.0, 150.0);
+    unsafe {
         fmi3FreeInstance(fe);
     }
 }

@@ -228,8 +228,8 @@ fn repeated_steps_agree_with_whole_steps_and_the_states_stay_alike() {
     // Attempt 3 after a changed attempt 2 is a whole step too (it repeats no first attempt).
     assert_eq!(c.whole_first, steps + 4 + 2 * 3, "{c:?}");
     // Every step whose last attempt was answered (all but those three) was made from its first attempt.
-    assert_eq!(c.composed_settle, steps - 3, "{c:?}");
-    assert_eq!(full.counters().composed_settle, 0);
+    assert_eq!(c.made_from_first, steps - 3, "{c:?}");
+    assert_eq!(full.counters().made_from_first, 0);
 }
 
 #[test]

@@ -338,6 +338,8 @@ pub struct BridgeModel {
     last_step: Option<(f64, Vec<f64>)>,
     /// Repeated steps (see [`BridgeModel::set_repeat_fast`]) are answered from the first attempt.
     repeat_fast: bool,
+    /// Steps answered so are made from the first attempt's end state ([`BridgeModel::set_make_from_first`]).
+    make_from_first: bool,
     /// The structure gives a rail response cheaper than a step ([`StructuralModel::end_force_rail_response`]);
     /// `None` until asked.
     cheap_response: Option<bool>,
@@ -382,16 +384,21 @@ pub struct BridgeCounters {
     pub restores: u64,
     /// fmi3DoStep calls.
     pub do_steps: u64,
-    /// Whole structural steps (full sparse solves) made by fmi3DoStep for a step it could not answer.
+    /// Whole structural steps (matrix products and a sparse solve) made by fmi3DoStep for a step it
+    /// could not answer (first attempts, and repetitions with other positions, length or ground).
     pub whole_first: u64,
-    /// Whole structural steps made to settle a step answered earlier (its state needed).
+    /// Whole structural steps made to make a step answered earlier (its state needed) when it could
+    /// not be made from the first attempt.
     pub whole_settle: u64,
-    /// Steps settled by composing the first attempt's end state with cached influence columns.
-    pub composed_settle: u64,
+    /// Steps answered earlier made from their first attempt's end state (one solve of the change of
+    /// forces, [`StructuralModel::step_by_force_change`]).
+    pub made_from_first: u64,
     /// Steps answered from a first attempt plus cached columns.
     pub repeats_answered: u64,
     /// Influence columns solved by the structure.
     pub columns_solved: u64,
+    /// Of those, columns solved again after the structure dropped them.
+    pub columns_solved_again: u64,
 }
 
 /// Environment variable that, set (to anything) when a unit is instantiated, makes it write its
@@ -418,8 +425,9 @@ struct RepeatBase {
     inputs: BridgeInputs,
     rails: Vec<f64>,
     /// The structure's state at the end of the step: a repetition answered from it is made from it
-    /// by the structure's response to the change of forces ([`StructuralModel::step_by_force_change`]).
-    end: StructureState,
+    /// by the structure's response to the change of forces ([`StructuralModel::step_by_force_change`]);
+    /// `None` when such steps are made whole.
+    end: Option<StructureState>,
 }
 
 /// A saved state kept decoded: its bytes, an id, and its content.
@@ -434,8 +442,10 @@ struct Memo {
     pending_base: Option<u64>,
 }
 
-/// Environment variable that, set to `full` when a unit is instantiated, turns off the answering of
-/// repeated steps from their first attempt ([`BridgeModel::set_repeat_fast`]).
+/// Environment variable read when a unit is instantiated: `full` turns off the answering of repeated
+/// steps from their first attempt ([`BridgeModel::set_repeat_fast`]); `answer` keeps the answering but
+/// makes the steps answered as whole steps ([`BridgeModel::set_make_from_first`]), as the unit did
+/// before they were made from the first attempt (for comparisons).
 pub const REPEAT_SWITCH: &str = "RAILBRIDGE_BRIDGE_REPEAT";
 
 /// The bridge unit's FMU-state payload; `S` is the structure's own state type ([`StructureState`],
@@ -477,6 +487,7 @@ impl BridgeModel {
             motion_cache: vec![None; 2 * WHEELSETS],
             last_step: None,
             repeat_fast: std::env::var(REPEAT_SWITCH).map_or(true, |v| v.trim() != "full"),
+            make_from_first: std::env::var(REPEAT_SWITCH).map_or(true, |v| v.trim() != "answer"),
             cheap_response: None,
             memo: RefCell::new(None),
             at_memo: Cell::new(false),
@@ -495,8 +506,8 @@ impl BridgeModel {
 
     /// The unit's cost counters since instantiation.
     pub fn counters(&self) -> BridgeCounters {
-        let columns_solved = self.span.as_ref().map_or(0, |s| s.influence_columns_solved());
-        BridgeCounters { saves: self.saves.get(), repeats_answered: self.repeats_answered, columns_solved, ..self.counters }
+        let (columns_solved, columns_solved_again) = self.span.as_ref().map_or((0, 0), |s| s.influence_columns_solved());
+        BridgeCounters { saves: self.saves.get(), repeats_answered: self.repeats_answered, columns_solved, columns_solved_again, ..self.counters }
     }
 
     /// Steps answered from their first attempt since instantiation (see
@@ -509,9 +520,10 @@ impl BridgeModel {
     /// does) with the same length, wheelset positions, ground acceleration and wind, but other wheel
     /// forces, from the first attempt: its rail outputs plus the structure's response to the change of
     /// forces ([`StructuralModel::end_force_rail_response`]), the step itself made only when the state
-    /// is needed (on by default; off, every step is a whole step, as with the environment variable
-    /// `RAILBRIDGE_BRIDGE_REPEAT=full` at instantiation). The outputs agree with a whole step's to
-    /// round-off; the states the unit steps through are the same.
+    /// is needed, from the first attempt's end state (see [`set_make_from_first`](Self::set_make_from_first))
+    /// (on by default; off, every step is a whole step, as with the environment variable
+    /// `RAILBRIDGE_BRIDGE_REPEAT=full` at instantiation). The outputs, and the states the unit steps
+    /// through, agree with a whole step's to round-off.
     ///
     /// Off, the unit also keeps no memo of the state last saved: every restore decodes and checks its
     /// bytes (the unit's behaviour before repeated steps were answered).
@@ -522,6 +534,15 @@ impl BridgeModel {
             *self.memo.get_mut() = None;
             self.left_memo();
         }
+    }
+
+    /// Make a step answered from its first attempt, when its state is needed, from the first attempt's
+    /// end state plus the structure's response to the change of forces
+    /// ([`StructuralModel::step_by_force_change`]: one solve instead of a whole step's matrix products
+    /// and solve, on the FE bridge); off, as a whole step (as with `RAILBRIDGE_BRIDGE_REPEAT=answer` at
+    /// instantiation). On by default; the two agree to round-off.
+    pub fn set_make_from_first(&mut self, on: bool) {
+        self.make_from_first = on;
     }
 
     /// The structure's state changed otherwise than by a restore: it is no longer the memo's.
@@ -558,12 +579,13 @@ impl BridgeModel {
     /// change of forces. `Ok(false)` when it was not or the structure has no such response (the
     /// caller then makes a whole step).
     fn made_from_base(&mut self, p: &PendingStep) -> Result<bool, ModelError> {
-        let from = self.pending_base.take();
+        let from = self.pending_base.take().filter(|_| self.make_from_first);
         let Some(base) = self.base.as_ref().filter(|b| from == Some(b.id) && b.h.to_bits() == p.h.to_bits()) else { return Ok(false) };
+        let Some(end) = &base.end else { return Ok(false) };
         let seed: Vec<WheelsetLoad> = p.loads.iter().zip(&base.inputs.loads).map(|(a, b)| force_change(a, b)).collect();
         let span = self.span.as_mut().ok_or_else(|| ModelError::new("internal: stepping before initialization"))?;
-        let made = span.step_by_force_change(p.h, &base.end, &p.loads, &seed).map_err(Self::structure_error)?;
-        self.counters.composed_settle += u64::from(made);
+        let made = span.step_by_force_change(p.h, end, &p.loads, &seed).map_err(Self::structure_error)?;
+        self.counters.made_from_first += u64::from(made);
         Ok(made)
     }
 
@@ -826,8 +848,8 @@ impl Drop for BridgeModel {
             let c = self.counters();
             let per = |n: u64| n as f64 / c.saves.max(1) as f64;
             eprintln!(
-                "bridge counters: {} saves, {} restores, {} do_steps; whole steps {} first + {} settle ({:.3} per save), {} composed settles, {} repeats answered ({:.3} per save), {} columns solved ({:.3} per save)",
-                c.saves, c.restores, c.do_steps, c.whole_first, c.whole_settle, per(c.whole_first + c.whole_settle), c.composed_settle, c.repeats_answered, per(c.repeats_answered), c.columns_solved, per(c.columns_solved)
+                "bridge counters: {} saves, {} restores, {} do_steps; whole steps {} first + {} to make answered steps ({:.3} per save), {} answered steps made from the first attempt, {} repeats answered ({:.3} per save), {} columns solved ({:.3} per save, {} of them again after being dropped)",
+                c.saves, c.restores, c.do_steps, c.whole_first, c.whole_settle, per(c.whole_first + c.whole_settle), c.made_from_first, c.repeats_answered, per(c.repeats_answered), c.columns_solved, per(c.columns_solved), c.columns_solved_again
             );
         }
     }
@@ -1024,7 +1046,7 @@ impl FmuModel for BridgeModel {
             self.fill_motion(&rails);
             let memo_id = self.memo.get_mut().as_ref().map_or(0, |m| m.id);
             self.bases_made += 1;
-            let end = self.span.as_ref().expect("checked above").save_state();
+            let end = self.make_from_first.then(|| self.span.as_ref().expect("checked above").save_state());
             self.base = Some(RepeatBase { id: self.bases_made, memo_id, h, start: start.clone(), inputs: self.inputs.clone(), rails, end });
         }
         self.last_step = Some((h, start));

@@ -111,6 +111,10 @@ pub struct InfluenceCache {
     gathered: Option<Gathered>,
     /// Columns solved since the bridge was built (a cost counter).
     solved: u64,
+    /// The equations whose column was ever solved, to count those solved again after being dropped.
+    ever: std::collections::HashSet<usize>,
+    /// Columns solved again after being dropped (a cost counter).
+    solved_again: u64,
 }
 
 /// Entries `K_eff⁻¹[read[r], loads[c]]` at `m[c·read.len() + r]`.
@@ -153,6 +157,9 @@ impl InfluenceCache {
             }
             core.integ.end_load_responses(&core.sys, h, &mut block, missing.len()).map_err(|source| singular(asm, source))?;
             self.solved += missing.len() as u64;
+            for &i in &missing {
+                self.solved_again += u64::from(!self.ever.insert(i));
+            }
             for (c, &i) in missing.iter().enumerate() {
                 self.columns.insert(i, (now, block[c * neq..(c + 1) * neq].to_vec()));
             }
@@ -938,7 +945,8 @@ impl FeBridge {
     /// [`StructuralModel::step_by_force_change`]: the end state `made` plus `Δa = (1 + α)·K_eff⁻¹·Δf`
     /// of the seed's forces on every equation (one solve with the factorised effective matrix, no
     /// matrix products: cheaper than a whole step and, on alverca, than summing the cached columns of
-    /// the ~160 loaded equations, which stream 13 MB), `Δu = β·h²·Δa`, `Δv = γ·h·Δa`; the running
+    /// the ~160 loaded equations of a 2-car train, which stream 13 MB; measured in process, 0.14 ms,
+    /// 0.33 ms and 0.24 ms), `Δu = β·h²·Δa`, `Δv = γ·h·Δa`; the running
     /// maximum deck acceleration is that held now (the step's start) updated with the new
     /// accelerations, as a whole step does.
     fn step_from_force_change(&mut self, h: f64, made: &StructureState, loads_end: &[WheelsetLoad], seed: &[WheelsetLoad]) -> Result<bool, StructureError> {
@@ -1402,8 +1410,8 @@ impl StructuralModel for FeBridge {
         self.core.loads.iter().map(|l| l.x).collect()
     }
 
-    fn influence_columns_solved(&self) -> u64 {
-        self.influence.solved
+    fn influence_columns_solved(&self) -> (u64, u64) {
+        (self.influence.solved, self.influence.solved_again)
     }
 
     /// Time, ground acceleration, the running maximum deck acceleration, the wind held for `t` and
@@ -1450,8 +1458,8 @@ impl StructuralModel for FeBridge {
         Ok(Some(result?.rails))
     }
 
-    /// Full-order single-step bridges: by one solve with their factorised effective matrix
-    /// ([`FeBridge::step_from_force_change`]); `false` for modal or sub-stepped ones.
+    /// Full-order single-step bridges: by one solve of the change of forces with their factorised
+    /// effective matrix; `false` for modal or sub-stepped ones.
     fn step_by_force_change(&mut self, h: f64, made: &StructureState, loads_end: &[WheelsetLoad], seed: &[WheelsetLoad]) -> Result<bool, StructureError> {
         if self.layout.modal.is_some() || self.options.substeps != 1 {
             return Ok(false);

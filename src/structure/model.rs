@@ -312,10 +312,10 @@ pub trait StructuralModel: std::fmt::Debug + Send {
         Ok(false)
     }
 
-    /// Influence columns (`K_eff⁻¹·e_i`) the model has solved since it was built, a cost counter; 0
-    /// (the default) for a model without them.
-    fn influence_columns_solved(&self) -> u64 {
-        0
+    /// Influence columns (`K_eff⁻¹·e_i`) the model has solved since it was built, and how many of them
+    /// were solved again after being dropped: cost counters, 0 (the default) for a model without them.
+    fn influence_columns_solved(&self) -> (u64, u64) {
+        (0, 0)
     }
 }
 
