@@ -1,10 +1,12 @@
 //! A coupling master repeats a communication step of the train unit from the state it saved (issue 14):
 //! the unit then takes two shortcuts, a restore of the bytes it saved last puts back its kept copy
-//! (no decoding, no contact evaluation) and a step repeated from the same start starts its Newton
-//! iterations where the earlier attempt ended. Both may change a step's result only within the
-//! Newton tolerance; this file drives the unit through `FmuModel` as a master does (save, step to rails
-//! A, restore, step to rails B, restore, step to B again) and compares it with a fresh unit restored
-//! through the decoded path and with a unit never restored.
+//! (no decoding, no contact evaluation) and every piece of a repeated step (the sub-steps, halved
+//! around contact events) starts its Newton iterations where the earlier attempt of the same piece
+//! ended, or is answered with that attempt's end when its start and inputs are bit-identical. Both may
+//! change a step's result only within the Newton tolerance; this file drives the unit through
+//! `FmuModel` as a master does (save, step to rails A, restore, step to rails B, restore, step to B
+//! again) and compares it with a fresh unit restored through the decoded path and with a unit never
+//! restored. This test's step is made in halved pieces (the sub-step event rule trips on it).
 //!
 //! Tolerance. A step has converged when its last displacement increment is below 1e-11 m and the
 //! increment after it below 1e-14 m (`NewtonSettings`), so the answers of two starting points each lie
@@ -12,10 +14,14 @@
 //! contact stiffness of about 1.3e9 N/m that is 0.026 N of contact force (0.02 N·m of moment with the
 //! 0.75 m lever of the contact points); the displacement outputs get 2e-11 m. Factors (Nadal, Prud'homme,
 //! unloading) are ratios of forces over loads of about 50 kN: 0.026 N over 50 kN, doubled, 1e-6.
+//! A step of P pieces whose pieces are all warm-started gathers up to P such differences, one per
+//! piece, each carried on by the later pieces (the HHT-α scheme does not amplify them over a step):
+//! its outputs, and the outputs of the steps after it, are compared within P times the tolerance.
 
 use railbridge::fmi::{Causality, FmuModel, Value};
 use railbridge::fmus::train::{self, TrainUnit};
 use railbridge::interface::Side;
+use railbridge::vehicle::car::CarCounters;
 use railbridge::vehicle::train::TrainState;
 use std::path::{Path, PathBuf};
 
@@ -81,7 +87,7 @@ fn outputs(u: &mut TrainUnit) -> Vec<(String, f64)> {
 fn tolerance(name: &str) -> f64 {
     let last = name.rsplit('.').next().unwrap();
     match last {
-        "Fx" | "Fy" | "Fz" | "Q" | "Y" | "Q0" => FORCE_TOL,
+        "Fx" | "Fy" | "Fz" | "Q" | "Qpeak" | "Y" | "Q0" => FORCE_TOL,
         "Mx" => MOMENT_TOL,
         "dy" | "dz" | "x" => DISP_TOL,
         _ => FACTOR_TOL,
@@ -169,50 +175,70 @@ fn a_repeated_step_through_the_kept_state_and_warm_start_agrees_with_the_decoded
     assert_eq!(saved, saved_off, "the same history gives the same state bytes");
     assert_eq!(saved, never.save_state());
 
-    let iterations = |u: &mut TrainUnit| u.model_mut().unwrap().counters().iterations;
+    let counters = |u: &mut TrainUnit| u.model_mut().unwrap().counters();
     let repeat = |u: &mut TrainUnit, saved: &[u8]| {
-        let i0 = iterations(u);
+        let c0 = counters(u);
         set_rails(u, t1, delta);
         u.do_step(t, H).unwrap();
         let a = outputs(u);
-        let i1 = iterations(u);
+        let c1 = counters(u);
         let before = evaluations(u);
         u.restore_state(saved).unwrap();
         let restore_evaluations = evaluations(u) - before;
         set_rails(u, t1, 0.0);
+        let c1a = counters(u);
         u.do_step(t, H).unwrap();
         let b1 = outputs(u);
-        let i2 = iterations(u);
+        let c2 = counters(u);
         u.restore_state(saved).unwrap();
         set_rails(u, t1, 0.0);
         u.do_step(t, H).unwrap();
         let b2 = outputs(u);
-        let i3 = iterations(u);
-        (a, b1, b2, restore_evaluations, [i1 - i0, i2 - i1, i3 - i2])
+        let c3 = counters(u);
+        (a, b1, b2, restore_evaluations, [c0, c1, c1a, c2, c3])
     };
-    let c0 = kept.model_mut().unwrap().counters();
-    let (ka, kb1, kb2, k_eval, k_iter) = repeat(&mut kept, &saved);
-    let c1 = kept.model_mut().unwrap().counters();
-    let (fa, fb1, fb2, f_eval, f_iter) = repeat(&mut off, &saved_off);
-    let c_off = off.model_mut().unwrap().counters();
+    let (ka, kb1, kb2, k_eval, kc) = repeat(&mut kept, &saved);
+    let (fa, fb1, fb2, f_eval, fc) = repeat(&mut off, &saved_off);
+    // Per attempt (A, B, B again): car steps (pieces of the two cars), Newton iterations, warm starts,
+    // their iterations and failures, exact repeats, contact evaluations.
+    let per = |c: &[CarCounters; 5], i: usize| {
+        let (x, y) = match i {
+            0 => (c[0], c[1]),
+            _ => (c[i + 1], c[i + 2]),
+        };
+        (y.steps - x.steps, y.iterations - x.iterations, y.warm_starts - x.warm_starts, y.warm_iterations - x.warm_iterations, y.warm_failures - x.warm_failures, y.repeats - x.repeats, y.evaluations - x.evaluations)
+    };
+    for (name, c) in [("shortcuts on", &kc), ("off", &fc)] {
+        for (i, step) in ["A", "B", "B again"].iter().enumerate() {
+            let (steps, it, warm, warm_it, fail, rep, ev) = per(c, i);
+            eprintln!("{name}, step {step}: {steps} car steps, {it} Newton iterations, {warm} warm starts ({warm_it} iterations, {fail} failed), {rep} exact repeats, {ev} contact evaluations");
+        }
+    }
     // The shortcuts were taken: no contact evaluation at the kept restore (the decoded one evaluates
-    // every wheelset), one warm start and one exact repeat per car.
+    // every wheelset).
     assert_eq!(k_eval, 0, "the kept restore evaluates no contact");
     assert!(f_eval >= 8, "the decoded restore evaluates the contact of every wheelset: {f_eval}");
-    // Known regression (issue 14), found when the impact-resolved sub-steps were merged: this test's
-    // step now trips the sub-step event rule and is made in many halved pieces (about 573 Newton
-    // iterations for the two cars), and the car's attempt cache only serves a step made in one piece
-    // (before that merge: one warm start and one exact repeat per car, iterations [13, 8, 0]). The
-    // warm start and the exact repeat are therefore not asserted until that is resolved; the kept
-    // restore and every output still are.
-    eprintln!(
-        "warm starts / exact repeats with the shortcuts on: {} / {} (2 / 2 expected once the regression is fixed)",
-        c1.warm_starts - c0.warm_starts,
-        c1.repeats - c0.repeats
-    );
-    assert_eq!((c_off.warm_starts, c_off.repeats), (0, 0), "off: no shortcut");
-    eprintln!("Newton iterations (2 cars) of the steps A, B, B again: shortcuts on {k_iter:?}, off {f_iter:?}");
-    assert_eq!(k_iter[0], f_iter[0]);
+    // The step is made in pieces (more than one per car), the same pieces with and without shortcuts.
+    let (a_steps, a_it, a_warm, _, _, a_rep, _) = per(&kc, 0);
+    let (b_steps, b_it, b_warm, b_warm_it, b_fail, b_rep, _) = per(&kc, 1);
+    let (c_steps, c_it, _, _, _, c_rep, c_ev) = per(&kc, 2);
+    let (fb_steps, fb_it, ..) = per(&fc, 1);
+    assert!(a_steps > 2 * 4, "the step is made in pieces: {a_steps} car steps for 2 cars");
+    assert_eq!((a_steps, a_it, a_warm, a_rep), (per(&fc, 0).0, per(&fc, 0).1, 0, 0), "step A: from the predictor in both");
+    // B: (almost) every piece starts from A's attempt of that piece, none fails, none is an exact
+    // repeat (the inputs differ), and they need at least 20 % fewer Newton iterations than from the
+    // predictor (measured: 427 against 574).
+    assert!(10 * b_warm >= 9 * b_steps, "step B: {b_warm} of {b_steps} car steps warm-started");
+    assert_eq!((b_fail, b_rep), (0, 0), "step B: warm starts failed / exact repeats");
+    assert_eq!(b_warm_it, b_it, "step B: every iteration is a warm-started one's here");
+    assert!(5 * b_it <= 4 * fb_it, "step B: warm-started {b_it} Newton iterations against {fb_it} from the predictor");
+    // B again: every piece is answered with the attempt of B exactly: no iteration, no evaluation.
+    assert_eq!((c_steps, c_rep, c_it, c_ev), (b_steps, b_steps, 0, 0), "step B again: exact repeats of every piece");
+    // Off: no shortcut, every attempt iterates from the predictor.
+    assert_eq!((fc[4].warm_starts, fc[4].repeats), (0, 0), "off: no shortcut");
+    assert_eq!(per(&fc, 2).1, fb_it, "off: B again costs what B did");
+    assert_eq!(fb_steps, b_steps, "the same pieces with and without the shortcuts");
+    let pieces = (b_steps / 2) as f64;
 
     // A fresh unit restored through the decoded path, and the unit never restored, step to rails B.
     let mut fresh = TrainUnit::new(Some(&resources()));
@@ -232,10 +258,10 @@ fn a_repeated_step_through_the_kept_state_and_warm_start_agrees_with_the_decoded
     assert_eq!(bits(&fb2), bits(&nb), "shortcuts off, repeated");
     assert_eq!(bits(&ka), bits(&fa), "first attempt (rails A) from the predictor in both");
     assert_eq!(bits(&kb2), bits(&kb1), "exact repeat");
-    // Within the Newton tolerance: the warm-started step to B.
+    // Within the Newton tolerance of each of its pieces: the warm-started step to B.
     let (r, name, d) = worst(&kb1, &nb);
-    eprintln!("warm-started step vs predictor: largest difference {d:e} at {name} ({r:.3} of its tolerance)");
-    assert!(r <= 1.0, "warm-started step differs from the predictor's by {d} at {name} (tolerance {})", tolerance(&name));
+    eprintln!("warm-started step vs predictor: largest difference {d:e} at {name} ({r:.3} of its tolerance, {pieces} pieces)");
+    assert!(r <= pieces, "warm-started step differs from the predictor's by {d} at {name} (tolerance {} per piece, {pieces} pieces)", tolerance(&name));
     // And rails A really are another step: the outputs move by far more than the tolerance.
     let (ra, name_a, da) = worst(&ka, &nb);
     eprintln!("rails A vs rails B: largest difference {da:e} at {name_a} ({ra:.0} tolerances)");
@@ -251,7 +277,7 @@ fn a_repeated_step_through_the_kept_state_and_warm_start_agrees_with_the_decoded
         let (k, n, f) = (outputs(&mut kept), outputs(&mut never), outputs(&mut fresh));
         assert_eq!(bits(&f), bits(&n), "decoded restore vs never restored, step {i}");
         let (r, name, d) = worst(&k, &n);
-        assert!(r <= 1.0, "step {i}: kept path differs from the never restored by {d} at {name} (tolerance {})", tolerance(&name));
+        assert!(r <= pieces, "step {i}: kept path differs from the never restored by {d} at {name} (tolerance {} per piece, {pieces} pieces)", tolerance(&name));
         largest = largest.max(r);
     }
     let (ks, ns, fs) = (kept.save_state(), never.save_state(), fresh.save_state());
@@ -261,7 +287,7 @@ fn a_repeated_step_through_the_kept_state_and_warm_start_agrees_with_the_decoded
         "39 further steps: largest output difference {largest:.3} of its tolerance; state bytes {}, largest state difference {sd:e} m",
         if ks == ns { "equal" } else { "differ" }
     );
-    assert!(sd <= DISP_TOL, "state after continuing: {sd} m apart");
+    assert!(sd <= pieces * DISP_TOL, "state after continuing: {sd} m apart ({pieces} pieces of {DISP_TOL} m)");
 }
 
 #[test]

@@ -419,6 +419,26 @@ pub struct TrainUnit {
 /// differ by at most 1.4e-3 N of contact force and 1.7e-11 m of wheel-rail displacement.
 pub const REPEAT_ENV: &str = "RAILBRIDGE_TRAIN_REPEAT";
 
+/// Environment variable: when it is set (to anything), a train unit writes its model's work counters
+/// (steps, Newton iterations, tangent refreshes, contact evaluations, exact repeats, warm starts; see
+/// [`crate::vehicle::car::CarCounters`]) to standard error when it is freed, for measuring a run's cost
+/// through any master. Diagnostics only: nothing else changes.
+pub const COUNTERS_ENV: &str = "RAILBRIDGE_TRAIN_COUNTERS";
+
+impl Drop for TrainUnit {
+    fn drop(&mut self) {
+        if std::env::var_os(COUNTERS_ENV).is_some() {
+            if let Some(m) = self.model.as_ref() {
+                let c = m.counters();
+                eprintln!(
+                    "train counters: steps {} iterations {} refreshes {} evaluations {} repeats {} warm_starts {}",
+                    c.steps, c.iterations, c.refreshes, c.evaluations, c.repeats, c.warm_starts
+                );
+            }
+        }
+    }
+}
+
 /// Whether [`REPEAT_ENV`] lets repeated steps take the shortcuts; an unknown value is an error naming it.
 pub fn repeat_reuse_from_env() -> Result<bool, ModelError> {
     match std::env::var(REPEAT_ENV) {

@@ -417,8 +417,13 @@ struct ContactTangents {
     blocks: [WheelsetTangent; 4],
 }
 
-/// Attempts of a step kept per car ([`Attempts`]).
+/// Attempts of one piece of a step (one sub-step: its end time and size) kept per car ([`Attempts`]).
 const ATTEMPTS: usize = 4;
+
+/// Attempts kept per car in all ([`Attempts`]): the pieces of a communication step repeated by a
+/// coupling master, a step of 1 ms halved around a landing into up to 64 pieces plus the pieces the
+/// event check undid; beyond it the oldest attempt goes (about 12 kB each, so at most 6 MB per car).
+const ATTEMPT_LIMIT: usize = 512;
 
 /// `a` and `b` hold the same values bit for bit.
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
@@ -427,9 +432,12 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 
 /// Everything a dynamic step of a car is a function of: step size and scheme, Newton settings, the
 /// state it starts from (q, v, a, g and the contact tangents) and what it is asked to reach (the
-/// rails at the end of the step and the loads other than contact).
+/// rails at the end of the step and the loads other than contact); and which piece of the run it is
+/// (the time it ends at, with the step size), which the result does not depend on but which names
+/// the same sub-step of a repeated communication step.
 #[derive(Debug, Clone)]
 struct AttemptKey {
+    time: f64,
     hht: [f64; 2],
     newton: NewtonSettings,
     start: [CarVector; 4],
@@ -439,8 +447,20 @@ struct AttemptKey {
 }
 
 impl AttemptKey {
-    fn new(car: &FullCarSystem, hht: &Hht, newton: &NewtonSettings, rails: &[[RailInput; 2]; 4], loads: &CarLoads) -> Self {
-        Self { hht: [hht.h, hht.alpha], newton: *newton, start: [car.q, car.v, car.a, car.g], tangent: car.tangent, rails: *rails, fext: car.external(loads) }
+    fn new(car: &FullCarSystem, hht: &Hht, newton: &NewtonSettings, rails: &[[RailInput; 2]; 4], loads: &CarLoads, time: f64) -> Self {
+        Self { time, hht: [hht.h, hht.alpha], newton: *newton, start: [car.q, car.v, car.a, car.g], tangent: car.tangent, rails: *rails, fext: car.external(loads) }
+    }
+
+    /// The same piece of the run: the same end time, step size, scheme and Newton settings.
+    fn same_piece(&self, o: &Self) -> bool {
+        self.time.to_bits() == o.time.to_bits() && same_bits(&self.hht, &o.hht) && self.newton == o.newton
+    }
+
+    /// The constant-acceleration predictor of the step from this key's start.
+    fn predictor(&self) -> CarVector {
+        let h = self.hht[0];
+        let [q, v, a, _] = &self.start;
+        q + v * h + a * (0.5 * h * h)
     }
 
     /// The same start state, step and settings, bit for bit.
@@ -470,12 +490,15 @@ impl AttemptKey {
         self.rails == o.rails && same_bits(&self.rail_values(), &o.rail_values()) && same_bits(self.fext.as_slice(), o.fext.as_slice())
     }
 
-    /// How far apart the rail inputs of two keys are: the largest difference of a rail displacement
-    /// (m; rotations and the velocities times the step as displacements), a ranking only.
+    /// How far apart two keys of the same piece are: the largest difference of a rail displacement or
+    /// of a start displacement (m; rotations, and velocities times the step, as displacements), a
+    /// ranking only.
     fn distance(&self, o: &Self) -> f64 {
         let h = self.hht[0];
         let scale = [1.0, 1.0, 1.0, h, h, h];
-        self.rail_values().iter().zip(o.rail_values()).enumerate().fold(0.0, |m, (i, (a, b))| m.max((a - b).abs() * scale[i % 6]))
+        let rails: f64 = self.rail_values().iter().zip(o.rail_values()).enumerate().fold(0.0, |m, (i, (a, b))| m.max((a - b).abs() * scale[i % 6]));
+        let start = (self.start[0] - o.start[0]).amax().max((self.start[1] - o.start[1]).amax() * h);
+        rails.max(start)
     }
 }
 
@@ -487,29 +510,34 @@ struct Attempt {
     stalled: bool,
 }
 
-/// The last few steps a car took ([`ATTEMPTS`], the newest last), a cache that changes no result
-/// beyond the Newton tolerance. A coupling master that repeats a step (restoring the state it saved and
-/// stepping again to corrected rail inputs) asks for a step from the same start state many times: a
-/// repetition with bit-identical inputs is answered with the attempt's end exactly (so a restored state
-/// still repeats a step bit for bit), and one with other inputs starts its Newton iterations where the
-/// attempt with the nearest rail inputs ended, with the tangents it ended with, instead of at the
+/// The steps a car took during the current communication step, piece by piece (at most [`ATTEMPTS`]
+/// per piece and [`ATTEMPT_LIMIT`] in all, the newest last): a cache that changes no result beyond
+/// the Newton tolerance. A coupling master that repeats a communication step (restoring the state it
+/// saved and stepping again to corrected rail inputs) makes the car take the same pieces again (the
+/// sub-steps, halved around contact events, see `vehicle::train::substep`): a piece with the same
+/// start state and bit-identical inputs is answered with the attempt's end exactly (so a restored
+/// state still repeats a step bit for bit), and one with another start or other inputs starts its
+/// Newton iterations where the earlier attempt of the same piece nearest to it ended (moved by the
+/// difference of the two starts' predictors), with the tangents it ended with, instead of at the
 /// predictor. The converged result meets the same convergence test as from the predictor; only the
-/// iterations to get there are fewer.
+/// iterations to get there are fewer, and a warm start that does not converge is taken again from
+/// the predictor. The train forgets the attempts of earlier communication steps
+/// ([`FullCarSystem::forget_attempts_until`]).
 #[derive(Debug, Clone, Default)]
 struct Attempts {
-    list: Vec<Attempt>,
+    list: Vec<Box<Attempt>>,
 }
 
 impl Attempts {
-    /// The attempt to start from for `key` and whether its inputs are the same: the newest with the
-    /// same inputs, else the one with the nearest inputs, among those from the same start.
+    /// The attempt to start from for `key` and whether it is the same step: the newest of the same
+    /// piece with the same start and inputs, else the nearest of the same piece ([`AttemptKey::distance`]).
     fn find(&self, key: &AttemptKey) -> Option<(usize, bool)> {
         let mut best: Option<(usize, f64)> = None;
         for (i, a) in self.list.iter().enumerate().rev() {
-            if !a.key.same_start(key) {
+            if !a.key.same_piece(key) {
                 continue;
             }
-            if a.key.same_inputs(key) {
+            if a.key.same_start(key) && a.key.same_inputs(key) {
                 return Some((i, true));
             }
             let d = a.key.distance(key);
@@ -520,16 +548,20 @@ impl Attempts {
         best.map(|(i, _)| (i, false))
     }
 
-    fn take(&mut self, i: usize) -> Attempt {
+    fn take(&mut self, i: usize) -> Box<Attempt> {
         self.list.remove(i)
     }
 
-    fn end(&self, i: usize) -> &FullCarSnapshot {
-        &self.list[i].end
+    fn get(&self, i: usize) -> &Attempt {
+        &self.list[i]
     }
 
-    fn push(&mut self, a: Attempt) {
-        if self.list.len() >= ATTEMPTS {
+    fn push(&mut self, a: Box<Attempt>) {
+        let same: Vec<usize> = self.list.iter().enumerate().filter(|(_, b)| b.key.same_piece(&a.key)).map(|(i, _)| i).collect();
+        if same.len() >= ATTEMPTS {
+            self.list.remove(same[0]);
+        }
+        if self.list.len() >= ATTEMPT_LIMIT {
             self.list.remove(0);
         }
         self.list.push(a);
@@ -549,8 +581,24 @@ pub struct CarCounters {
     pub evaluations: usize,
     /// Steps answered from an earlier attempt from the same start with the same inputs.
     pub repeats: usize,
-    /// Steps whose iterations started where an earlier attempt from the same start ended.
+    /// Steps whose iterations started where an earlier attempt of the same piece ended.
     pub warm_starts: usize,
+    /// Newton iterations of the warm-started steps (included in `iterations`).
+    pub warm_iterations: usize,
+    /// Warm-started steps that did not converge and were taken again from the predictor.
+    pub warm_failures: usize,
+}
+
+/// What a dynamic step changes, as it was before the last step ([`FullCarSystem::undo_step`]).
+#[derive(Debug, Clone)]
+struct StepStart {
+    q: CarVector,
+    v: CarVector,
+    a: CarVector,
+    g: CarVector,
+    contact: [WheelsetForces; 4],
+    tangent: Option<ContactTangents>,
+    stalled_steps: usize,
 }
 
 /// State and model of one full car.
@@ -590,6 +638,8 @@ pub struct FullCarSystem {
     attempts: Attempts,
     /// Whether [`Self::step`] uses `attempts` (default on; [`Self::set_step_reuse`]).
     reuse: bool,
+    /// The state before the last step, for [`Self::undo_step`] (not state: it is not saved).
+    undo: Option<Box<StepStart>>,
 }
 
 impl FullCarSystem {
@@ -615,6 +665,7 @@ impl FullCarSystem {
             factorised: None,
             attempts: Attempts::default(),
             reuse: true,
+            undo: None,
         }
     }
 
@@ -623,6 +674,22 @@ impl FullCarSystem {
     pub fn set_step_reuse(&mut self, on: bool) {
         self.reuse = on;
         self.attempts.list.clear();
+    }
+
+    /// Forget the attempts of the pieces that end at or before `t0` (s): a train starting a
+    /// communication step at `t0` will not take them again (see [`Attempts`]).
+    pub fn forget_attempts_until(&mut self, t0: f64) {
+        self.attempts.list.retain(|a| a.key.time > t0 + 1e-9 * a.key.hht[0]);
+    }
+
+    /// Put back what the last [`Self::step`] changed (displacements, velocities, accelerations, `g`,
+    /// contact results, tangents, stalled-step count), exactly as before it; the factorisation kept
+    /// stays (it is used only for the tangents it was made of). Without a step since the last undo,
+    /// nothing changes and `false` is returned.
+    pub fn undo_step(&mut self) -> bool {
+        let Some(s) = self.undo.take() else { return false };
+        (self.q, self.v, self.a, self.g, self.contact, self.tangent, self.stalled_steps) = (s.q, s.v, s.a, s.g, s.contact, s.tangent, s.stalled_steps);
+        true
     }
 
     /// Total weight of the car, N.
@@ -891,7 +958,11 @@ impl FullCarSystem {
         Ok(())
     }
 
-    /// One HHT-α step of size `hht.h` to the given end-of-step rail states and loads.
+    /// One HHT-α step of size `hht.h` to the given end-of-step rail states and loads; `time` is the
+    /// time the step ends at, s, which names the piece of the run for the reuse of earlier attempts
+    /// (see [`Attempts`]; the result does not depend on it). [`Self::undo_step`] puts back the state
+    /// before it.
+    #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
         hht: &Hht,
@@ -899,21 +970,43 @@ impl FullCarSystem {
         law: &dyn ContactLaw,
         rails: &[[RailInput; 2]; 4],
         loads: &CarLoads,
+        time: f64,
     ) -> Result<(), CarStepError> {
         let sm = match self.step_matrices.take() {
             Some(s) if s.h == hht.h && s.alpha == hht.alpha => s,
             _ => Box::new(StepMatrices::new(&self.matrices, hht)?),
         };
-        if !self.reuse {
-            let result = self.step_with(&sm, hht, newton, law, rails, loads, None);
-            self.step_matrices = Some(sm);
-            return result;
+        let start = StepStart { q: self.q, v: self.v, a: self.a, g: self.g, contact: self.contact, tangent: self.tangent, stalled_steps: self.stalled_steps };
+        let result = self.step_from(&sm, hht, newton, law, rails, loads, time);
+        self.step_matrices = Some(sm);
+        // A failed step leaves the state as it was; a successful one can be undone.
+        match &mut self.undo {
+            Some(u) => **u = start,
+            None => self.undo = Some(Box::new(start)),
         }
-        let key = AttemptKey::new(self, hht, newton, rails, loads);
+        result
+    }
+
+    /// [`Self::step`] with its constant matrices: an exact repeat or a warm start from an earlier
+    /// attempt of the same piece (see [`Attempts`]), else from the predictor.
+    #[allow(clippy::too_many_arguments)]
+    fn step_from(
+        &mut self,
+        sm: &StepMatrices,
+        hht: &Hht,
+        newton: &NewtonSettings,
+        law: &dyn ContactLaw,
+        rails: &[[RailInput; 2]; 4],
+        loads: &CarLoads,
+        time: f64,
+    ) -> Result<(), CarStepError> {
+        if !self.reuse {
+            return self.step_with(sm, hht, newton, law, rails, loads, None);
+        }
+        let key = AttemptKey::new(self, hht, newton, rails, loads, time);
         let found = self.attempts.find(&key);
         if let Some((i, true)) = found {
             // The same step again (same start, same inputs): its end, exactly.
-            self.step_matrices = Some(sm);
             let a = self.attempts.take(i);
             self.restore_snapshot(&a.end);
             self.counters.steps += 1;
@@ -922,12 +1015,28 @@ impl FullCarSystem {
             self.attempts.push(a);
             return Ok(());
         }
-        let guess = found.map(|(i, _)| self.attempts.end(i).clone());
+        // Another start or other inputs: the nearest attempt's end, moved by the difference of the
+        // predictors (zero from the same start). (Moving the wheelsets with their rails as well was
+        // tried: 799 instead of 427 iterations in tests/train_repeat.rs.)
+        let guess = found.map(|(i, _)| {
+            let a = self.attempts.get(i);
+            let mut g = a.end.clone();
+            g.q += key.predictor() - a.key.predictor();
+            g
+        });
         let stalled = self.stalled_steps;
-        let result = self.step_with(&sm, hht, newton, law, rails, loads, guess.as_ref());
-        self.step_matrices = Some(sm);
+        let iterations = self.counters.iterations;
+        let mut result = self.step_with(sm, hht, newton, law, rails, loads, guess.as_ref());
+        if guess.is_some() {
+            self.counters.warm_iterations += self.counters.iterations - iterations;
+            if result.is_err() {
+                self.counters.warm_failures += 1;
+                self.stalled_steps = stalled;
+                result = self.step_with(sm, hht, newton, law, rails, loads, None);
+            }
+        }
         if result.is_ok() {
-            let a = Attempt { key, end: self.snapshot(), stalled: self.stalled_steps > stalled };
+            let a = Box::new(Attempt { key, end: self.snapshot(), stalled: self.stalled_steps > stalled });
             self.attempts.push(a);
         }
         result

@@ -191,6 +191,8 @@ struct SprungSystem {
     a: f64,
     g: f64,
     axle: (f64, f64),
+    /// `(z, v, a, g, axle)` before the last step (for undoing a sub-step; not state).
+    undo: Option<(f64, f64, f64, f64, (f64, f64))>,
 }
 
 #[derive(Debug, Clone)]
@@ -297,6 +299,7 @@ impl TrainModel {
                         a: 0.0,
                         g: 0.0,
                         axle: (0.0, 0.0),
+                        undo: None,
                     }));
                     q0.push((data.mass + data.unsprung_mass) * GRAVITY / 2.0);
                 }
@@ -557,15 +560,23 @@ impl TrainModel {
         let backup = self.snapshot();
         let start = self.inputs.clone();
         let t0 = self.time;
+        for car in &mut self.cars {
+            if let CarSystem::Full(f) = car {
+                f.forget_attempts_until(t0);
+            }
+        }
         let mut peaks = vec![[0.0f64; 2]; self.wheelset_count()];
+        // The wheels' contact at the start of the next piece, when the last piece's check found it.
+        let mut contacts = None;
         for i in 1..=n {
             let span = substep::Span { t0, h, start: &start, end: &end, from: (i - 1) as f64 / n as f64, to: i as f64 / n as f64 };
-            // The first piece starts where the backup was taken: its car snapshots serve the piece.
-            let start_cars = (i == 1).then_some(&backup.cars[..]);
-            if let Err(e) = self.resolved_substep(&hht, &span, start_cars, &mut peaks) {
-                // Leave the model as it was at t0: a failed step has no effect.
-                self.restore_snapshot(&backup);
-                return Err(e);
+            match self.resolved_substep(&hht, &span, contacts.take(), &mut peaks) {
+                Ok(c) => contacts = c,
+                Err(e) => {
+                    // Leave the model as it was at t0: a failed step has no effect.
+                    self.restore_snapshot(&backup);
+                    return Err(e);
+                }
             }
         }
         self.publish_peaks(&peaks);
@@ -585,7 +596,7 @@ impl TrainModel {
         let law = self.law.as_ref();
         let newton = self.settings.newton;
         let run = |(car, (rails, loads, axle)): (&mut CarSystem, &([[RailInput; 2]; 4], CarLoads, (f64, f64)))| match car {
-            CarSystem::Full(f) => f.step(hht, &newton, law, rails, loads),
+            CarSystem::Full(f) => f.step(hht, &newton, law, rails, loads, t),
             CarSystem::Sprung(s) => {
                 sprung_step(s, hht, *axle, loads.ground.az);
                 Ok(())
@@ -626,6 +637,8 @@ impl TrainModel {
                 evaluations: s.evaluations + f.counters.evaluations,
                 repeats: s.repeats + f.counters.repeats,
                 warm_starts: s.warm_starts + f.counters.warm_starts,
+                warm_iterations: s.warm_iterations + f.counters.warm_iterations,
+                warm_failures: s.warm_failures + f.counters.warm_failures,
             },
             _ => s,
         })
@@ -896,6 +909,7 @@ fn sprung_step(s: &mut SprungSystem, hht: &Hht, axle_end: (f64, f64), az: f64) {
         let (a1, v1) = hht.kinematics(s.z, s.v, s.a, z1);
         d.mass * a1 + (1.0 + alpha) * g_of(z1, v1) - alpha * s.g
     };
+    s.undo = Some((s.z, s.v, s.a, s.g, s.axle));
     let r0 = res(s.z);
     let slope = d.mass * hht.a0() + (1.0 + alpha) * (d.stiffness + d.damping * hht.a1());
     let z1 = s.z - r0 / slope;

@@ -10,8 +10,10 @@
 //! [`EVENT_IMPACT_CHANGE`]·Q0 (an impact), the sub-step is undone and taken
 //! as two halves, each checked the same way, until a half is no longer than [`EVENT_MIN_STEP`]
 //! (15.6 µs: 1/64 of 1 ms, 1/32 of 0.5 ms, 1/16 of 0.25 ms). The inputs are interpolated linearly
-//! across the halves, as across the sub-steps. Away from events nothing changes: the check costs one
-//! copy of the cars' states per sub-step.
+//! across the halves, as across the sub-steps. Away from events nothing changes: the check compares
+//! the wheels' contact at the ends of the sub-step (the end of one is the start of the next), and
+//! nothing is copied for it: an undone sub-step is taken back by every car itself
+//! ([`crate::vehicle::car::FullCarSystem::undo_step`], the sprung masses likewise), exactly.
 //!
 //! Why the impact load and not the load change alone: a piece whose two ends lie on either side of
 //! the impact's peak can have nearly equal end loads and pass the change test while its peak lies
@@ -33,6 +35,10 @@
 //! first derailment (wheelset, side, time, mechanism); it is part of the model's state.
 
 use super::{CarSnapshot, CarSystem, TrainError, TrainInputs, TrainModel, TrainState};
+
+/// Every full car's wheels at one instant, as the event check compares them (see
+/// [`TrainModel::wheel_contacts`]).
+pub(super) type Contacts = Vec<(f64, [[WheelContact; 2]; 4])>;
 use crate::interface::Side;
 use crate::safety::derailment::{Derailment, DerailmentWatch, WheelRail};
 use crate::vehicle::integrator::Hht;
@@ -71,7 +77,7 @@ pub(super) struct Span<'a> {
 
 /// Contact of one wheel at one instant, as the event check compares it.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct WheelContact {
+pub(super) struct WheelContact {
     q: f64,
     y: f64,
     touching: bool,
@@ -83,34 +89,26 @@ impl TrainModel {
     /// module's documentation) while it is longer than [`EVENT_MIN_STEP`]. Every accepted sub-step
     /// updates the outputs, the running maxima, the derailment watch and the step's peak wheel loads
     /// `peaks`.
-    /// `start`: the cars' snapshots at the piece's start when the caller holds them already (the
-    /// step's backup, or the parent piece's for its first half), so that they are not copied again.
-    pub(super) fn resolved_substep(&mut self, hht: &Hht, span: &Span, start: Option<&[CarSnapshot]>, peaks: &mut [[f64; 2]]) -> Result<(), TrainError> {
+    /// `before`: the wheels' contact now, when the caller has it (the check of the piece before, or
+    /// the parent piece's for its first half); returned: the wheels' contact at the end of the
+    /// sub-step, when it was checked.
+    pub(super) fn resolved_substep(&mut self, hht: &Hht, span: &Span, before: Option<Contacts>, peaks: &mut [[f64; 2]]) -> Result<Option<Contacts>, TrainError> {
         let t = span.t0 + span.h * span.to;
         let inp = if span.to == 1.0 { span.end.clone() } else { span.start.lerp(span.end, span.to) };
-        let own;
-        let saved = if hht.h > EVENT_MIN_STEP * (1.0 + 1e-9) {
-            let cars = match start {
-                Some(c) => c,
-                None => {
-                    own = self.car_snapshots();
-                    &own[..]
-                }
-            };
-            Some((cars, self.wheel_contacts()))
-        } else {
-            None
-        };
+        let checked = hht.h > EVENT_MIN_STEP * (1.0 + 1e-9);
+        let before = if checked { Some(before.unwrap_or_else(|| self.wheel_contacts())) } else { None };
         self.substep(hht, t, &inp)?;
-        if let Some((cars, before)) = saved {
-            if self.contact_event(&before) {
-                self.restore_car_snapshots(cars);
+        let mut after = None;
+        if let Some(before) = before {
+            let now = self.wheel_contacts();
+            if contact_event(&before, &now) {
+                self.undo_substep();
                 let half = Hht::new(hht.alpha, 0.5 * hht.h)?;
                 let mid = 0.5 * (span.from + span.to);
-                self.resolved_substep(&half, &Span { from: span.from, to: mid, ..*span }, Some(cars), peaks)?;
-                self.resolved_substep(&half, &Span { from: mid, to: span.to, ..*span }, None, peaks)?;
-                return Ok(());
+                let first = self.resolved_substep(&half, &Span { from: span.from, to: mid, ..*span }, Some(before), peaks)?;
+                return self.resolved_substep(&half, &Span { from: mid, to: span.to, ..*span }, first, peaks);
             }
+            after = Some(now);
         }
         self.time = t;
         self.update_outputs(t, &inp);
@@ -120,7 +118,24 @@ impl TrainModel {
                 p[s] = p[s].max(o.q[s]);
             }
         }
-        Ok(())
+        Ok(after)
+    }
+
+    /// Take back the last sub-step of every car.
+    fn undo_substep(&mut self) {
+        for car in &mut self.cars {
+            match car {
+                CarSystem::Full(f) => {
+                    f.undo_step();
+                }
+                CarSystem::Sprung(s) => {
+                    if let Some((z, v, a, g, axle)) = s.undo.take() {
+                        (s.z, s.v, s.a, s.g, s.axle) = (z, v, a, g, axle);
+                    }
+                }
+                CarSystem::Force(_) => {}
+            }
+        }
     }
 
     /// Put the step's peak wheel loads into the outputs.
@@ -187,19 +202,9 @@ impl TrainModel {
             .collect()
     }
 
-    fn restore_car_snapshots(&mut self, saved: &[CarSnapshot]) {
-        for (car, s) in self.cars.iter_mut().zip(saved) {
-            match (car, s) {
-                (CarSystem::Full(f), CarSnapshot::Full(st)) => f.restore_snapshot(st),
-                (CarSystem::Sprung(sp), CarSnapshot::Sprung(st)) => sp.clone_from(st),
-                _ => {}
-            }
-        }
-    }
-
     /// Every full car's wheels now (car by car, wheelset by wheelset, left then right), with the
     /// car's static wheel load.
-    fn wheel_contacts(&self) -> Vec<(f64, [[WheelContact; 2]; 4])> {
+    fn wheel_contacts(&self) -> Contacts {
         self.cars
             .iter()
             .enumerate()
@@ -213,20 +218,20 @@ impl TrainModel {
             .collect()
     }
 
-    /// Whether a wheel's contact opened or closed, its flange contact changed, its forces changed by
-    /// more than [`EVENT_LOAD_CHANGE`]·Q0 since `before`, or its vertical force is above
-    /// [`EVENT_IMPACT_LOAD`]·Q0 now or in `before`.
-    fn contact_event(&self, before: &[(f64, [[WheelContact; 2]; 4])]) -> bool {
-        let now = self.wheel_contacts();
-        now.iter().zip(before).any(|((q0, a), (_, b))| {
-            let (limit, impact) = (EVENT_LOAD_CHANGE * q0, EVENT_IMPACT_LOAD * q0);
-            a.iter().flatten().zip(b.iter().flatten()).any(|(x, y)| {
-                x.touching != y.touching
-                    || x.flange != y.flange
-                    || (x.q - y.q).abs() > limit
-                    || (x.y - y.y).abs() > limit
-                    || (x.q.max(y.q) > impact && (x.q - y.q).abs() > EVENT_IMPACT_CHANGE * q0)
-            })
+}
+
+/// Whether a wheel's contact opened or closed, its flange contact changed, its forces changed by more
+/// than [`EVENT_LOAD_CHANGE`]·Q0 from `before` to `now`, or its vertical force is above
+/// [`EVENT_IMPACT_LOAD`]·Q0 at either while changing by more than [`EVENT_IMPACT_CHANGE`]·Q0.
+fn contact_event(before: &Contacts, now: &Contacts) -> bool {
+    now.iter().zip(before).any(|((q0, a), (_, b))| {
+        let (limit, impact) = (EVENT_LOAD_CHANGE * q0, EVENT_IMPACT_LOAD * q0);
+        a.iter().flatten().zip(b.iter().flatten()).any(|(x, y)| {
+            x.touching != y.touching
+                || x.flange != y.flange
+                || (x.q - y.q).abs() > limit
+                || (x.y - y.y).abs() > limit
+                || (x.q.max(y.q) > impact && (x.q - y.q).abs() > EVENT_IMPACT_CHANGE * q0)
         })
-    }
+    })
 }
