@@ -431,8 +431,8 @@ impl Drop for TrainUnit {
             if let Some(m) = self.model.as_ref() {
                 let c = m.counters();
                 eprintln!(
-                    "train counters: steps {} iterations {} refreshes {} evaluations {} repeats {} warm_starts {}",
-                    c.steps, c.iterations, c.refreshes, c.evaluations, c.repeats, c.warm_starts
+                    "train counters: steps {} iterations {} refreshes {} evaluations {} repeats {} warm_starts {} warm_iterations {} warm_failures {}",
+                    c.steps, c.iterations, c.refreshes, c.evaluations, c.repeats, c.warm_starts, c.warm_iterations, c.warm_failures
                 );
             }
         }

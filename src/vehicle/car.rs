@@ -1016,8 +1016,11 @@ impl FullCarSystem {
             return Ok(());
         }
         // Another start or other inputs: the nearest attempt's end, moved by the difference of the
-        // predictors (zero from the same start). (Moving the wheelsets with their rails as well was
-        // tried: 799 instead of 427 iterations in tests/train_repeat.rs.)
+        // predictors (zero from the same start). Tried and dropped: moving the wheelsets with their
+        // rails as well (799 instead of 427 iterations in tests/train_repeat.rs), and a multi-secant
+        // fit of the end over all attempts of the piece (97 874 instead of 96 068 iterations on the
+        // 4-car Alverca crossing, 2 s): the iterations fall only with the logarithm of the start's
+        // error, and the last few are needed from any start.
         let guess = found.map(|(i, _)| {
             let a = self.attempts.get(i);
             let mut g = a.end.clone();
