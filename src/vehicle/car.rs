@@ -406,6 +406,45 @@ impl StepMatrices {
     }
 }
 
+/// A car matrix's nonzero entries row by row (the suspensions couple each body with a few others
+/// only), for products that skip the zeros: each row's sum takes the same nonzero terms in the same
+/// order as the dense product, so the result is the same bit for bit (a skipped term is a zero).
+#[derive(Debug, Clone)]
+struct SparseRows {
+    /// Where each row's entries start in `entries` (DOFS + 1 values).
+    start: Vec<usize>,
+    /// (column, value) of every nonzero entry, row by row.
+    entries: Vec<(usize, f64)>,
+}
+
+impl SparseRows {
+    fn new(m: &CarMatrix) -> Self {
+        let mut start = vec![0];
+        let mut entries = Vec::new();
+        for i in 0..DOFS {
+            entries.extend((0..DOFS).filter(|&j| m[(i, j)] != 0.0).map(|j| (j, m[(i, j)])));
+            start.push(entries.len());
+        }
+        Self { start, entries }
+    }
+
+    /// `M·x`.
+    fn mul(&self, x: &CarVector) -> CarVector {
+        let mut y = CarVector::zeros();
+        for (i, yi) in y.iter_mut().enumerate() {
+            let row = &self.entries[self.start[i]..self.start[i + 1]];
+            if let Some((&(j0, a0), rest)) = row.split_first() {
+                let mut s = a0 * x[j0];
+                for &(j, a) in rest {
+                    s += a * x[j];
+                }
+                *yi = s;
+            }
+        }
+        y
+    }
+}
+
 /// The contact tangents a dynamic step iterates with: per wheelset `∂F/∂q + a1·∂F/∂v` for the step
 /// size `h` (`a1 = γ/(β h)`), by finite differences at the iterate where they were last refreshed.
 /// Part of the car's evolving state (a step starts from the tangents the previous step ended with).
@@ -640,6 +679,9 @@ pub struct FullCarSystem {
     reuse: bool,
     /// The state before the last step, for [`Self::undo_step`] (not state: it is not saved).
     undo: Option<Box<StepStart>>,
+    /// `matrices.stiffness` and `matrices.damping` without their zeros, for the dynamic steps'
+    /// residuals (made when the car is built; [`Self::refresh_matrices`] after changing them).
+    sparse: (SparseRows, SparseRows),
 }
 
 impl FullCarSystem {
@@ -651,7 +693,6 @@ impl FullCarSystem {
         Self {
             def: def.clone(),
             aero,
-            matrices,
             q: CarVector::zeros(),
             v: CarVector::zeros(),
             a: CarVector::zeros(),
@@ -666,6 +707,8 @@ impl FullCarSystem {
             attempts: Attempts::default(),
             reuse: true,
             undo: None,
+            sparse: (SparseRows::new(&matrices.stiffness), SparseRows::new(&matrices.damping)),
+            matrices,
         }
     }
 
@@ -673,6 +716,14 @@ impl FullCarSystem {
     /// off, every step iterates from the predictor (the cache is emptied).
     pub fn set_step_reuse(&mut self, on: bool) {
         self.reuse = on;
+        self.attempts.list.clear();
+    }
+
+    /// Make the steps use `matrices` as they are now (after a change of the public field: the dynamic
+    /// steps work with a copy of the stiffness and damping without their zeros).
+    pub fn refresh_matrices(&mut self) {
+        self.sparse = (SparseRows::new(&self.matrices.stiffness), SparseRows::new(&self.matrices.damping));
+        self.step_matrices = None;
         self.attempts.list.clear();
     }
 
@@ -1100,8 +1151,9 @@ impl FullCarSystem {
         let mut last = f64::INFINITY;
         let mut worst = 4;
         let mut converged = false;
+        let (stiffness, damping) = (&self.sparse.0, &self.sparse.1);
         let residual = |q: &CarVector, acc: &CarVector, vel: &CarVector, forces: &[WheelsetForces; 4]| {
-            let g1 = m.stiffness * q + m.damping * vel - fext - Self::contact_vector(forces);
+            let g1 = stiffness.mul(q) + damping.mul(vel) - fext - Self::contact_vector(forces);
             -(acc.component_mul(&m.mass) + g1 * (1.0 + alpha) - self.g * alpha)
         };
         let mut r = residual(&q, &acc, &vel, &forces);
@@ -1173,7 +1225,7 @@ impl FullCarSystem {
             return Err(CarStepError::NotConverged { iterations: newton.max_iterations, increment: f64::NAN, wheelset: worst });
         }
         let fc = Self::contact_vector(&forces);
-        self.g = m.stiffness * q + m.damping * vel - fext - fc;
+        self.g = self.sparse.0.mul(&q) + self.sparse.1.mul(&vel) - fext - fc;
         self.tangent = tangent;
         self.factorised = tangent.zip(lu);
         self.q = q;
