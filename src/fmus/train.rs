@@ -673,6 +673,12 @@ fn input_slot(inputs: &mut TrainInputs, vr: u32) -> Option<&mut f64> {
 
 /// The value of a parameter or input (for `get` and the FMU state).
 fn settable_value(p: &TrainUnitParams, inputs: &TrainInputs, vr: u32) -> Option<Value> {
+    // A wheelset's position, forces and own quantities are outputs, never parameters or inputs: they
+    // skip the table's look-up, which reads inputs through a copy of them (a master reads every
+    // output at every coupling iteration: two allocations each).
+    if table::find(&PARAMS, vr).is_none() && matches!(layout::decode(vr, WHEELSETS), Some((_, WheelsetVar::X | WheelsetVar::Force(..) | WheelsetVar::Other(_)))) {
+        return None;
+    }
     table::settable_get(&PARAMS, p, inputs, vr, input_slot)
 }
 
