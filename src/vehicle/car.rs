@@ -596,9 +596,11 @@ impl Attempts {
     }
 
     fn push(&mut self, a: Box<Attempt>) {
-        let same: Vec<usize> = self.list.iter().enumerate().filter(|(_, b)| b.key.same_piece(&a.key)).map(|(i, _)| i).collect();
-        if same.len() >= ATTEMPTS {
-            self.list.remove(same[0]);
+        let mut same = self.list.iter().enumerate().filter(|(_, b)| b.key.same_piece(&a.key)).map(|(i, _)| i);
+        if let Some(oldest) = same.next() {
+            if 1 + same.count() >= ATTEMPTS {
+                self.list.remove(oldest);
+            }
         }
         if self.list.len() >= ATTEMPT_LIMIT {
             self.list.remove(0);
