@@ -419,6 +419,26 @@ pub struct TrainUnit {
 /// differ by at most 1.4e-3 N of contact force and 1.7e-11 m of wheel-rail displacement.
 pub const REPEAT_ENV: &str = "RAILBRIDGE_TRAIN_REPEAT";
 
+/// Environment variable: when it is set (to anything), a train unit writes its model's work counters
+/// (steps, Newton iterations, tangent refreshes, contact evaluations, exact repeats, warm starts; see
+/// [`crate::vehicle::car::CarCounters`]) to standard error when it is freed, for measuring a run's cost
+/// through any master. Diagnostics only: nothing else changes.
+pub const COUNTERS_ENV: &str = "RAILBRIDGE_TRAIN_COUNTERS";
+
+impl Drop for TrainUnit {
+    fn drop(&mut self) {
+        if std::env::var_os(COUNTERS_ENV).is_some() {
+            if let Some(m) = self.model.as_ref() {
+                let c = m.counters();
+                eprintln!(
+                    "train counters: steps {} iterations {} refreshes {} evaluations {} repeats {} warm_starts {} warm_iterations {} warm_failures {}",
+                    c.steps, c.iterations, c.refreshes, c.evaluations, c.repeats, c.warm_starts, c.warm_iterations, c.warm_failures
+                );
+            }
+        }
+    }
+}
+
 /// Whether [`REPEAT_ENV`] lets repeated steps take the shortcuts; an unknown value is an error naming it.
 pub fn repeat_reuse_from_env() -> Result<bool, ModelError> {
     match std::env::var(REPEAT_ENV) {
@@ -653,6 +673,12 @@ fn input_slot(inputs: &mut TrainInputs, vr: u32) -> Option<&mut f64> {
 
 /// The value of a parameter or input (for `get` and the FMU state).
 fn settable_value(p: &TrainUnitParams, inputs: &TrainInputs, vr: u32) -> Option<Value> {
+    // A wheelset's position, forces and own quantities are outputs, never parameters or inputs: they
+    // skip the table's look-up, which reads inputs through a copy of them (a master reads every
+    // output at every coupling iteration: two allocations each).
+    if table::find(&PARAMS, vr).is_none() && matches!(layout::decode(vr, WHEELSETS), Some((_, WheelsetVar::X | WheelsetVar::Force(..) | WheelsetVar::Other(_)))) {
+        return None;
+    }
     table::settable_get(&PARAMS, p, inputs, vr, input_slot)
 }
 
