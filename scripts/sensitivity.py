@@ -289,6 +289,14 @@ def write_tables(chosen: list[Case], results: dict[tuple[str, str], dict[str, st
     dst = ROOT / "docs" / "case-studies" / "sensitivity.md"
     dst.write_text("\n".join(md))
     print(f"wrote {out / 'sensitivity.csv'} and {dst.relative_to(ROOT)}")
+    # Into the case-study page, between <!-- sensitivity --> and <!-- /sensitivity -->.
+    page = ROOT / "docs" / "case-studies.md"
+    text = page.read_text()
+    a, b = "<!-- sensitivity -->", "<!-- /sensitivity -->"
+    if a in text and b in text:
+        head, rest = text.split(a, 1)
+        page.write_text(head + a + "\n" + "\n".join(md) + b + rest.split(b, 1)[1])
+        print(f"updated {page.relative_to(ROOT)}")
 
 
 if __name__ == "__main__":

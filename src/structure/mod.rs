@@ -8,7 +8,6 @@ mod stepping;
 mod error;
 pub mod fe_bridge;
 pub mod model;
-pub mod moving_static;
 pub mod simple_span;
 #[cfg(test)]
 mod static_state_tests;

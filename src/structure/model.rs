@@ -208,16 +208,6 @@ pub trait StructuralModel: std::fmt::Debug + Send {
         Err(StructureError::StaticStartUnsupported { model: std::any::type_name::<Self>().to_string() })
     }
 
-    /// After [`set_static_inputs`](Self::set_static_inputs), for a start at speed: give the model
-    /// the velocity of its static state travelling with its loads, wheelset slot `k` moving along the
-    /// track at `rates[k]` m/s (missing slots stand still), `v = K⁻¹·Σ_k rates[k]·∂f/∂x_k`; the
-    /// displacements are kept and the accelerations made consistent. `Ok(false)` when no load on the
-    /// model moves (the state is untouched). The default differences two static solves (see
-    /// [`super::moving_static`]).
-    fn set_moving_static_velocity(&mut self, rates: &[f64]) -> Result<bool, StructureError> {
-        super::moving_static::set_moving_static_velocity(self, rates)
-    }
-
     /// Crosswind per span at the current time, m/s (initialization). Missing spans read 0. Models
     /// without a wind model ignore it (the default).
     fn set_current_wind(&mut self, _u: &[f64]) {}
