@@ -16,7 +16,7 @@ use railbridge::interface::Side;
 use railbridge::fmi::abi::fmi3FMUState;
 use railbridge::fmi::abi::fmi3Status::fmi3OK;
 use railbridge::fmi::exports::*;
-use railbridge::fmi::abi::fmi3Instance;
+use railbridge::fmi::abi::{fmi3Instance, fmi3ValueReference};
 use railbridge::fmus::bridge::{vr_force, vr_motion, vr_wheelset_x, TOKEN, WHEELSETS};
 
 /// `bridge.file`'s value reference (modelDescription/bridge.xml).
@@ -44,9 +44,9 @@ fn instance(file: Option<&str>) -> fmi3Instance {
     inst
 }
 
-/// Set all 144 wheelset inputs, fmi3DoStep, get all 192 rail outputs; the train (16 wheelsets 2.5 m
-/// apart, 80 m/s) restarts at `x0` after `run` metres so that it stays on the bridge.
-fn step_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f64) {
+/// The value references of every wheelset's inputs (position, then four force components per wheel)
+/// and outputs (six rail-motion components per wheel), in the order the cases fill them.
+fn wheelset_refs() -> (Vec<fmi3ValueReference>, Vec<fmi3ValueReference>) {
     let mut in_vr = Vec::new();
     let mut out_vr = Vec::new();
     for k in 1..=WHEELSETS {
@@ -56,6 +56,13 @@ fn step_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f
             out_vr.extend((0..6).map(|q| vr_motion(k, s, q)));
         }
     }
+    (in_vr, out_vr)
+}
+
+/// Set all 144 wheelset inputs, fmi3DoStep, get all 192 rail outputs; the train (16 wheelsets 2.5 m
+/// apart, 80 m/s) restarts at `x0` after `run` metres so that it stays on the bridge.
+fn step_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f64) {
+    let (in_vr, out_vr) = wheelset_refs();
     let h = 5e-4;
     let mut t = 0.0;
     let mut vals = vec![0.0; in_vr.len()];
@@ -84,15 +91,7 @@ fn step_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f
 /// fmi3DoStep, get the outputs), the last three after restoring the state and with wheel forces a few
 /// kN apart; the train (16 wheelsets 2.5 m apart, 80 m/s) restarts at `x0` after `run` metres.
 fn iterated_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f64) {
-    let mut in_vr = Vec::new();
-    let mut out_vr = Vec::new();
-    for k in 1..=WHEELSETS {
-        in_vr.push(vr_wheelset_x(k));
-        for s in Side::BOTH {
-            in_vr.extend((0..4).map(|q| vr_force(k, s, q)));
-            out_vr.extend((0..6).map(|q| vr_motion(k, s, q)));
-        }
-    }
+    let (in_vr, out_vr) = wheelset_refs();
     let h = 1e-3;
     let mut t = 0.0;
     let mut vals = vec![0.0; in_vr.len()];
