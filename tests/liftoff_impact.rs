@@ -202,7 +202,7 @@ fn volga_extreme_lift_off_1ms() {
 }
 
 #[test]
-#[ignore = "heavy: the full Volga crossing at 0.5 ms (about 2 minutes in release, twice the 1 ms test); run with --ignored"]
+#[cfg_attr(debug_assertions, ignore = "heavy: the full Volga crossing at 0.5 ms (about a minute in release); runs in release")]
 fn volga_extreme_lift_off_05ms() {
     volga_extreme(5e-4);
 }
