@@ -5,7 +5,7 @@
 # extreme run of Figs. 8 and 9 and the chart sweep of Fig. 10. `sensitivity`: the assumed properties
 # varied one at a time at points of both studies (scripts/sensitivity.py).
 #
-#   bash scripts/case_studies.sh [all|sweeps|figures|tables|volga|sensitivity]   (default: all)
+#   bash scripts/case_studies.sh [all|sweeps|figures|tables|volga|volga_yaw2|sensitivity]   (default: all)
 #
 # Environment: RB (the railbridge binary, default target/release/railbridge), RUNS (the sweeps'
 # output folder, default runs), JOBS (points at once, default 1), DOC (where the figures and tables
@@ -251,6 +251,25 @@ volga() {
     rm -f "$DOC"/fig10/*.svg "$DOC"/fig10/chart_nadal.png "$DOC"/fig10/chart_prudhomme.png "$DOC"/fig10/chart_unloading.png
 }
 
+# Fig. 10 again with the car's yaw dampers doubled (600 kN·s/m instead of the assumed 300 kN·s/m), the
+# property the sensitivity study finds to set the lateral criteria at high speed.
+volga_yaw2() {
+    local d=$RUNS/volga_chart_yaw2
+    mkdir -p "$d" "$DOC"
+    local n
+    n=$(grep -c '^c = 3.0e5 ' resources/trains/shinkansen_2car.toml || true)
+    [ "$n" = 1 ] || { echo "volga_yaw2: expected one 'c = 3.0e5' (the yaw dampers) in shinkansen_2car.toml, found $n" >&2; exit 1; }
+    sed 's/^c = 3.0e5 /c = 6.0e5 /' resources/trains/shinkansen_2car.toml > "$d/train.toml"
+    sed "s|^file = \"shinkansen_2car\"|file = \"$PWD/$d/train.toml\"|" "$SEED/volga_extreme.toml" > "$d/scenario.toml"
+    grep -q "^file = \"$PWD/$d/train.toml\"" "$d/scenario.toml" || { echo "volga_yaw2: could not set the train file" >&2; exit 1; }
+    sed 's|^base = "volga_extreme.toml"|base = "scenario.toml"|; s|^description = "Fig. 10: |description = "Fig. 10, yaw dampers x2: |' "$SEED/volga_chart.toml" > "$d/sweep.toml"
+    log "sweep volga_chart_yaw2"
+    nice -n 19 "$RB" sweep "$d/sweep.toml" --out "$d/out" --jobs "$JOBS" || log "sweep volga_chart_yaw2: exit status $?"
+    cp "$d/out/points.csv" "$DOC/points_volga_chart_yaw2.csv"
+    "$RB" chart "$d/out" --out "$DOC/fig10_yaw2"
+    rm -f "$DOC"/fig10_yaw2/*.svg "$DOC"/fig10_yaw2/chart_nadal.png "$DOC"/fig10_yaw2/chart_prudhomme.png "$DOC"/fig10_yaw2/chart_unloading.png
+}
+
 sensitivity() {
     python3 scripts/sensitivity.py --out "$RUNS/sensitivity" --jobs "$JOBS"
 }
@@ -260,7 +279,8 @@ case "${1:-all}" in
     figures) figures ;;
     tables) tables ;;
     volga) volga ;;
+    volga_yaw2) volga_yaw2 ;;
     sensitivity) sensitivity ;;
-    all) sweeps; figures; tables; volga; sensitivity ;;
-    *) echo "usage: $0 [all|sweeps|figures|tables|volga|sensitivity]" >&2; exit 2 ;;
+    all) sweeps; figures; tables; volga; volga_yaw2; sensitivity ;;
+    *) echo "usage: $0 [all|sweeps|figures|tables|volga|volga_yaw2|sensitivity]" >&2; exit 2 ;;
 esac
