@@ -944,7 +944,7 @@ fn input_slot(inputs: &mut BridgeInputs, vr: u32) -> Option<&mut f64> {
 }
 
 /// The value of a parameter or input (for `get` and the FMU state).
-fn settable_value(p: &BridgeParams, inputs: &BridgeInputs, vr: u32) -> Option<Value> {
+fn settable_value(p: &BridgeParams, inputs: &mut BridgeInputs, vr: u32) -> Option<Value> {
     table::settable_get(&PARAMS, p, inputs, vr, input_slot)
 }
 
@@ -970,7 +970,7 @@ impl FmuModel for BridgeModel {
     }
 
     fn get(&mut self, vr: u32) -> Result<Value, ModelError> {
-        if let Some(v) = settable_value(&self.params, &self.inputs, vr) {
+        if let Some(v) = settable_value(&self.params, &mut self.inputs, vr) {
             return Ok(v);
         }
         let f = |x: f64| Ok(Value::Float64(x));

@@ -99,15 +99,14 @@ pub fn leading_variables<P>(params: &[Param<P>], defaults: &P, vr_ay: u32, vr_az
 /// Where a unit keeps the value of one of its Float64 inputs (`None`: `vr` is not one of them).
 pub type InputSlot<I> = for<'a> fn(&'a mut I, u32) -> Option<&'a mut f64>;
 
-/// The value of a settable variable: a parameter row's field, or the input's slot in `inputs`.
-pub fn settable_get<P, I: Clone>(params: &[Param<P>], p: &P, inputs: &I, vr: u32, slot: InputSlot<I>) -> Option<Value> {
+/// The value of a settable variable: a parameter row's field, or the input's slot in `inputs`. The
+/// slot function is written once, for writing, and read through here too, so that reading and writing
+/// can never disagree on where a variable lives; `inputs` is only read.
+pub fn settable_get<P, I>(params: &[Param<P>], p: &P, inputs: &mut I, vr: u32, slot: InputSlot<I>) -> Option<Value> {
     if let Some(row) = find(params, vr) {
         return Some((row.get)(p));
     }
-    // The slot function is written once, for writing; reading goes through a copy of the inputs
-    // (a few hundred numbers), so that the two can never disagree on where a variable lives.
-    let mut copy = inputs.clone();
-    slot(&mut copy, vr).map(|x| Value::Float64(*x))
+    slot(inputs, vr).map(|x| Value::Float64(*x))
 }
 
 /// Every settable value of `desc` in table order (the FMU state's list), reading the inputs through

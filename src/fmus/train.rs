@@ -672,13 +672,7 @@ fn input_slot(inputs: &mut TrainInputs, vr: u32) -> Option<&mut f64> {
 }
 
 /// The value of a parameter or input (for `get` and the FMU state).
-fn settable_value(p: &TrainUnitParams, inputs: &TrainInputs, vr: u32) -> Option<Value> {
-    // A wheelset's position, forces and own quantities are outputs, never parameters or inputs: they
-    // skip the table's look-up, which reads inputs through a copy of them (a master reads every
-    // output at every coupling iteration: two allocations each).
-    if table::find(&PARAMS, vr).is_none() && matches!(layout::decode(vr, WHEELSETS), Some((_, WheelsetVar::X | WheelsetVar::Force(..) | WheelsetVar::Other(_)))) {
-        return None;
-    }
+fn settable_value(p: &TrainUnitParams, inputs: &mut TrainInputs, vr: u32) -> Option<Value> {
     table::settable_get(&PARAMS, p, inputs, vr, input_slot)
 }
 
@@ -727,7 +721,7 @@ impl FmuModel for TrainUnit {
     }
 
     fn get(&mut self, vr: u32) -> Result<Value, ModelError> {
-        if let Some(v) = settable_value(&self.params, &self.inputs, vr) {
+        if let Some(v) = settable_value(&self.params, &mut self.inputs, vr) {
             return Ok(v);
         }
         let f = |x: f64| Ok(Value::Float64(x));
