@@ -682,7 +682,7 @@ pub struct FullCarSystem {
     /// The state before the last step, for [`Self::undo_step`] (not state: it is not saved).
     undo: Option<Box<StepStart>>,
     /// `matrices.stiffness` and `matrices.damping` without their zeros, for the dynamic steps'
-    /// residuals (made when the car is built; [`Self::refresh_matrices`] after changing them).
+    /// residuals (made when the car is built, like `step_matrices` from the same matrices).
     sparse: (SparseRows, SparseRows),
 }
 
@@ -718,14 +718,6 @@ impl FullCarSystem {
     /// off, every step iterates from the predictor (the cache is emptied).
     pub fn set_step_reuse(&mut self, on: bool) {
         self.reuse = on;
-        self.attempts.list.clear();
-    }
-
-    /// Make the steps use `matrices` as they are now (after a change of the public field: the dynamic
-    /// steps work with a copy of the stiffness and damping without their zeros).
-    pub fn refresh_matrices(&mut self) {
-        self.sparse = (SparseRows::new(&self.matrices.stiffness), SparseRows::new(&self.matrices.damping));
-        self.step_matrices = None;
         self.attempts.list.clear();
     }
 
