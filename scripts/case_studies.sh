@@ -145,7 +145,7 @@ figures() {
     else
         "$RB" chart docs/alverca_2car_chart_points.csv --out "$DOC/fig6"
     fi
-    rm -f "$DOC"/fig6/*.svg "$DOC"/fig6/chart_nadal.png "$DOC"/fig6/chart_prudhomme.png "$DOC"/fig6/chart_unloading.png   # in chart_panels.png
+    prune_chart "$DOC/fig6"
 }
 
 tables() {
@@ -244,11 +244,23 @@ volga() {
     "$RB" plot "$RUNS/volga_extreme/results.csv" --signal wheelset[1].right.dz --signal wheelset[1].left.dz \
         --signal wheelset[1].right.dy --signal wheelset[1].left.dy --out "$DOC/fig9"
     rm -f "$DOC"/fig8.svg "$DOC"/fig8.csv "$DOC"/fig9.svg "$DOC"/fig9.csv   # the series are in the run
-    log "sweep volga_chart"
-    nice -n 19 "$RB" sweep "$SEED/volga_chart.toml" --out "$RUNS/volga_chart" --jobs "$JOBS" || log "sweep volga_chart: exit status $?"
-    cp "$RUNS/volga_chart/points.csv" "$DOC/points_volga_chart.csv"
-    "$RB" chart "$RUNS/volga_chart" --out "$DOC/fig10"
-    rm -f "$DOC"/fig10/*.svg "$DOC"/fig10/chart_nadal.png "$DOC"/fig10/chart_prudhomme.png "$DOC"/fig10/chart_unloading.png
+    chart_sweep volga_chart "$SEED/volga_chart.toml" "$RUNS/volga_chart" fig10
+}
+
+# chart_sweep NAME SWEEP OUT FIG: run the sweep file SWEEP into OUT, copy its table beside the page as
+# points_NAME.csv and draw its charts into DOC/FIG (the PNGs the page shows: overall and panels).
+chart_sweep() {
+    local name=$1 sweep=$2 out=$3 fig=$4
+    log "sweep $name"
+    nice -n 19 "$RB" sweep "$sweep" --out "$out" --jobs "$JOBS" || log "sweep $name: exit status $?"
+    cp "$out/points.csv" "$DOC/points_$name.csv"
+    "$RB" chart "$out" --out "$DOC/$fig"
+    prune_chart "$DOC/$fig"
+}
+
+# prune_chart DIR: keep the overall chart and the panels (the per-criterion charts are in the panels).
+prune_chart() {
+    rm -f "$1"/*.svg "$1"/chart_nadal.png "$1"/chart_prudhomme.png "$1"/chart_unloading.png
 }
 
 # Fig. 10 again with the car's yaw dampers doubled (600 kN·s/m instead of the assumed 300 kN·s/m), the
@@ -263,11 +275,7 @@ volga_yaw2() {
     sed "s|^file = \"shinkansen_2car\"|file = \"$PWD/$d/train.toml\"|" "$SEED/volga_extreme.toml" > "$d/scenario.toml"
     grep -q "^file = \"$PWD/$d/train.toml\"" "$d/scenario.toml" || { echo "volga_yaw2: could not set the train file" >&2; exit 1; }
     sed 's|^base = "volga_extreme.toml"|base = "scenario.toml"|; s|^description = "Fig. 10: |description = "Fig. 10, yaw dampers x2: |' "$SEED/volga_chart.toml" > "$d/sweep.toml"
-    log "sweep volga_chart_yaw2"
-    nice -n 19 "$RB" sweep "$d/sweep.toml" --out "$d/out" --jobs "$JOBS" || log "sweep volga_chart_yaw2: exit status $?"
-    cp "$d/out/points.csv" "$DOC/points_volga_chart_yaw2.csv"
-    "$RB" chart "$d/out" --out "$DOC/fig10_yaw2"
-    rm -f "$DOC"/fig10_yaw2/*.svg "$DOC"/fig10_yaw2/chart_nadal.png "$DOC"/fig10_yaw2/chart_prudhomme.png "$DOC"/fig10_yaw2/chart_unloading.png
+    chart_sweep volga_chart_yaw2 "$d/sweep.toml" "$d/out" fig10_yaw2
 }
 
 sensitivity() {

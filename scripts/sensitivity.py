@@ -122,7 +122,7 @@ def cases() -> list[Case]:
     keep = ("primary ky x0.5", "primary ky x2", "yaw dampers x0.5", "yaw dampers x2", "irregularity seed 2")
     car = [v for v in shared if v.name in keep]
     volga = car + [v for v in wind_variants() if v.name not in ("gust length 300 m", "wind ramp 0.5 s")]
-    smooth = Variant("irregularity peak 2.5 mm", "irregularities scaled to the regular-operation limit, 2.5 mm peaks (base 4.5 mm)",
+    regular_track = Variant("irregularity peak 2.5 mm", "irregularities scaled to the regular-operation limit, 2.5 mm peaks (base 4.5 mm)",
                      scenario={"track.irregularity_peak": 0.0025})
     return [
         Case("table2_350_150y", "Table 2: 350 km/h, regular track, T = 150 years (record 1)",
@@ -132,7 +132,7 @@ def cases() -> list[Case]:
         Case("volga_420_20", "Volga: 420 km/h, mean wind 20 m/s (Figs. 8, 9)",
              "examples/seed/volga_extreme.toml", 420.0, {}, volga),
         Case("volga_420_0", "Volga: 420 km/h, no wind (alert-limit track)",
-             "examples/seed/volga_extreme.toml", 420.0, {"wind.mean": 0.0}, car + [smooth]),
+             "examples/seed/volga_extreme.toml", 420.0, {"wind.mean": 0.0}, car + [regular_track]),
         Case("volga_420_10", "Volga: 420 km/h, mean wind 10 m/s (near the paper's 9 m/s boundary)",
              "examples/seed/volga_extreme.toml", 420.0, {"wind.mean": 10.0}, volga),
     ]
