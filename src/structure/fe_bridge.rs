@@ -1002,15 +1002,44 @@ impl FeBridge {
         // Read weights per position and side: equation → [uy, uz, rx] coefficients.
         let read_w: Vec<Vec<(usize, [f64; 3])>> =
             read.iter().flat_map(|&x| Side::BOTH.map(|side| self.layout.rail_read_weights(side, x))).collect();
+        // The equations loaded and read, each once and in order, and the columns' entries there
+        // (gathered once per call: each column is read at a few scattered entries, many times).
+        let mut loaded: Vec<usize> = load_w.iter().flatten().map(|&(i, _)| i).collect();
+        loaded.sort_unstable();
+        loaded.dedup();
+        let mut read_eq: Vec<usize> = read_w.iter().flatten().map(|&(j, _)| j).collect();
+        read_eq.sort_unstable();
+        read_eq.dedup();
+        let nr = read_eq.len();
+        let mut gathered = vec![0.0; loaded.len() * nr];
+        for (row, i) in gathered.chunks_mut(nr.max(1)).zip(&loaded) {
+            let col = &cache.columns[i].1;
+            for (x, &j) in row.iter_mut().zip(&read_eq) {
+                *x = col[j];
+            }
+        }
+        // Read weights by gathered index.
+        let read_at: Vec<Vec<(usize, [f64; 3])>> = read_w
+            .iter()
+            .map(|rw| rw.iter().map(|&(j, c)| (read_eq.binary_search(&j).expect("every equation read is listed"), c)).collect())
+            .collect();
         let mut out = Vec::with_capacity(loads.len());
+        let mut a = vec![0.0; nr];
         for lw in &load_w {
+            // K_eff⁻¹·(this load) at the equations read.
+            a.iter_mut().for_each(|x| *x = 0.0);
+            for &(i, w) in lw {
+                let k = loaded.binary_search(&i).expect("every equation loaded is listed");
+                for (x, g) in a.iter_mut().zip(&gathered[k * nr..(k + 1) * nr]) {
+                    *x += w * g;
+                }
+            }
             let mut col = vec![0.0; 6 * read_w.len()];
-            for (r, rw) in read_w.iter().enumerate() {
+            for (r, rw) in read_at.iter().enumerate() {
                 let mut da = [0.0; 3];
                 for &(j, c) in rw {
-                    let aj: f64 = lw.iter().map(|&(i, w)| w * cache.columns[&i].1[j]).sum();
                     for m in 0..3 {
-                        da[m] += c[m] * aj;
+                        da[m] += c[m] * a[j];
                     }
                 }
                 for m in 0..3 {
