@@ -609,7 +609,7 @@ impl BridgeModel {
     fn repeated_step(&mut self, h: f64) -> Result<bool, ModelError> {
         let memo_id = self.memo.get_mut().as_ref().map(|m| m.id);
         let Some(base) = self.base.as_ref() else { return Ok(false) };
-        let same = |a: &[WheelsetLoad], b: &[WheelsetLoad]| a.iter().zip(b).all(|(x, y)| x.x.to_bits() == y.x.to_bits());
+        let same = |a: &[WheelsetLoad], b: &[WheelsetLoad]| a.iter().zip(b).all(|(x, y)| x.x.to_bits() == y.x.to_bits() || (x.x - y.x).abs() <= POSITION_MATCH);
         let (i, j) = (&self.inputs, &base.inputs);
         let repeat = self.repeat_fast
             && self.at_memo.get()
@@ -873,6 +873,13 @@ fn count(v: &Value) -> Result<usize, ModelError> {
 }
 
 /// The wheel forces of `a` minus those of `b`, at `a`'s position.
+/// Wheelset positions of a repeated step within this of its first attempt's count as the same, m. A
+/// master that makes the first attempt with positions extrapolated from the last steps (the overlapped
+/// first evaluation, `CouplingOptions::overlap`) gets a train at constant speed to round-off (about
+/// 1e-13 m at 300 m); moving a load by 1 nm changes the rail motion by about the slope of the rail's
+/// deflection line times 1 nm, below 1e-12 m, four orders below the coupling's tolerance (1e-8 m).
+const POSITION_MATCH: f64 = 1e-9;
+
 fn force_change(a: &WheelsetLoad, b: &WheelsetLoad) -> WheelsetLoad {
     let mut d = *a;
     for (r, rb) in d.rails.iter_mut().zip(&b.rails) {

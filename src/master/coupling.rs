@@ -149,6 +149,14 @@ pub struct CouplingOptions {
     /// motion under a wheelset answers to that wheelset's forces hundreds of times more than to any
     /// other's, so a block keeps its own secant model and every iteration updates all of them.
     pub block_by_wheelset: bool,
+    /// Implicit algorithms: make the second unit's costly part of a step (its state save and its
+    /// first step from the saved state) on a second thread while the first unit makes its first
+    /// iteration. The second unit steps once with the forces of the last step, goes back, and then
+    /// answers the first iteration's forces as a repetition of that step from the same state; for a
+    /// linear second unit (the bridge) that answer is exact, so the iterates are those of the serial
+    /// scheme up to round-off. Two different units are then called at the same time from two
+    /// threads (each instance by one thread at a time). Default true.
+    pub overlap: bool,
 }
 
 impl Default for CouplingOptions {
@@ -165,6 +173,7 @@ impl Default for CouplingOptions {
             predictor_lags: 16,
             predictor_window: 40,
             block_by_wheelset: true,
+            overlap: true,
         }
     }
 }
@@ -236,6 +245,10 @@ pub struct TimeSplit {
     pub second: f64,
     /// In the algorithm itself.
     pub master: f64,
+    /// Of `second`, the part spent at the same time as the first unit (the overlapped first
+    /// evaluation of a step, [`CouplingOptions::overlap`]): the wall time is
+    /// `first + second − alongside + master`.
+    pub alongside: f64,
 }
 
 /// Two units coupled: the first (train) feeds `f` to the second (bridge), which feeds `x` back.
@@ -263,6 +276,9 @@ pub struct Coupler<A: CouplingUnit, B: CouplingUnit> {
     /// steps, newest step first.
     train_history: Vec<Vec<(DVector<f64>, DVector<f64>)>>,
     warnings: Vec<String>,
+    /// The first unit's outputs at the start of the last step (the overlapped first evaluation
+    /// extrapolates from them and the current ones).
+    f_before: Option<Vec<f64>>,
     /// Time split accumulated over all steps.
     pub time: TimeSplit,
 }
@@ -282,7 +298,7 @@ macro_rules! timed {
     }};
 }
 
-impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
+impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
     /// Couple `first` (n_f connected outputs = inputs of `second`) and `second` (`names_x.len()`
     /// connected outputs = inputs of `first`). Both units must be initialised, with their outputs at
     /// the start time readable.
@@ -333,6 +349,7 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
             f_blocks,
             train_history: Vec::new(),
             warnings: Vec::new(),
+            f_before: None,
             time: TimeSplit::default(),
         })
     }
@@ -385,6 +402,66 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
         })
     }
 
+    /// The first evaluation of an implicit step with the saves made and the second unit's first step
+    /// taken on a second thread while the first unit saves and steps with `x_guess`: the second unit
+    /// steps with the forces of the last step and goes back to its save, so that its step with the
+    /// first unit's new forces is then a repetition from the same state (a linear unit answers it
+    /// from that first step and the response to the change of forces). Returns the time the second
+    /// unit spent alongside the first.
+    fn evaluate_overlapped(&mut self, t: f64, h: f64, x_guess: &[f64], x_out: &mut [f64]) -> Result<f64, CouplingError> {
+        let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
+        // The forces of the last step extrapolated linearly (a repetition with any forces is exact for a
+        // linear unit; the wheelset positions among them are then those of the coming step, to
+        // round-off for a train at constant speed).
+        let f_last: Vec<f64> = match &self.f_before {
+            Some(fb) => self.f.iter().zip(fb).map(|(a, b)| 2.0 * a - b).collect(),
+            None => self.f.clone(),
+        };
+        let (first, second, f) = (&mut self.first, &mut self.second, &mut self.f);
+        let t0 = std::time::Instant::now();
+        let (ra, (rb, tb)) = std::thread::scope(|scope| {
+            let hb = scope.spawn(|| {
+                let t0 = std::time::Instant::now();
+                let r = (|| {
+                    second.save()?;
+                    second.set_inputs(&f_last)?;
+                    second.do_step(t, h)?;
+                    second.restore()?;
+                    // The same step again from the same state: a unit that answers repetitions from
+                    // its first attempt prepares what it needs for that here (the bridge solves the
+                    // influence columns of the loaded equations), off the serial path.
+                    second.set_inputs(&f_last)?;
+                    second.do_step(t, h)?;
+                    second.restore()
+                })();
+                (r, t0.elapsed().as_secs_f64())
+            });
+            let t0 = std::time::Instant::now();
+            let ra = (|| {
+                first.save()?;
+                first.set_inputs(x_guess)?;
+                first.do_step(t, h)?;
+                first.get_outputs(f)
+            })();
+            let ta = t0.elapsed().as_secs_f64();
+            ((ra, ta), hb.join().unwrap_or_else(|_| (Err("the thread of the overlapped step panicked".into()), 0.0)))
+        });
+        let ((ra, ta), wall) = (ra, t0.elapsed().as_secs_f64());
+        // Each unit's own time; what they spent at the same time is counted once in the wall time.
+        let alongside = (ta + tb - wall).clamp(0.0, ta.min(tb));
+        self.time.first += ta;
+        self.time.second += tb;
+        self.time.alongside += alongside;
+        ra.map_err(|e| unit_err(&a, e))?;
+        rb.map_err(|e| unit_err(&b, e))?;
+        timed!(self.time.second, {
+            self.second.set_inputs(&self.f).map_err(|e| unit_err(&b, e))?;
+            self.second.do_step(t, h).map_err(|e| unit_err(&b, e))?;
+            self.second.get_outputs(x_out).map_err(|e| unit_err(&b, e))
+        })?;
+        Ok(alongside)
+    }
+
     fn restore_both(&mut self) -> Result<(), CouplingError> {
         let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
         timed!(self.time.first, self.first.restore().map_err(|e| unit_err(&a, e)))?;
@@ -405,7 +482,9 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
     /// Advance the coupled system from `t` by `h`.
     pub fn step(&mut self, t: f64, h: f64) -> Result<StepReport, CouplingError> {
         let t_master = std::time::Instant::now();
-        let (unit_before, n) = (self.time.first + self.time.second, self.x.len());
+        let units = |ts: &TimeSplit| ts.first + ts.second - ts.alongside;
+        let (unit_before, n) = (units(&self.time), self.x.len());
+        let f_start = self.opts.overlap.then(|| self.f.clone());
         let report = match self.opts.algorithm {
             Algorithm::Jacobi => {
                 let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
@@ -431,7 +510,10 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
             }
             _ => self.implicit_step(t, h)?,
         };
-        let unit_after = self.time.first + self.time.second;
+        if f_start.is_some() {
+            self.f_before = f_start;
+        }
+        let unit_after = units(&self.time);
         self.time.master += t_master.elapsed().as_secs_f64() - (unit_after - unit_before);
         Ok(report)
     }
@@ -439,8 +521,12 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
     fn implicit_step(&mut self, t: f64, h: f64) -> Result<StepReport, CouplingError> {
         let n = self.x.len();
         let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
-        timed!(self.time.first, self.first.save().map_err(|e| unit_err(&a, e)))?;
-        timed!(self.time.second, self.second.save().map_err(|e| unit_err(&b, e)))?;
+        // With the overlap the saves are made in the first evaluation, on both threads.
+        let mut overlapped = self.opts.overlap;
+        if !overlapped {
+            timed!(self.time.first, self.first.save().map_err(|e| unit_err(&a, e)))?;
+            timed!(self.time.second, self.second.save().map_err(|e| unit_err(&b, e)))?;
+        }
         // Residuals are weighed by the absolute tolerances (displacements, rotations and velocities in
         // one least-squares problem, each in units of what it may be off by).
         let weight: Vec<f64> = self.opts.abs_tol.iter().map(|&t| if t > 0.0 { 1.0 / t } else { 1.0 }).collect();
@@ -469,7 +555,17 @@ impl<A: CouplingUnit, B: CouplingUnit> Coupler<A, B> {
                 self.restore_both()?;
             }
             iterations += 1;
-            if let Err(e) = self.evaluate(t, h, &x_guess, &mut x_out) {
+            let evaluated = if overlapped { self.evaluate_overlapped(t, h, &x_guess, &mut x_out).map(|_| ()) } else { self.evaluate(t, h, &x_guess, &mut x_out) };
+            if overlapped {
+                overlapped = false;
+                // A failed overlapped evaluation leaves a unit perhaps unsaved: save both again
+                // before the retry restores them.
+                if evaluated.is_err() {
+                    timed!(self.time.first, self.first.save().map_err(|e| unit_err(&a, e)))?;
+                    timed!(self.time.second, self.second.save().map_err(|e| unit_err(&b, e)))?;
+                }
+            }
+            if let Err(e) = evaluated {
                 // A unit refused the iterate (a guess of the rail motion no wheel can sit on, say). The
                 // guess is the master's own extrapolation, not the physics: go back halfway towards the
                 // best iterate so far (or the last converged motion), forget the secant model and retry.
@@ -842,7 +938,14 @@ struct FilteredQr {
 impl FilteredQr {
     fn new(vs: &[&DVector<f64>], filter: f64) -> Self {
         let mut qr = Self { q: Vec::new(), rr: Vec::new(), kept: Vec::new() };
+        let dim = vs.first().map_or(0, |v| v.len());
         for (c, v) in vs.iter().enumerate() {
+            if qr.q.len() == dim {
+                // As many orthonormal columns as rows: what any further column has orthogonal to them
+                // is round-off, below the filter (the blocks have 12 rows, the columns of 16 steps are
+                // several times more).
+                break;
+            }
             let mut u = (*v).clone();
             let norm0 = u.norm();
             if norm0 == 0.0 || !norm0.is_finite() {

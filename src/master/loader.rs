@@ -297,9 +297,12 @@ pub struct Library {
     api: Fmi3Functions,
 }
 
-// SAFETY: the handle and the function pointers are plain addresses valid until dlclose; the library's
-// functions are called only through FmuInstance, which is not shared between threads.
+// SAFETY: the handle and the function pointers are plain addresses, written once by `open` and only
+// read until dlclose (in `drop`, when the last holder is gone); the functions themselves are called only
+// through an FmuInstance, one thread at a time per instance.
 unsafe impl Send for Library {}
+// SAFETY: as above: shared references only read the handle and the function pointers.
+unsafe impl Sync for Library {}
 
 impl Library {
     /// dlopen `path` and resolve all 75 functions.
@@ -424,6 +427,10 @@ impl Fmu {
 
 /// An opaque saved state of an instance; freed with the instance or by [`FmuInstance::free_state`].
 pub struct SavedState(*mut c_void);
+
+// SAFETY: the state belongs to its instance and is only passed back to that instance's functions (by
+// whichever thread holds the instance at the time, one at a time).
+unsafe impl Send for SavedState {}
 
 /// A Co-Simulation instance of an imported unit (the import side's counterpart of the unit's own
 /// `crate::fmi::Instance`): every call checks the status and turns an error into a [`LoadError`]

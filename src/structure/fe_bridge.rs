@@ -864,12 +864,16 @@ impl FeBridge {
         let key: Vec<f64> = std::iter::once(h).chain(start_positions.iter().copied()).chain(seed.iter().map(|l| l.x)).collect();
         cache.count_step(&key);
         let loads = self.layout.seed_load_weights(seed);
+        // The equations the wheelsets' loads reach whatever their values: their columns are solved and
+        // gathered by the first call of a step, also when it has no change of forces (a master that
+        // prepares a step's repetitions off its serial path, `CouplingOptions::overlap`).
+        let eqs = self.layout.seed_load_equations(seed);
         let n_spans = if midspan { self.span_count() } else { 0 };
         let mut out = StepSensitivity { rails: vec![0.0; 12 * seed.len()], midspan: vec![MidspanResponse::default(); n_spans] };
-        if loads.is_empty() {
+        if eqs.is_empty() {
             return Ok(out);
         }
-        cache.ensure(&mut self.core, &self.layout.asm, loads.iter().map(|&(i, _)| i))?;
+        cache.ensure(&mut self.core, &self.layout.asm, eqs.iter().copied())?;
         // The equations read (rails at every wheelset, midspans), each once and in order, and Δa at
         // them, column by column (each column read at nearby entries).
         let rail_reads: Vec<Vec<(usize, [f64; 3])>> =
@@ -883,7 +887,6 @@ impl FeBridge {
         let mut read: Vec<usize> = rail_reads.iter().flatten().map(|&(j, _)| j).chain(mid_reads.iter().flatten().map(|&(j, _)| j)).collect();
         read.sort_unstable();
         read.dedup();
-        let eqs: Vec<usize> = loads.iter().map(|&(i, _)| i).collect();
         let nr = read.len();
         if cache.gathered.as_ref().map_or(true, |g| g.loads != eqs || g.read != read) {
             // Each column is read at scattered entries: gathered once for the step's repetitions.
@@ -898,8 +901,13 @@ impl FeBridge {
         }
         let g = cache.gathered.as_ref().expect("gathered above");
         let mut da = vec![0.0; nr];
-        for (row, &(_, w)) in g.m.chunks(nr.max(1)).zip(&loads) {
-            for (d, x) in da.iter_mut().zip(row) {
+        // The loads' equations are among those gathered (both in order).
+        let mut k = 0;
+        for &(i, w) in &loads {
+            while g.loads[k] != i {
+                k += 1;
+            }
+            for (d, x) in da.iter_mut().zip(&g.m[k * nr..(k + 1) * nr]) {
                 *d += w * x;
             }
         }
@@ -1055,6 +1063,22 @@ impl FeBridge {
 }
 
 impl FeLayout {
+    /// The equations the wheel loads of `seed` at their positions can reach (whatever the forces), in
+    /// order, each once: a superset of those of [`FeLayout::seed_load_weights`].
+    fn seed_load_equations(&self, seed: &[WheelsetLoad]) -> Vec<usize> {
+        let mut eqs: Vec<usize> = Vec::new();
+        for l in seed {
+            for side in Side::BOTH {
+                if let Some((line, _, _)) = self.rail_line_at(side, l.x) {
+                    eqs.extend(self.line_weights(line, l.x).into_iter().map(|(i, _)| i));
+                }
+            }
+        }
+        eqs.sort_unstable();
+        eqs.dedup();
+        eqs
+    }
+
     /// The load vector of the wheel forces of `seed` at their positions, as one weight per loaded
     /// equation (wheels on the same element share equations), in equation order.
     fn seed_load_weights(&self, seed: &[WheelsetLoad]) -> Vec<(usize, f64)> {

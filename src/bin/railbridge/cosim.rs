@@ -69,6 +69,11 @@ pub struct CosimArgs {
     /// wheelset.
     #[arg(long)]
     pub no_blocks: bool,
+    /// Implicit algorithms: call the units one after the other only, instead of making the bridge's
+    /// save and first step of each step on a second thread while the train makes its first iteration
+    /// (the results agree to round-off).
+    #[arg(long)]
+    pub no_overlap: bool,
     /// Go on with a warning when a step does not converge, instead of stopping.
     #[arg(long)]
     pub continue_on_divergence: bool,
@@ -158,6 +163,7 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         predictor_lags: a.predictor.predictor_lags,
         predictor_window: a.predictor.predictor_window,
         block_by_wheelset: !a.no_blocks,
+        overlap: !a.no_overlap,
     };
     let tty = std::io::stderr().is_terminal();
     let cfg = RunConfig {
@@ -189,7 +195,7 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
             println!("unconnected inputs (kept at their start values): {}", s.unconnected.join(", "));
         }
         println!("steps {}  iterations per step: mean {:.2}, max {}  unconverged steps {}", s.steps, s.mean_iterations, s.max_iterations, s.unconverged);
-        println!("wall time: train {:.3} s, bridge {:.3} s, master {:.3} s", s.wall.first, s.wall.second, s.wall.master);
+        println!("wall time: train {:.3} s, bridge {:.3} s ({:.3} s of it alongside the train), master {:.3} s", s.wall.first, s.wall.second, s.wall.alongside, s.wall.master);
         print_extremes(&s.extremes);
     };
     finish(result, print, |s| s.end_time, &a.output.out, || format!("co-simulation of {} with {}", a.train.display(), a.bridge.display()))
