@@ -876,9 +876,9 @@ fn count(v: &Value) -> Result<usize, ModelError> {
 /// Wheelset positions of a repeated step within this of its first attempt's count as the same, m. A
 /// master that makes the first attempt with positions extrapolated from the last steps (the overlapped
 /// first evaluation, `CouplingOptions::overlap`) gets a train at constant speed to round-off (about
-/// 1e-13 m at 300 m); moving a load by 1 nm changes the rail motion by about the slope of the rail's
-/// deflection line times 1 nm, below 1e-12 m, four orders below the coupling's tolerance (1e-8 m).
-const POSITION_MATCH: f64 = 1e-9;
+/// 1e-13 m at 300 m); the rail motion changes by far less than the coupling's tolerance (1e-8 m), see
+/// the structure's constant.
+const POSITION_MATCH: f64 = crate::structure::fe_bridge::POSITION_MATCH;
 
 fn force_change(a: &WheelsetLoad, b: &WheelsetLoad) -> WheelsetLoad {
     let mut d = *a;

@@ -109,12 +109,26 @@ pub struct InfluenceCache {
     /// equations loaded, as the last call gathered them (the calls for one step, repeated with other
     /// forces, load and read the same equations).
     gathered: Option<Gathered>,
+    /// [`FeBridge::end_force_rail_response`]: the rail motion's response to each unit load component
+    /// of the wheelsets at the positions of the step it was formed for.
+    condensed: Option<Condensed>,
     /// Columns solved since the bridge was built (a cost counter).
     solved: u64,
     /// The equations whose column was ever solved, to count those solved again after being dropped.
     ever: std::collections::HashSet<usize>,
     /// Columns solved again after being dropped (a cost counter).
     solved_again: u64,
+}
+
+/// The response of the rail motion at every wheelset (12 values per slot, the layout of
+/// `StepSensitivity::rails`) to a unit load component `[Fx, Fy, Fz, Mx]` of each wheelset slot and rail,
+/// column `8·k + 4·side + q` at `m[column·rows..]`, for the step of `key` (its length, start positions
+/// and end positions); columns of wheels off the rails are zero.
+#[derive(Debug)]
+struct Condensed {
+    key: Vec<f64>,
+    rows: usize,
+    m: Vec<f64>,
 }
 
 /// Entries `K_eff⁻¹[read[r], loads[c]]` at `m[c·read.len() + r]`.
@@ -170,6 +184,11 @@ impl InfluenceCache {
         Ok(())
     }
 }
+
+/// End positions of a repeated step within this of those the condensed rail response was formed for
+/// count as the same, m (the bridge unit counts a repetition so too, see there): moving a load by 1 nm
+/// changes the rail motion by the slope of the rail's deflection line times 1 nm, below 1e-12 m.
+pub const POSITION_MATCH: f64 = 1e-9;
 
 /// Calls after which an unused column of the influence cache is dropped: 1 000 steps of 1 ms, in which a
 /// train at 300 km/h moves 83 m, so that every wheelset of a 2-car train reuses the columns of a rail
@@ -863,6 +882,9 @@ impl FeBridge {
         }
         let key: Vec<f64> = std::iter::once(h).chain(start_positions.iter().copied()).chain(seed.iter().map(|l| l.x)).collect();
         cache.count_step(&key);
+        if !midspan {
+            return self.rails_from_condensed(h, &key, seed, cache);
+        }
         let loads = self.layout.seed_load_weights(seed);
         // The equations the wheelsets' loads reach whatever their values: their columns are solved and
         // gathered by the first call of a step, also when it has no change of forces (a master that
@@ -937,6 +959,104 @@ impl FeBridge {
             *m = MidspanResponse { uy: fu * uy, uz: fu * uz, ay: uy, az: uz };
         }
         Ok(out)
+    }
+
+    /// [`FeBridge::sensitivity_from_columns`] for the rail motion alone: the sum of the condensed
+    /// response of the step's unit load components times the seed's components. The response is formed
+    /// by the first call for a step (key: its length, start and end positions; end positions within
+    /// [`POSITION_MATCH`] of the key's count as the same) and serves its repetitions: a call then
+    /// costs one multiply-add per rail output and loaded component instead of a pass over the cached
+    /// columns at every equation read.
+    fn rails_from_condensed(&mut self, h: f64, key: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<StepSensitivity, StructureError> {
+        let n_start = key.len() - 1 - seed.len();
+        let same = cache.condensed.as_ref().is_some_and(|c| {
+            c.key.len() == key.len()
+                && c.key.iter().zip(key).enumerate().all(|(i, (a, b))| a.to_bits() == b.to_bits() || (i > n_start && (a - b).abs() <= POSITION_MATCH))
+        });
+        if !same {
+            let m = self.condensed_rails(h, seed, cache)?;
+            cache.condensed = Some(Condensed { key: key.to_vec(), rows: 12 * seed.len(), m });
+        }
+        let c = cache.condensed.as_ref().expect("formed above");
+        let mut rails = vec![0.0; c.rows];
+        for (k, l) in seed.iter().enumerate() {
+            for (side, r) in l.rails.iter().enumerate() {
+                for (q, v) in [r.fx, r.fy, r.fz, r.mx].into_iter().enumerate() {
+                    if v != 0.0 {
+                        let col = &c.m[(8 * k + 4 * side + q) * c.rows..][..c.rows];
+                        for (o, x) in rails.iter_mut().zip(col) {
+                            *o += v * x;
+                        }
+                    }
+                }
+            }
+        }
+        Ok(StepSensitivity { rails, midspan: Vec::new() })
+    }
+
+    /// The condensed rail response of [`Condensed`] for the wheelsets of `seed` at their positions
+    /// (their forces unused), from the cached columns.
+    fn condensed_rails(&mut self, h: f64, seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<Vec<f64>, StructureError> {
+        let rows = 12 * seed.len();
+        let mut m = vec![0.0; 8 * seed.len() * rows];
+        let eqs = self.layout.seed_load_equations(seed);
+        if eqs.is_empty() {
+            return Ok(m);
+        }
+        cache.ensure(&mut self.core, &self.layout.asm, eqs.iter().copied())?;
+        let rail_reads: Vec<Vec<(usize, [f64; 3])>> =
+            seed.iter().flat_map(|l| Side::BOTH.map(|side| self.layout.rail_read_weights(side, l.x))).collect();
+        let mut read: Vec<usize> = rail_reads.iter().flatten().map(|&(j, _)| j).collect();
+        read.sort_unstable();
+        read.dedup();
+        let nr = read.len();
+        // The columns at the equations read, and the read weights by gathered index.
+        let mut g = vec![0.0; eqs.len() * nr];
+        for (row, i) in g.chunks_mut(nr.max(1)).zip(&eqs) {
+            let col = &cache.columns[i].1;
+            for (x, &j) in row.iter_mut().zip(&read) {
+                *x = col[j];
+            }
+        }
+        let read_at: Vec<Vec<(usize, [f64; 3])>> = rail_reads
+            .iter()
+            .map(|rw| rw.iter().map(|&(j, c)| (read.binary_search(&j).expect("every equation read is listed"), c)).collect())
+            .collect();
+        let (fu, fv) = self.core.integ.response_factors(h);
+        let mut a = vec![0.0; nr];
+        for (k, l) in seed.iter().enumerate() {
+            for side in Side::BOTH {
+                for q in 0..4 {
+                    let mut comp = [0.0; 4];
+                    comp[q] = 1.0;
+                    let lw = self.layout.rail_load_weights(side, l.x, comp);
+                    if lw.is_empty() {
+                        continue;
+                    }
+                    a.iter_mut().for_each(|x| *x = 0.0);
+                    for &(i, w) in &lw {
+                        let e = eqs.binary_search(&i).expect("every equation loaded is listed");
+                        for (x, gv) in a.iter_mut().zip(&g[e * nr..(e + 1) * nr]) {
+                            *x += w * gv;
+                        }
+                    }
+                    let col = &mut m[(8 * k + 4 * side.index() + q) * rows..][..rows];
+                    for (slot, rw) in read_at.iter().enumerate() {
+                        let mut d = [0.0; 3];
+                        for &(j, c) in rw {
+                            for mm in 0..3 {
+                                d[mm] += c[mm] * a[j];
+                            }
+                        }
+                        for mm in 0..3 {
+                            col[6 * slot + mm] = fu * d[mm];
+                            col[6 * slot + 3 + mm] = fv * d[mm];
+                        }
+                    }
+                }
+            }
+        }
+        Ok(m)
     }
 
     /// The running maximum |vertical deck acceleration| updated with the deck's current accelerations.
