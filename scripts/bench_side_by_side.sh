@@ -20,7 +20,7 @@ run() {
   shift 3
   t0=$(date +%s.%N)
   if [[ $kind == cosim ]]; then
-    log=$("$dir/target/release/railbridge" cosim --train "$dir/dist/train.fmu" --bridge "$dir/dist/bridge.fmu" --algorithm iqn-ils "${common[@]}" 2>&1 | grep -E '^(steps|wall)' || true)
+    log=$("$dir/target/release/railbridge" cosim --train "$dir/dist/train.fmu" --bridge "$dir/dist/bridge.fmu" --algorithm iqn-ils "${common[@]}" "$@" 2>&1 | grep -E '^(steps|wall)' || true)
   else
     log=$("$dir/target/release/railbridge" monolithic "${common[@]}" 2>&1 | grep -E '^(steps|wall)' || true)
   fi
@@ -31,4 +31,8 @@ for kind in cosim monolithic; do
   run "old $kind" "$old" $kind
   run "new $kind" "$new" $kind
 done
+# The new code's co-simulation without the overlapped first evaluation (the units called one after
+# the other, as the old code does), and with the train unit's cars on two threads.
+run "new cosim serial" "$new" cosim --no-overlap
+run "new cosim thr2" "$new" cosim --threads 2
 rm -rf "$out"

@@ -17,9 +17,6 @@ use crate::contact::{ContactConfig, ContactModel, RailSource, RailState, WheelSo
 use crate::interface::RailLoad;
 use std::sync::Arc;
 
-/// Number of contact evaluations made (diagnostics).
-pub static EVALS: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-
 /// The contact library as a vehicle contact law.
 #[derive(Debug, Clone)]
 pub struct ProfileContact {
@@ -97,7 +94,6 @@ pub fn law_for(def: &TrainDefinition, friction: Option<f64>) -> Result<Arc<dyn C
 
 impl ContactLaw for ProfileContact {
     fn evaluate(&self, s: &WheelsetState, rails: &[RailInput; 2]) -> Result<WheelsetForces, ContactLawError> {
-        EVALS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
         let pose = WheelsetPose { y: s.y, z: s.z, roll: s.roll, yaw: s.yaw };
         let vel = WheelsetVelocity {
             speed: s.speed,
