@@ -249,6 +249,8 @@ pub struct TimeSplit {
     /// evaluation of a step, [`CouplingOptions::overlap`]): the wall time is
     /// `first + second − alongside + master`.
     pub alongside: f64,
+    /// Of `alongside`'s phases, the time the first unit had finished and waited for the second.
+    pub waited: f64,
 }
 
 /// Two units coupled: the first (train) feeds `f` to the second (bridge), which feeds `x` back.
@@ -452,6 +454,7 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
         self.time.first += ta;
         self.time.second += tb;
         self.time.alongside += alongside;
+        self.time.waited += (wall - ta).max(0.0);
         ra.map_err(|e| unit_err(&a, e))?;
         rb.map_err(|e| unit_err(&b, e))?;
         timed!(self.time.second, {

@@ -195,7 +195,10 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
             println!("unconnected inputs (kept at their start values): {}", s.unconnected.join(", "));
         }
         println!("steps {}  iterations per step: mean {:.2}, max {}  unconverged steps {}", s.steps, s.mean_iterations, s.max_iterations, s.unconverged);
-        println!("wall time: train {:.3} s, bridge {:.3} s ({:.3} s of it alongside the train), master {:.3} s", s.wall.first, s.wall.second, s.wall.alongside, s.wall.master);
+        println!(
+            "wall time: train {:.3} s, bridge {:.3} s ({:.3} s of it alongside the train, which then waited {:.3} s), master {:.3} s",
+            s.wall.first, s.wall.second, s.wall.alongside, s.wall.waited, s.wall.master
+        );
         print_extremes(&s.extremes);
     };
     finish(result, print, |s| s.end_time, &a.output.out, || format!("co-simulation of {} with {}", a.train.display(), a.bridge.display()))
