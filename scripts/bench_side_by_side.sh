@@ -32,7 +32,8 @@ for kind in cosim monolithic; do
   run "new $kind" "$new" $kind
 done
 # The new code's co-simulation without the overlapped first evaluation (the units called one after
-# the other, as the old code does), and with the train unit's cars on two threads.
-run "new cosim serial" "$new" cosim --no-overlap
+# the other, as the old code does), and with the train unit's cars on two threads (which turns the
+# overlap off: the two would compete for the second core).
+run "new cosim serial" "$new" cosim --overlap off
 run "new cosim thr2" "$new" cosim --threads 2
 rm -rf "$out"

@@ -465,6 +465,26 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
         Ok(alongside)
     }
 
+    /// One evaluation of the fixed-point map: the overlapped first one of a step when `*overlapped`
+    /// (which is then cleared; after a failure both units are saved again, so that the retry can
+    /// restore them), else [`Self::evaluate`].
+    fn evaluate_iteration(&mut self, overlapped: &mut bool, t: f64, h: f64, x_guess: &[f64], x_out: &mut [f64]) -> Result<(), CouplingError> {
+        if !std::mem::take(overlapped) {
+            return self.evaluate(t, h, x_guess, x_out);
+        }
+        let result = self.evaluate_overlapped(t, h, x_guess, x_out).map(|_| ());
+        if result.is_err() {
+            self.save_both()?;
+        }
+        result
+    }
+
+    fn save_both(&mut self) -> Result<(), CouplingError> {
+        let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
+        timed!(self.time.first, self.first.save().map_err(|e| unit_err(&a, e)))?;
+        timed!(self.time.second, self.second.save().map_err(|e| unit_err(&b, e)))
+    }
+
     fn restore_both(&mut self) -> Result<(), CouplingError> {
         let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
         timed!(self.time.first, self.first.restore().map_err(|e| unit_err(&a, e)))?;
@@ -523,12 +543,10 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
 
     fn implicit_step(&mut self, t: f64, h: f64) -> Result<StepReport, CouplingError> {
         let n = self.x.len();
-        let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
         // With the overlap the saves are made in the first evaluation, on both threads.
         let mut overlapped = self.opts.overlap;
         if !overlapped {
-            timed!(self.time.first, self.first.save().map_err(|e| unit_err(&a, e)))?;
-            timed!(self.time.second, self.second.save().map_err(|e| unit_err(&b, e)))?;
+            self.save_both()?;
         }
         // Residuals are weighed by the absolute tolerances (displacements, rotations and velocities in
         // one least-squares problem, each in units of what it may be off by).
@@ -558,17 +576,7 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
                 self.restore_both()?;
             }
             iterations += 1;
-            let evaluated = if overlapped { self.evaluate_overlapped(t, h, &x_guess, &mut x_out).map(|_| ()) } else { self.evaluate(t, h, &x_guess, &mut x_out) };
-            if overlapped {
-                overlapped = false;
-                // A failed overlapped evaluation leaves a unit perhaps unsaved: save both again
-                // before the retry restores them.
-                if evaluated.is_err() {
-                    timed!(self.time.first, self.first.save().map_err(|e| unit_err(&a, e)))?;
-                    timed!(self.time.second, self.second.save().map_err(|e| unit_err(&b, e)))?;
-                }
-            }
-            if let Err(e) = evaluated {
+            if let Err(e) = self.evaluate_iteration(&mut overlapped, t, h, &x_guess, &mut x_out) {
                 // A unit refused the iterate (a guess of the rail motion no wheel can sit on, say). The
                 // guess is the master's own extrapolation, not the physics: go back halfway towards the
                 // best iterate so far (or the last converged motion), forget the secant model and retry.

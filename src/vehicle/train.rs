@@ -9,7 +9,6 @@
 
 use super::aero::CarAero;
 use super::car::{CarCounters, CarLoads, CarStepError, FullCarSnapshot, FullCarState, FullCarSystem, NewtonSettings, GRAVITY};
-use rayon::prelude::*;
 use super::contact_law::{ContactLaw, RailInput, WheelsetState};
 use super::definition::{Car, MovingForceDef, SprungMassDef, TrainDefinition};
 use super::integrator::{Hht, IntegratorError};
@@ -18,7 +17,11 @@ use crate::safety::{self, RunningMaxima};
 use crate::track::Irregularity;
 use std::sync::Arc;
 
+mod lanes;
 mod substep;
+
+/// One car's sub-step inputs: its rails, its loads, and the axle motion of a sprung-mass car.
+type CarJob = ([[RailInput; 2]; 4], CarLoads, (f64, f64));
 pub use substep::{EVENT_IMPACT_CHANGE, EVENT_IMPACT_LOAD, EVENT_LOAD_CHANGE, EVENT_MIN_STEP};
 
 /// Settings of a run.
@@ -225,8 +228,8 @@ pub struct TrainModel {
     maxima: RunningMaxima,
     /// The first derailment of the run (part of the state).
     derailment: crate::safety::derailment::DerailmentWatch,
-    /// The threads of [`TrainSettings::threads`] (none: serial).
-    pool: Option<Arc<rayon::ThreadPool>>,
+    /// The threads besides the caller's that step cars ([`TrainSettings::threads`]; none: serial).
+    lanes: Option<lanes::Lanes>,
 }
 
 impl TrainModel {
@@ -252,12 +255,13 @@ impl TrainModel {
             });
         }
         Hht::new(settings.hht_alpha, settings.max_step)?;
-        let pool = match settings.threads {
+        let threads = match settings.threads {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            n => n,
+        };
+        let lanes = match threads {
             1 => None,
-            n => Some(Arc::new(rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| TrainError::Setting {
-                name: "threads",
-                problem: format!("could not start {n} threads: {e}"),
-            })?)),
+            n => Some(lanes::Lanes::new(n - 1).map_err(|problem| TrainError::Setting { name: "threads", problem })?),
         };
         let mut cars = Vec::new();
         let mut wheelset_car = Vec::new();
@@ -329,7 +333,7 @@ impl TrainModel {
             unloading: vec![0.0; nb],
             maxima: RunningMaxima::default(),
             derailment: Default::default(),
-            pool,
+            lanes,
         })
     }
 
@@ -590,12 +594,12 @@ impl TrainModel {
     /// each car on one thread exactly as it is stepped serially, so the results are bit-identical to a
     /// serial run. A failure is reported for the first failing car in train order.
     fn substep(&mut self, hht: &Hht, t: f64, inp: &TrainInputs) -> Result<(), TrainError> {
-        let jobs: Vec<([[RailInput; 2]; 4], CarLoads, (f64, f64))> = (0..self.cars.len())
+        let jobs: Vec<CarJob> = (0..self.cars.len())
             .map(|c| (self.car_rails(c, t, inp), self.car_loads(c, inp), self.sprung_axle(self.first_wheelset(c), t, inp)))
             .collect();
         let law = self.law.as_ref();
         let newton = self.settings.newton;
-        let run = |(car, (rails, loads, axle)): (&mut CarSystem, &([[RailInput; 2]; 4], CarLoads, (f64, f64)))| match car {
+        let run = |(car, (rails, loads, axle)): (&mut CarSystem, &CarJob)| match car {
             CarSystem::Full(f) => f.step(hht, &newton, law, rails, loads, t),
             CarSystem::Sprung(s) => {
                 sprung_step(s, hht, *axle, loads.ground.az);
@@ -603,8 +607,9 @@ impl TrainModel {
             }
             CarSystem::Force(_) => Ok(()),
         };
-        let results: Vec<Result<(), CarStepError>> = match &self.pool {
-            Some(pool) if self.cars.len() > 1 => pool.install(|| self.cars.par_iter_mut().zip(jobs.par_iter()).map(run).collect()),
+        let full = self.cars.iter().filter(|c| matches!(c, CarSystem::Full(_))).count();
+        let results: Vec<Result<(), CarStepError>> = match self.lanes.clone() {
+            Some(lanes) if full > 1 => self.substep_on_lanes(&lanes, hht, t, &jobs)?,
             _ => self.cars.iter_mut().zip(jobs.iter()).map(run).collect(),
         };
         for (c, r) in results.into_iter().enumerate() {
@@ -613,6 +618,40 @@ impl TrainModel {
             }
         }
         Ok(())
+    }
+
+    /// [`Self::substep`] with the full cars spread over the lanes (interleaved: neighbouring cars,
+    /// which reach the bridge together, on different threads) and the other cars stepped here.
+    fn substep_on_lanes(&mut self, lanes: &lanes::Lanes, hht: &Hht, t: f64, jobs: &[CarJob]) -> Result<Vec<Result<(), CarStepError>>, TrainError> {
+        let shared = lanes::Shared { hht: *hht, newton: self.settings.newton, law: Arc::clone(&self.law), time: t };
+        let mut batches: Vec<Vec<lanes::CarJob>> = (0..=lanes.len()).map(|_| Vec::new()).collect();
+        let n_batches = batches.len();
+        let mut results: Vec<Result<(), CarStepError>> = Vec::with_capacity(self.cars.len());
+        let mut k = 0;
+        for (c, (car, (rails, loads, axle))) in self.cars.iter_mut().zip(jobs).enumerate() {
+            results.push(Ok(()));
+            match car {
+                CarSystem::Full(_) => {
+                    let placeholder = CarSystem::Force(MovingForceDef { axle_load: 0.0, axles: 1, axle_spacing: 0.0 });
+                    if let CarSystem::Full(f) = std::mem::replace(car, placeholder) {
+                        batches[k % n_batches].push((c, f, *rails, *loads));
+                    }
+                    k += 1;
+                }
+                CarSystem::Sprung(s) => sprung_step(s, hht, *axle, loads.ground.az),
+                CarSystem::Force(_) => {}
+            }
+        }
+        let done = match lanes.run(batches, &shared) {
+            Ok(Ok(done)) => done,
+            Ok(Err(problem)) => return Err(TrainError::Setting { name: "threads", problem }),
+            Err(batches) => batches.into_iter().flat_map(|b| lanes::step_cars(b, &shared)).collect(),
+        };
+        for (c, car, r) in done {
+            self.cars[c] = CarSystem::Full(car);
+            results[c] = r;
+        }
+        Ok(results)
     }
 
     /// Turn on or off the reuse of earlier attempts of a step from the same start by the full cars

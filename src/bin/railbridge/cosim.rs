@@ -69,11 +69,12 @@ pub struct CosimArgs {
     /// wheelset.
     #[arg(long)]
     pub no_blocks: bool,
-    /// Implicit algorithms: call the units one after the other only, instead of making the bridge's
-    /// save and first step of each step on a second thread while the train makes its first iteration
-    /// (the results agree to round-off).
-    #[arg(long)]
-    pub no_overlap: bool,
+    /// Implicit algorithms: make the bridge's save and first step of each step on a second thread
+    /// while the train makes its first iteration (`on`), or call the units one after the other only
+    /// (`off`; the results agree within the coupling tolerance). `auto`: on, unless `--threads` puts
+    /// the train's cars on more threads than one (the two would compete for the second core).
+    #[arg(long, value_enum, default_value_t = Overlap::Auto)]
+    pub overlap: Overlap,
     /// Go on with a warning when a step does not converge, instead of stopping.
     #[arg(long)]
     pub continue_on_divergence: bool,
@@ -101,6 +102,17 @@ pub struct PredictorArgs {
     /// Predictor: past steps the model is fitted over.
     #[arg(long, default_value_t = 40)]
     pub predictor_window: usize,
+}
+
+/// `--overlap`.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Overlap {
+    /// On unless the train runs on more than one thread.
+    Auto,
+    /// Always.
+    On,
+    /// Never.
+    Off,
 }
 
 /// The recording options of `cosim` and `monolithic`.
@@ -163,7 +175,11 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         predictor_lags: a.predictor.predictor_lags,
         predictor_window: a.predictor.predictor_window,
         block_by_wheelset: !a.no_blocks,
-        overlap: !a.no_overlap,
+        overlap: match a.overlap {
+            Overlap::On => true,
+            Overlap::Off => false,
+            Overlap::Auto => a.threads.is_none_or(|n| n == 1),
+        },
     };
     let tty = std::io::stderr().is_terminal();
     let cfg = RunConfig {
