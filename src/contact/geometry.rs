@@ -121,19 +121,31 @@ pub struct WheelRailGeometry {
 /// Bin width of the rail-curvature bound, m.
 const RAIL_BIN: f64 = 0.5e-3;
 
-/// The wheel-profile grid, structure of arrays.
+/// The wheel-profile grid: the nodes' profile coordinates (for the window search) and, per node, what
+/// the walk reads (one record per node: one bounds check and one cache line per node).
 #[derive(Debug, Clone, Default)]
 struct Nodes {
     s: Vec<f64>,
+    data: Vec<NodeData>,
+}
+
+/// What the walk needs of one grid node.
+#[derive(Debug, Clone, Copy, Default)]
+struct NodeData {
     /// Lateral distance of the node's circle from the wheelset centre along the axle, `tape_y + s`, m.
-    l: Vec<f64>,
+    l: f64,
     /// Wheel radius at the node, `r0 + f`, m.
-    r: Vec<f64>,
-    f: Vec<f64>,
-    df: Vec<f64>,
-    d2f: Vec<f64>,
-    a_curv: Vec<f64>,
-    b_wheel: Vec<f64>,
+    r: f64,
+    /// Profile slope F'(S).
+    df: f64,
+    /// Profile coordinate S, m.
+    s: f64,
+    /// Profile second derivative F''(S), 1/m.
+    d2f: f64,
+    /// Hertz constant in the rolling direction, 1/m.
+    a_curv: f64,
+    /// The wheel's part of the Hertz constant across, 1/m.
+    b_wheel: f64,
 }
 
 /// Most contact points per wheel.
@@ -236,13 +248,7 @@ impl WheelRailGeometry {
             let (f, df, d2f) = wheel.profile.eval(s);
             let q = 1.0 + df * df;
             nodes.s.push(s);
-            nodes.l.push(tape_y + s);
-            nodes.r.push(r0 + f);
-            nodes.f.push(f);
-            nodes.df.push(df);
-            nodes.d2f.push(d2f);
-            nodes.a_curv.push(0.5 / ((r0 + f) * q.sqrt()));
-            nodes.b_wheel.push(-d2f / (q * q.sqrt()));
+            nodes.data.push(NodeData { l: tape_y + s, r: r0 + f, df, s, d2f, a_curv: 0.5 / ((r0 + f) * q.sqrt()), b_wheel: -d2f / (q * q.sqrt()) });
         }
         let stride = STRIDE.max(n_nodes.div_ceil(MAX_COARSE - 1));
         // Refinement margin per coarse interval: the overlap between two nodes H apart can exceed the
@@ -284,9 +290,9 @@ impl WheelRailGeometry {
                 margin_rail * kw + 2e-6
             })
             .collect();
-        let coarse_l = (0..n_coarse).map(|j| nodes.l[j * stride]).collect();
-        let coarse_r = (0..n_coarse).map(|j| nodes.r[j * stride]).collect();
-        let coarse_df = (0..n_coarse).map(|j| nodes.df[j * stride]).collect();
+        let coarse_l = (0..n_coarse).map(|j| nodes.data[j * stride].l).collect();
+        let coarse_r = (0..n_coarse).map(|j| nodes.data[j * stride].r).collect();
+        let coarse_df = (0..n_coarse).map(|j| nodes.data[j * stride].df).collect();
         Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, inv_h2: 1.0 / (NODE_STEP * NODE_STEP), coarse_l, coarse_r, coarse_df }
     }
 
@@ -342,10 +348,10 @@ impl WheelRailGeometry {
         Frame { c, a, e1, e2, sin_al: aa / rm, cos_al: bb / rm, ax_rm: a[0] / rm, origin, eu: [cb, sb], eh: [-sb, cb] }
     }
 
-    /// Contact-locus point of node `i`, track frame.
+    /// Contact-locus point of node `nd`, track frame.
     #[inline(always)]
-    fn locus(&self, fr: &Frame, i: usize) -> [f64; 3] {
-        locus_point(fr, self.nodes.l[i], self.nodes.r[i], self.nodes.df[i])
+    fn locus(fr: &Frame, nd: &NodeData) -> [f64; 3] {
+        locus_point(fr, nd.l, nd.r, nd.df)
     }
 
     #[inline(always)]
@@ -425,11 +431,11 @@ impl WheelRailGeometry {
                     run.prev_o = f64::NEG_INFINITY;
                     run.push_coarse(&cv, kk);
                 }
-                for i in i0 + 1..i0 + m {
+                for nd in &self.nodes.data[i0 + 1..i0 + m] {
                     if run.n == FINE {
                         self.flush(fr, &mut st, &mut run, false, visit);
                     }
-                    let p = self.locus(fr, i);
+                    let p = Self::locus(fr, nd);
                     let (up, hp) = Self::to_rail(fr, &p);
                     // Beyond the ends of the rail profile (cropped where it is steeper than 1:6: the gauge
                     // face below the contact zone, the field side) the rail continues straight, with its
@@ -505,11 +511,11 @@ impl WheelRailGeometry {
     #[inline(always)]
     fn finish(&self, fr: &Frame, run: &Run, k: usize, o_prev: f64, o_next: f64, region: usize, visit: &mut impl NodeSink) {
         let h = self.step;
-        let nd = &self.nodes;
         let i = run.first + k;
+        let nd = &self.nodes.data[i];
         let (co, cos_t, dh, d2h) = (run.o[k], run.cos_t[k], run.dh[k], run.d2h[k]);
         let b_rail = -d2h * cos_t * cos_t * cos_t;
-        let b_local = 0.5 * (nd.b_wheel[i] + b_rail);
+        let b_local = 0.5 * (nd.b_wheel + b_rail);
         // Each interval to a neighbour: the linear interpolant's positive part, plus the parabola
         // correction B·t(h − t) integrated over the overlapping length, shared by the overlap weights.
         let mut area = 0.0;
@@ -555,7 +561,7 @@ impl WheelRailGeometry {
         visit.node(&NodeOverlap {
             region,
             index: i,
-            s: nd.s[i],
+            s: nd.s,
             arc: i as f64 * h,
             u,
             overlap: co,
@@ -563,10 +569,10 @@ impl WheelRailGeometry {
             wheel_point: p,
             rail_point: q,
             normal,
-            radius: nd.r[i],
-            a_curv: nd.a_curv[i],
+            radius: nd.r,
+            a_curv: nd.a_curv,
             b_curv: b_local,
-            wheel_slope: (nd.df[i], nd.d2f[i]),
+            wheel_slope: (nd.df, nd.d2f),
             rail_slope: (dh, d2h),
         });
     }
