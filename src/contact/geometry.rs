@@ -399,7 +399,8 @@ impl WheelRailGeometry {
         }
         let nc = (last - first + 1).min(MAX_COARSE);
         // Overlap along the normal above −M: v/√q > −M, squared instead of divided (q = 1 + h'²).
-        let close = |cv: &CoarseEvals, k: usize, m: f64| cv.v[k] > 0.0 || cv.v[k] * cv.v[k] < m * m * (1.0 + cv.dh[k] * cv.dh[k]);
+        // (`vv` is −1 where the node overlaps, so that the test holds for any margin.)
+        let close = |cv: &CoarseEvals, k: usize, m2: f64| cv.vv[k] < m2 * cv.q[k];
         // Walk: the refined intervals, consecutive ones forming a run of fine nodes (a skipped coarse
         // interval, whose nodes cannot overlap, ends the run). The fine nodes of a run are collected in a
         // small buffer (structure of arrays); each node's share of the integral is formed from its
@@ -415,7 +416,10 @@ impl WheelRailGeometry {
             for kk in 0..len - 1 {
                 let j = first + c0 + kk;
                 // The wheel's part of the margin first; the rail's only where that does not decide.
-                let near = |m: f64| close(&cv, kk, m) || close(&cv, kk + 1, m);
+                let near = |m: f64| {
+                    let m2 = m * m;
+                    close(&cv, kk, m2) || close(&cv, kk + 1, m2)
+                };
                 let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(cv.u[kk], cv.u[kk + 1])));
                 if !refine {
                     if run.n > 0 {
@@ -528,7 +532,8 @@ impl WheelRailGeometry {
                 // B is capped at (o_i + o_j)/h²: only where the overlaps are smaller than the parabola's
                 // bulge B·h²/4 does the cap act, and it makes the formula meet the one below as o_j → 0.
                 let share = co / (co + nb);
-                let b = b_local.min((co + nb) * inv_h2);
+                let cap = (co + nb) * inv_h2;
+                let b = if b_local < cap { b_local } else { cap };
                 area += 0.5 * h * co + share * h * h * h * b / 6.0;
             } else if nb > f64::NEG_INFINITY {
                 // Overlap ends inside the interval. With B > 0: the parabola through both nodes with
@@ -552,7 +557,7 @@ impl WheelRailGeometry {
             }
             // (Off the rail beyond: the rail ends, so does the overlap.)
         }
-        let area = area.max(0.0);
+        let area = if area > 0.0 { area } else { 0.0 };
         let p = [run.p[0][k], run.p[1][k], run.p[2][k]];
         let (u, hh) = (run.u[k], run.h[k]);
         let q = [p[0], fr.origin[0] + u * fr.eu[0] + hh * fr.eh[0], fr.origin[1] + u * fr.eu[1] + hh * fr.eh[1]];
@@ -660,6 +665,9 @@ struct CoarseEvals {
     /// Vertical overlap `h − hp`, m (after the first loop: `hp`, the wheel point's height in the rail
     /// frame).
     v: [f64; CHUNK],
+    /// `v²` where `v ≤ 0`, −1 where the node overlaps; `q = 1 + h'²`: for the refinement test.
+    vv: [f64; CHUNK],
+    q: [f64; CHUNK],
 }
 
 /// Coarse nodes per chunk of the coarse pass (`CoarseEvals`).
@@ -670,7 +678,8 @@ impl CoarseEvals {
     /// frame (straight-line arithmetic the compiler can vectorise), then the rail under them.
     #[inline(always)]
     fn new(g: &WheelRailGeometry, fr: &Frame, first: usize, nc: usize) -> Self {
-        let mut c = CoarseEvals { p: [[0.0; CHUNK]; 3], u: [0.0; CHUNK], h: [0.0; CHUNK], dh: [0.0; CHUNK], d2h: [0.0; CHUNK], v: [0.0; CHUNK] };
+        let z = [0.0; CHUNK];
+        let mut c = CoarseEvals { p: [z; 3], u: z, h: z, dh: z, d2h: z, v: z, vv: z, q: z };
         let range = first..first + nc;
         let (sl, sr, sd) = (&g.coarse_l[range.clone()], &g.coarse_r[range.clone()], &g.coarse_df[range]);
         for (k, ((&l, &r), &df)) in sl.iter().zip(sr).zip(sd).enumerate() {
@@ -688,6 +697,11 @@ impl CoarseEvals {
             c.dh[k] = dh;
             c.d2h[k] = d2h;
             c.v[k] = h - c.v[k];
+        }
+        for k in 0..nc {
+            let v = c.v[k];
+            c.vv[k] = if v > 0.0 { -1.0 } else { v * v };
+            c.q[k] = 1.0 + c.dh[k] * c.dh[k];
         }
         c
     }

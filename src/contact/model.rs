@@ -62,7 +62,9 @@ impl StripStiffness {
     /// `k` (Pa) for the Hertz constants `a_curv` (> 0) and `b_curv` (any sign, floored), 1/m.
     #[inline(always)]
     pub fn at(&self, a_curv: f64, b_curv: f64) -> f64 {
-        let b = b_curv.max(B_FLOOR * a_curv);
+        let floor = B_FLOOR * a_curv;
+        // (`max` without the NaN case: the inputs are finite.)
+        let b = if b_curv > floor { b_curv } else { floor };
         let x = (b / (a_curv + b)).sqrt().sqrt().clamp(self.x_min, self.x_max);
         self.spline.value(x)
     }
@@ -174,7 +176,9 @@ impl Waists {
             }
         }
         for sn in self.snaps.iter_mut().take(self.n) {
-            sn.max_right = sn.max_right.max(o);
+            if o > sn.max_right {
+                sn.max_right = o;
+            }
         }
         let desc = self.max_so_far > 0.0 && o < self.prev_o;
         if desc {
@@ -183,7 +187,9 @@ impl Waists {
         }
         self.prev_o = o;
         self.prev_desc = desc;
-        self.max_so_far = self.max_so_far.max(o);
+        if o > self.max_so_far {
+            self.max_so_far = o;
+        }
     }
 
     /// The region is complete: its split at the deepest waist (smallest β), if any.
@@ -331,13 +337,17 @@ impl NodeSink for Sums<'_> {
         } else {
             fel
         };
-        let f = [0.0, fnode * n[1], fnode * n[2]];
+        // The node's force lies in the cross-section (no x component): its moment about the centre
+        // is the cross product with that zero written out (the same bits: the terms with the zero
+        // vanish exactly, and the sums start from +0).
+        let f = [fnode * n[1], fnode * n[2]];
         let rc = [q[0] - centre[0], q[1] - centre[1], q[2] - centre[2]];
-        let m = cross(rc, f);
+        let m = [rc[1] * f[1] - rc[2] * f[0], -(rc[0] * f[1]), rc[0] * f[0]];
         let o = nd.overlap;
         let w = o * o * o.sqrt();
+        acc.f[1] += f[0];
+        acc.f[2] += f[1];
         for i in 0..3 {
-            acc.f[i] += f[i];
             acc.m[i] += m[i];
             acc.wq[i] += w * q[i];
         }
@@ -352,7 +362,10 @@ impl NodeSink for Sums<'_> {
         acc.area += nd.area;
         acc.area_l += nd.area * nd.arc;
         acc.area_l2 += nd.area * nd.arc * nd.arc;
-        acc.omax = acc.omax.max(o);
+        // (`max` without the NaN case, here and below: the overlaps are finite.)
+        if o > acc.omax {
+            acc.omax = o;
+        }
         if o > out.deepest.0 {
             out.deepest = (o, nd.s);
         }
