@@ -410,9 +410,10 @@ impl WheelRailGeometry {
         let mut st = Walk { region: 0, in_region: false, regions: 0 };
         let mut run = Run::default();
         let mut c0 = 0;
+        let mut cv = CoarseEvals::empty();
         while c0 + 1 < nc {
             let len = CHUNK.min(nc - c0);
-            let cv = CoarseEvals::new(self, fr, first + c0, len);
+            cv.fill(self, fr, first + c0, len);
             for kk in 0..len - 1 {
                 let j = first + c0 + kk;
                 // The wheel's part of the margin first; the rail's only where that does not decide.
@@ -674,12 +675,18 @@ struct CoarseEvals {
 const CHUNK: usize = 16;
 
 impl CoarseEvals {
-    /// Coarse nodes `first .. first + nc` (`nc ≤ CHUNK`) in the frames `fr`: in two loops, the wheel points in the rail
-    /// frame (straight-line arithmetic the compiler can vectorise), then the rail under them.
-    #[inline(always)]
-    fn new(g: &WheelRailGeometry, fr: &Frame, first: usize, nc: usize) -> Self {
+    /// An empty buffer (one per visit; each chunk overwrites the slots it uses).
+    fn empty() -> Self {
         let z = [0.0; CHUNK];
-        let mut c = CoarseEvals { p: [z; 3], u: z, h: z, dh: z, d2h: z, v: z, vv: z, q: z };
+        CoarseEvals { p: [z; 3], u: z, h: z, dh: z, d2h: z, v: z, vv: z, q: z }
+    }
+
+    /// Fills slots `0 .. nc` with coarse nodes `first .. first + nc` (`nc ≤ CHUNK`) in the frames `fr`:
+    /// in loops the compiler can vectorise, the wheel points in the rail frame, then the rail under
+    /// them, then the refinement test's values.
+    #[inline(always)]
+    fn fill(&mut self, g: &WheelRailGeometry, fr: &Frame, first: usize, nc: usize) {
+        let c = self;
         let range = first..first + nc;
         let (sl, sr, sd) = (&g.coarse_l[range.clone()], &g.coarse_r[range.clone()], &g.coarse_df[range]);
         for (k, ((&l, &r), &df)) in sl.iter().zip(sr).zip(sd).enumerate() {
@@ -703,7 +710,6 @@ impl CoarseEvals {
             c.vv[k] = if v > 0.0 { -1.0 } else { v * v };
             c.q[k] = 1.0 + c.dh[k] * c.dh[k];
         }
-        c
     }
 
 }

@@ -153,6 +153,17 @@ struct Waists {
 }
 
 impl Waists {
+    /// Starts tracking region `region`.
+    #[inline(always)]
+    fn reset(&mut self, region: usize) {
+        self.region = region;
+        self.n = 0;
+        self.tent_max_left = 0.0;
+        self.prev_o = 0.0;
+        self.prev_desc = false;
+        self.max_so_far = 0.0;
+    }
+
     /// A node with overlap `o` of the region arrives; `acc` is the region's sum before it.
     #[inline(always)]
     fn node(&mut self, o: f64, acc: &Region) {
@@ -321,7 +332,8 @@ impl NodeSink for Sums<'_> {
             if out.n_regs > 0 && waists.region < MAX_REGIONS - 1 {
                 out.splits[waists.region] = waists.split();
             }
-            *waists = Waists { region: nd.region, ..Default::default() };
+            // (The candidates and the tentative prefix are read only once written in this region.)
+            waists.reset(nd.region);
         }
         out.n_regs = out.n_regs.max(r + 1);
         let acc = &mut out.regs[r];
