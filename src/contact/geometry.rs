@@ -80,6 +80,8 @@ pub struct NodeOverlap {
     pub wheel_slope: (f64, f64),
     /// Rail profile slope and second derivative in the rail frame.
     pub rail_slope: (f64, f64),
+    /// Overlap of the next node along the profile, m (−∞ where the walk ends there).
+    pub(crate) next_overlap: f64,
 }
 
 /// Precomputed geometry of one wheel–rail pair.
@@ -580,6 +582,7 @@ impl WheelRailGeometry {
             b_curv: b_local,
             wheel_slope: (nd.df, nd.d2f),
             rail_slope: (dh, d2h),
+            next_overlap: o_next,
         });
     }
 }

@@ -164,9 +164,10 @@ impl Waists {
         self.max_so_far = 0.0;
     }
 
-    /// A node with overlap `o` of the region arrives; `acc` is the region's sum before it.
+    /// A node with overlap `o` of the region arrives (`o_next`: the next node's overlap, −∞ off the
+    /// walk); `acc` is the region's sum before it.
     #[inline(always)]
-    fn node(&mut self, o: f64, acc: &Region) {
+    fn node(&mut self, o: f64, o_next: f64, acc: &Region) {
         if self.prev_desc && o >= self.prev_o {
             // The previous node was a local minimum of the overlap: a candidate waist (the part before
             // it is the left lobe).
@@ -193,7 +194,11 @@ impl Waists {
         }
         let desc = self.max_so_far > 0.0 && o < self.prev_o;
         if desc {
-            self.tent = *acc;
+            // The prefix is kept only where the next node shows this one to be a local minimum, the
+            // only case in which it is read (the copy is large).
+            if o_next >= o {
+                self.tent = *acc;
+            }
             self.tent_max_left = self.max_so_far;
         }
         self.prev_o = o;
@@ -337,7 +342,7 @@ impl NodeSink for Sums<'_> {
         }
         out.n_regs = out.n_regs.max(r + 1);
         let acc = &mut out.regs[r];
-        waists.node(nd.overlap, acc);
+        waists.node(nd.overlap, nd.next_overlap, acc);
         let k = self.model.stiffness.at(nd.a_curv, nd.b_curv);
         let fel = k * nd.area;
         let q = nd.rail_point;
