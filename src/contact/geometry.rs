@@ -80,6 +80,8 @@ pub struct NodeOverlap {
     pub wheel_slope: (f64, f64),
     /// Rail profile slope and second derivative in the rail frame.
     pub rail_slope: (f64, f64),
+    /// Overlap of the next node along the profile, m (−∞ where the walk ends there).
+    pub(crate) next_overlap: f64,
 }
 
 /// Precomputed geometry of one wheel–rail pair.
@@ -121,19 +123,31 @@ pub struct WheelRailGeometry {
 /// Bin width of the rail-curvature bound, m.
 const RAIL_BIN: f64 = 0.5e-3;
 
-/// The wheel-profile grid, structure of arrays.
+/// The wheel-profile grid: the nodes' profile coordinates (for the window search) and, per node, what
+/// the walk reads (one record per node: one bounds check and one cache line per node).
 #[derive(Debug, Clone, Default)]
 struct Nodes {
     s: Vec<f64>,
+    data: Vec<NodeData>,
+}
+
+/// What the walk needs of one grid node.
+#[derive(Debug, Clone, Copy, Default)]
+struct NodeData {
     /// Lateral distance of the node's circle from the wheelset centre along the axle, `tape_y + s`, m.
-    l: Vec<f64>,
+    l: f64,
     /// Wheel radius at the node, `r0 + f`, m.
-    r: Vec<f64>,
-    f: Vec<f64>,
-    df: Vec<f64>,
-    d2f: Vec<f64>,
-    a_curv: Vec<f64>,
-    b_wheel: Vec<f64>,
+    r: f64,
+    /// Profile slope F'(S).
+    df: f64,
+    /// Profile coordinate S, m.
+    s: f64,
+    /// Profile second derivative F''(S), 1/m.
+    d2f: f64,
+    /// Hertz constant in the rolling direction, 1/m.
+    a_curv: f64,
+    /// The wheel's part of the Hertz constant across, 1/m.
+    b_wheel: f64,
 }
 
 /// Most contact points per wheel.
@@ -236,13 +250,7 @@ impl WheelRailGeometry {
             let (f, df, d2f) = wheel.profile.eval(s);
             let q = 1.0 + df * df;
             nodes.s.push(s);
-            nodes.l.push(tape_y + s);
-            nodes.r.push(r0 + f);
-            nodes.f.push(f);
-            nodes.df.push(df);
-            nodes.d2f.push(d2f);
-            nodes.a_curv.push(0.5 / ((r0 + f) * q.sqrt()));
-            nodes.b_wheel.push(-d2f / (q * q.sqrt()));
+            nodes.data.push(NodeData { l: tape_y + s, r: r0 + f, df, s, d2f, a_curv: 0.5 / ((r0 + f) * q.sqrt()), b_wheel: -d2f / (q * q.sqrt()) });
         }
         let stride = STRIDE.max(n_nodes.div_ceil(MAX_COARSE - 1));
         // Refinement margin per coarse interval: the overlap between two nodes H apart can exceed the
@@ -284,9 +292,9 @@ impl WheelRailGeometry {
                 margin_rail * kw + 2e-6
             })
             .collect();
-        let coarse_l = (0..n_coarse).map(|j| nodes.l[j * stride]).collect();
-        let coarse_r = (0..n_coarse).map(|j| nodes.r[j * stride]).collect();
-        let coarse_df = (0..n_coarse).map(|j| nodes.df[j * stride]).collect();
+        let coarse_l = (0..n_coarse).map(|j| nodes.data[j * stride].l).collect();
+        let coarse_r = (0..n_coarse).map(|j| nodes.data[j * stride].r).collect();
+        let coarse_df = (0..n_coarse).map(|j| nodes.data[j * stride].df).collect();
         Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, inv_h2: 1.0 / (NODE_STEP * NODE_STEP), coarse_l, coarse_r, coarse_df }
     }
 
@@ -342,10 +350,10 @@ impl WheelRailGeometry {
         Frame { c, a, e1, e2, sin_al: aa / rm, cos_al: bb / rm, ax_rm: a[0] / rm, origin, eu: [cb, sb], eh: [-sb, cb] }
     }
 
-    /// Contact-locus point of node `i`, track frame.
+    /// Contact-locus point of node `nd`, track frame.
     #[inline(always)]
-    fn locus(&self, fr: &Frame, i: usize) -> [f64; 3] {
-        locus_point(fr, self.nodes.l[i], self.nodes.r[i], self.nodes.df[i])
+    fn locus(fr: &Frame, nd: &NodeData) -> [f64; 3] {
+        locus_point(fr, nd.l, nd.r, nd.df)
     }
 
     #[inline(always)]
@@ -393,7 +401,8 @@ impl WheelRailGeometry {
         }
         let nc = (last - first + 1).min(MAX_COARSE);
         // Overlap along the normal above −M: v/√q > −M, squared instead of divided (q = 1 + h'²).
-        let close = |cv: &CoarseEvals, k: usize, m: f64| cv.v[k] > 0.0 || cv.v[k] * cv.v[k] < m * m * (1.0 + cv.dh[k] * cv.dh[k]);
+        // (`vv` is −1 where the node overlaps, so that the test holds for any margin.)
+        let close = |cv: &CoarseEvals, k: usize, m2: f64| cv.vv[k] < m2 * cv.q[k];
         // Walk: the refined intervals, consecutive ones forming a run of fine nodes (a skipped coarse
         // interval, whose nodes cannot overlap, ends the run). The fine nodes of a run are collected in a
         // small buffer (structure of arrays); each node's share of the integral is formed from its
@@ -403,13 +412,17 @@ impl WheelRailGeometry {
         let mut st = Walk { region: 0, in_region: false, regions: 0 };
         let mut run = Run::default();
         let mut c0 = 0;
+        let mut cv = CoarseEvals::empty();
         while c0 + 1 < nc {
             let len = CHUNK.min(nc - c0);
-            let cv = CoarseEvals::new(self, fr, first + c0, len);
+            cv.fill(self, fr, first + c0, len);
             for kk in 0..len - 1 {
                 let j = first + c0 + kk;
                 // The wheel's part of the margin first; the rail's only where that does not decide.
-                let near = |m: f64| close(&cv, kk, m) || close(&cv, kk + 1, m);
+                let near = |m: f64| {
+                    let m2 = m * m;
+                    close(&cv, kk, m2) || close(&cv, kk + 1, m2)
+                };
                 let refine = exhaustive || near(self.margin[j]) || (near(self.margin[j] + self.margin_rail * self.rail_kappa_max) && near(self.margin[j] + self.margin_rail * self.rail_kappa_between(cv.u[kk], cv.u[kk + 1])));
                 if !refine {
                     if run.n > 0 {
@@ -425,11 +438,11 @@ impl WheelRailGeometry {
                     run.prev_o = f64::NEG_INFINITY;
                     run.push_coarse(&cv, kk);
                 }
-                for i in i0 + 1..i0 + m {
+                for nd in &self.nodes.data[i0 + 1..i0 + m] {
                     if run.n == FINE {
                         self.flush(fr, &mut st, &mut run, false, visit);
                     }
-                    let p = self.locus(fr, i);
+                    let p = Self::locus(fr, nd);
                     let (up, hp) = Self::to_rail(fr, &p);
                     // Beyond the ends of the rail profile (cropped where it is steeper than 1:6: the gauge
                     // face below the contact zone, the field side) the rail continues straight, with its
@@ -505,11 +518,11 @@ impl WheelRailGeometry {
     #[inline(always)]
     fn finish(&self, fr: &Frame, run: &Run, k: usize, o_prev: f64, o_next: f64, region: usize, visit: &mut impl NodeSink) {
         let h = self.step;
-        let nd = &self.nodes;
         let i = run.first + k;
+        let nd = &self.nodes.data[i];
         let (co, cos_t, dh, d2h) = (run.o[k], run.cos_t[k], run.dh[k], run.d2h[k]);
         let b_rail = -d2h * cos_t * cos_t * cos_t;
-        let b_local = 0.5 * (nd.b_wheel[i] + b_rail);
+        let b_local = 0.5 * (nd.b_wheel + b_rail);
         // Each interval to a neighbour: the linear interpolant's positive part, plus the parabola
         // correction B·t(h − t) integrated over the overlapping length, shared by the overlap weights.
         let mut area = 0.0;
@@ -522,7 +535,8 @@ impl WheelRailGeometry {
                 // B is capped at (o_i + o_j)/h²: only where the overlaps are smaller than the parabola's
                 // bulge B·h²/4 does the cap act, and it makes the formula meet the one below as o_j → 0.
                 let share = co / (co + nb);
-                let b = b_local.min((co + nb) * inv_h2);
+                let cap = (co + nb) * inv_h2;
+                let b = if b_local < cap { b_local } else { cap };
                 area += 0.5 * h * co + share * h * h * h * b / 6.0;
             } else if nb > f64::NEG_INFINITY {
                 // Overlap ends inside the interval. With B > 0: the parabola through both nodes with
@@ -546,7 +560,7 @@ impl WheelRailGeometry {
             }
             // (Off the rail beyond: the rail ends, so does the overlap.)
         }
-        let area = area.max(0.0);
+        let area = if area > 0.0 { area } else { 0.0 };
         let p = [run.p[0][k], run.p[1][k], run.p[2][k]];
         let (u, hh) = (run.u[k], run.h[k]);
         let q = [p[0], fr.origin[0] + u * fr.eu[0] + hh * fr.eh[0], fr.origin[1] + u * fr.eu[1] + hh * fr.eh[1]];
@@ -555,7 +569,7 @@ impl WheelRailGeometry {
         visit.node(&NodeOverlap {
             region,
             index: i,
-            s: nd.s[i],
+            s: nd.s,
             arc: i as f64 * h,
             u,
             overlap: co,
@@ -563,11 +577,12 @@ impl WheelRailGeometry {
             wheel_point: p,
             rail_point: q,
             normal,
-            radius: nd.r[i],
-            a_curv: nd.a_curv[i],
+            radius: nd.r,
+            a_curv: nd.a_curv,
             b_curv: b_local,
-            wheel_slope: (nd.df[i], nd.d2f[i]),
+            wheel_slope: (nd.df, nd.d2f),
             rail_slope: (dh, d2h),
+            next_overlap: o_next,
         });
     }
 }
@@ -654,17 +669,27 @@ struct CoarseEvals {
     /// Vertical overlap `h − hp`, m (after the first loop: `hp`, the wheel point's height in the rail
     /// frame).
     v: [f64; CHUNK],
+    /// `v²` where `v ≤ 0`, −1 where the node overlaps; `q = 1 + h'²`: for the refinement test.
+    vv: [f64; CHUNK],
+    q: [f64; CHUNK],
 }
 
 /// Coarse nodes per chunk of the coarse pass (`CoarseEvals`).
 const CHUNK: usize = 16;
 
 impl CoarseEvals {
-    /// Coarse nodes `first .. first + nc` (`nc ≤ CHUNK`) in the frames `fr`: in two loops, the wheel points in the rail
-    /// frame (straight-line arithmetic the compiler can vectorise), then the rail under them.
+    /// An empty buffer (one per visit; each chunk overwrites the slots it uses).
+    fn empty() -> Self {
+        let z = [0.0; CHUNK];
+        CoarseEvals { p: [z; 3], u: z, h: z, dh: z, d2h: z, v: z, vv: z, q: z }
+    }
+
+    /// Fills slots `0 .. nc` with coarse nodes `first .. first + nc` (`nc ≤ CHUNK`) in the frames `fr`:
+    /// in loops the compiler can vectorise, the wheel points in the rail frame, then the rail under
+    /// them, then the refinement test's values.
     #[inline(always)]
-    fn new(g: &WheelRailGeometry, fr: &Frame, first: usize, nc: usize) -> Self {
-        let mut c = CoarseEvals { p: [[0.0; CHUNK]; 3], u: [0.0; CHUNK], h: [0.0; CHUNK], dh: [0.0; CHUNK], d2h: [0.0; CHUNK], v: [0.0; CHUNK] };
+    fn fill(&mut self, g: &WheelRailGeometry, fr: &Frame, first: usize, nc: usize) {
+        let c = self;
         let range = first..first + nc;
         let (sl, sr, sd) = (&g.coarse_l[range.clone()], &g.coarse_r[range.clone()], &g.coarse_df[range]);
         for (k, ((&l, &r), &df)) in sl.iter().zip(sr).zip(sd).enumerate() {
@@ -683,7 +708,11 @@ impl CoarseEvals {
             c.d2h[k] = d2h;
             c.v[k] = h - c.v[k];
         }
-        c
+        for k in 0..nc {
+            let v = c.v[k];
+            c.vv[k] = if v > 0.0 { -1.0 } else { v * v };
+            c.q[k] = 1.0 + c.dh[k] * c.dh[k];
+        }
     }
 
 }

@@ -62,7 +62,9 @@ impl StripStiffness {
     /// `k` (Pa) for the Hertz constants `a_curv` (> 0) and `b_curv` (any sign, floored), 1/m.
     #[inline(always)]
     pub fn at(&self, a_curv: f64, b_curv: f64) -> f64 {
-        let b = b_curv.max(B_FLOOR * a_curv);
+        let floor = B_FLOOR * a_curv;
+        // (`max` without the NaN case: the inputs are finite.)
+        let b = if b_curv > floor { b_curv } else { floor };
         let x = (b / (a_curv + b)).sqrt().sqrt().clamp(self.x_min, self.x_max);
         self.spline.value(x)
     }
@@ -151,9 +153,21 @@ struct Waists {
 }
 
 impl Waists {
-    /// A node with overlap `o` of the region arrives; `acc` is the region's sum before it.
+    /// Starts tracking region `region`.
     #[inline(always)]
-    fn node(&mut self, o: f64, acc: &Region) {
+    fn reset(&mut self, region: usize) {
+        self.region = region;
+        self.n = 0;
+        self.tent_max_left = 0.0;
+        self.prev_o = 0.0;
+        self.prev_desc = false;
+        self.max_so_far = 0.0;
+    }
+
+    /// A node with overlap `o` of the region arrives (`o_next`: the next node's overlap, −∞ off the
+    /// walk); `acc` is the region's sum before it.
+    #[inline(always)]
+    fn node(&mut self, o: f64, o_next: f64, acc: &Region) {
         if self.prev_desc && o >= self.prev_o {
             // The previous node was a local minimum of the overlap: a candidate waist (the part before
             // it is the left lobe).
@@ -174,16 +188,24 @@ impl Waists {
             }
         }
         for sn in self.snaps.iter_mut().take(self.n) {
-            sn.max_right = sn.max_right.max(o);
+            if o > sn.max_right {
+                sn.max_right = o;
+            }
         }
         let desc = self.max_so_far > 0.0 && o < self.prev_o;
         if desc {
-            self.tent = *acc;
+            // The prefix is kept only where the next node shows this one to be a local minimum, the
+            // only case in which it is read (the copy is large).
+            if o_next >= o {
+                self.tent = *acc;
+            }
             self.tent_max_left = self.max_so_far;
         }
         self.prev_o = o;
         self.prev_desc = desc;
-        self.max_so_far = self.max_so_far.max(o);
+        if o > self.max_so_far {
+            self.max_so_far = o;
+        }
     }
 
     /// The region is complete: its split at the deepest waist (smallest β), if any.
@@ -315,11 +337,12 @@ impl NodeSink for Sums<'_> {
             if out.n_regs > 0 && waists.region < MAX_REGIONS - 1 {
                 out.splits[waists.region] = waists.split();
             }
-            *waists = Waists { region: nd.region, ..Default::default() };
+            // (The candidates and the tentative prefix are read only once written in this region.)
+            waists.reset(nd.region);
         }
         out.n_regs = out.n_regs.max(r + 1);
         let acc = &mut out.regs[r];
-        waists.node(nd.overlap, acc);
+        waists.node(nd.overlap, nd.next_overlap, acc);
         let k = self.model.stiffness.at(nd.a_curv, nd.b_curv);
         let fel = k * nd.area;
         let q = nd.rail_point;
@@ -331,13 +354,17 @@ impl NodeSink for Sums<'_> {
         } else {
             fel
         };
-        let f = [0.0, fnode * n[1], fnode * n[2]];
+        // The node's force lies in the cross-section (no x component): its moment about the centre
+        // is the cross product with that zero written out (the same bits: the terms with the zero
+        // vanish exactly, and the sums start from +0).
+        let f = [fnode * n[1], fnode * n[2]];
         let rc = [q[0] - centre[0], q[1] - centre[1], q[2] - centre[2]];
-        let m = cross(rc, f);
+        let m = [rc[1] * f[1] - rc[2] * f[0], -(rc[0] * f[1]), rc[0] * f[0]];
         let o = nd.overlap;
         let w = o * o * o.sqrt();
+        acc.f[1] += f[0];
+        acc.f[2] += f[1];
         for i in 0..3 {
-            acc.f[i] += f[i];
             acc.m[i] += m[i];
             acc.wq[i] += w * q[i];
         }
@@ -352,7 +379,10 @@ impl NodeSink for Sums<'_> {
         acc.area += nd.area;
         acc.area_l += nd.area * nd.arc;
         acc.area_l2 += nd.area * nd.arc * nd.arc;
-        acc.omax = acc.omax.max(o);
+        // (`max` without the NaN case, here and below: the overlaps are finite.)
+        if o > acc.omax {
+            acc.omax = o;
+        }
         if o > out.deepest.0 {
             out.deepest = (o, nd.s);
         }
