@@ -411,7 +411,16 @@ impl MonolithicSolver {
         self.forces.copy_from_slice(&out);
         self.predictor.push(&self.forces);
         let t0 = Instant::now();
-        structure.step(h, &loads_from(train, slots, t1, &self.forces), self.ground)?;
+        // From the free step's end plus the response to the converged forces (one solve), where the
+        // structure can; otherwise a whole step.
+        let loads = loads_from(train, slots, t1, &self.forces);
+        let made = match &response.free_end {
+            Some(free_end) => structure.step_by_force_change(h, free_end, &loads, &loads)?,
+            None => false,
+        };
+        if !made {
+            structure.step(h, &loads, self.ground)?;
+        }
         t_struct += since(t0);
         self.time = t1;
         self.times.train += t_train;

@@ -22,7 +22,7 @@
 
 use super::bridge_file::{Bearing, BridgeDefinition, Section};
 use super::stepping::{check_inputs, check_stepping, failed_equation, LoadMap, SteppingCore};
-use super::model::{free_end_step_response, probe_columns, rigid_rail_motion, step_sensitivity_from_rest, EndStepResponse, LoadComponent, StepSensitivity, StructuralModel, StructureState};
+use super::model::{free_end_step, probe_columns, rigid_rail_motion, step_sensitivity_from_rest, EndStepResponse, LoadComponent, StepSensitivity, StructuralModel, StructureState};
 use super::simple_span::MidspanResponse;
 use super::StructureError;
 use crate::interface::{GroundAcceleration, RailMotion, Side, WheelsetLoad};
@@ -1653,7 +1653,10 @@ impl StructuralModel for FeBridge {
     /// Full-order single-step bridges give the columns from their factorised effective matrix
     /// ([`FeBridge::end_load_influence`]); modal or sub-stepped ones probe whole steps.
     fn end_step_response(&mut self, h: f64, g: GroundAcceleration, positions: &[f64], components: &[LoadComponent]) -> Result<EndStepResponse, StructureError> {
-        let free = free_end_step_response(self, h, g, positions)?;
+        // The free step's end state is kept where the step with forces can be made from it (one
+        // solve of the forces instead of a second whole step).
+        let by_force_change = self.layout.modal.is_none() && self.options.substeps == 1;
+        let (free, free_end) = free_end_step(self, h, g, positions, by_force_change)?;
         let comps: Vec<(f64, Side, usize)> = components.iter().map(|&(k, side, q)| (positions[k], side, q)).collect();
         let mut cache = std::mem::take(&mut self.influence);
         let fast = self.end_load_influence(h, positions, &comps, &mut cache);
@@ -1662,6 +1665,6 @@ impl StructuralModel for FeBridge {
             Some(columns) => columns,
             None => probe_columns(self, h, g, positions, components, &free)?,
         };
-        Ok(EndStepResponse { free, columns })
+        Ok(EndStepResponse { free, columns, free_end })
     }
 }

@@ -161,6 +161,9 @@ pub struct EndStepResponse {
     pub free: Vec<f64>,
     /// The change of the rail motion per unit load component, one column per component asked for.
     pub columns: Vec<Vec<f64>>,
+    /// The state at `t + h` under zero wheel forces, when the model can make the step with other
+    /// forces from it ([`StructuralModel::step_by_force_change`]); `None` otherwise.
+    pub free_end: Option<StructureState>,
 }
 
 /// The change of a model's outputs at the end of a step caused by a change of its end-of-step wheel
@@ -267,7 +270,7 @@ pub trait StructuralModel: std::fmt::Debug + Send {
     ) -> Result<EndStepResponse, StructureError> {
         let free = free_end_step_response(self, h, ground_end, positions)?;
         let columns = probe_columns(self, h, ground_end, positions, components, &free)?;
-        Ok(EndStepResponse { free, columns })
+        Ok(EndStepResponse { free, columns, free_end: None })
     }
 
     /// The derivative of the outputs of a step of length `h` whose wheelsets started at
@@ -373,11 +376,23 @@ pub fn free_end_step_response<S: StructuralModel + ?Sized>(
     ground_end: GroundAcceleration,
     positions: &[f64],
 ) -> Result<Vec<f64>, StructureError> {
+    Ok(free_end_step(s, h, ground_end, positions, false)?.0)
+}
+
+/// [`free_end_step_response`], with the end state of the free step when `keep_end`.
+pub fn free_end_step<S: StructuralModel + ?Sized>(
+    s: &mut S,
+    h: f64,
+    ground_end: GroundAcceleration,
+    positions: &[f64],
+    keep_end: bool,
+) -> Result<(Vec<f64>, Option<StructureState>), StructureError> {
     let s0 = s.save_state();
     s.step(h, &probe_loads(s.n_wheelsets(), positions, None), ground_end)?;
     let free = rail_motion_vector(s, positions.len());
+    let end = keep_end.then(|| s.save_state());
     s.restore_state(&s0)?;
-    Ok(free)
+    Ok((free, end))
 }
 
 /// The columns of [`StructuralModel::end_step_response`] by probing: one step per unit component,
