@@ -950,6 +950,9 @@ impl FilteredQr {
     fn new(vs: &[&DVector<f64>], filter: f64) -> Self {
         let mut qr = Self { q: Vec::new(), rr: Vec::new(), kept: Vec::new() };
         let dim = vs.first().map_or(0, |v| v.len());
+        // One scratch column and coefficient list for all candidates (most are filtered out).
+        let mut u = DVector::zeros(dim);
+        let mut coeffs = Vec::with_capacity(dim + 1);
         for (c, v) in vs.iter().enumerate() {
             if qr.q.len() == dim {
                 // As many orthonormal columns as rows: what any further column has orthogonal to them
@@ -957,12 +960,12 @@ impl FilteredQr {
                 // several times more).
                 break;
             }
-            let mut u = (*v).clone();
+            u.copy_from(*v);
             let norm0 = u.norm();
             if norm0 == 0.0 || !norm0.is_finite() {
                 continue;
             }
-            let mut coeffs = Vec::with_capacity(qr.q.len() + 1);
+            coeffs.clear();
             for qi in &qr.q {
                 let d = qi.dot(&u);
                 u.axpy(-d, qi, 1.0);
@@ -973,9 +976,8 @@ impl FilteredQr {
                 continue;
             }
             coeffs.push(nu);
-            u /= nu;
-            qr.q.push(u);
-            qr.rr.push(coeffs);
+            qr.q.push(&u / nu);
+            qr.rr.push(coeffs.clone());
             qr.kept.push(c);
         }
         qr
