@@ -1,14 +1,18 @@
 #!/usr/bin/env bash
 # Old and new code side by side in one run: the Alverca crossing at 300 km/h on 4.5 mm irregularities,
-# co-simulated (IQN-ILS) and monolithic, each with the old build and then the new one, back to back.
-#   bash scripts/bench_side_by_side.sh OLD_CHECKOUT [TRAIN] [STOP_S]
+# co-simulated with each coupling algorithm and solved monolithically, each with the old build and then
+# the new one, back to back.
+#   bash scripts/bench_side_by_side.sh OLD_CHECKOUT [TRAIN] [STOP_S] [ALGORITHMS]
 # OLD_CHECKOUT: a built checkout of the old commit (e.g. `git worktree add ../old c34d3d2`, then
-# `cargo build --release && cargo run --release -p fmu-build` in it).
+# `cargo build --release && cargo run --release -p fmu-build` in it). TRAIN: a name in resources/trains
+# (default shinkansen_4car) or a train file. ALGORITHMS: space-separated (default "iqn-ils iqn-imvj
+# aitken relaxation gauss-seidel"; relaxation runs with ω = 0.5, the best constant factor).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 old=$(cd "$1" && pwd)
 train=${2:-shinkansen_4car}
 stop=${3:-2.0}
+algorithms=${4:-iqn-ils iqn-imvj aitken relaxation gauss-seidel}
 new=$(pwd)
 out=$(mktemp -d)
 common=(--set train.file="$train" --set speed=83.3333333333 --set x_start=-25
@@ -19,21 +23,24 @@ run() {
   local label=$1 dir=$2 kind=$3 t0 t1 log
   shift 3
   t0=$(date +%s.%N)
-  if [[ $kind == cosim ]]; then
-    log=$("$dir/target/release/railbridge" cosim --train "$dir/dist/train.fmu" --bridge "$dir/dist/bridge.fmu" --algorithm iqn-ils "${common[@]}" "$@" 2>&1 | grep -E '^(steps|wall)' || true)
+  if [[ $kind == monolithic ]]; then
+    log=$("$dir/target/release/railbridge" monolithic "${common[@]}" "$@" 2>&1 | grep -E '^(steps|wall)' || true)
   else
-    log=$("$dir/target/release/railbridge" monolithic "${common[@]}" 2>&1 | grep -E '^(steps|wall)' || true)
+    local extra=()
+    [[ $kind == relaxation ]] && extra=(--omega 0.5 --max-iterations 200)
+    log=$("$dir/target/release/railbridge" cosim --train "$dir/dist/train.fmu" --bridge "$dir/dist/bridge.fmu" --algorithm "$kind" "${extra[@]}" "${common[@]}" "$@" 2>&1 | grep -E '^(steps|wall)' || true)
   fi
   t1=$(date +%s.%N)
-  printf '%-18s %8.2f s wall  %s\n' "$label" "$(echo "$t1 - $t0" | bc)" "$(echo "$log" | tr '\n' ' ')"
+  printf '%-30s %8.2f s wall  %s\n' "$label" "$(echo "$t1 - $t0" | bc)" "$(echo "$log" | tr '\n' ' ')"
 }
-for kind in cosim monolithic; do
-  run "old $kind" "$old" $kind
-  run "new $kind" "$new" $kind
+for kind in monolithic $algorithms; do
+  run "old $kind" "$old" "$kind"
+  run "new $kind" "$new" "$kind"
 done
-# The new code's co-simulation without the overlapped first evaluation (the units called one after
-# the other, as the old code does), and with the train unit's cars on two threads (which turns the
-# overlap off: the two would compete for the second core).
-run "new cosim serial" "$new" cosim --overlap off
-run "new cosim thr2" "$new" cosim --threads 2
+# The new code's IQN-ILS co-simulation without the overlapped first evaluation (the units called one
+# after the other, as the old code does), and with the train unit's cars on two threads (which turns
+# the overlap off: the two would compete for the second core); the monolithic reference likewise.
+run "new iqn-ils, overlap off" "$new" iqn-ils --overlap off
+run "new iqn-ils, threads 2" "$new" iqn-ils --threads 2
+run "new monolithic, threads 2" "$new" monolithic --threads 2
 rm -rf "$out"
