@@ -22,7 +22,7 @@
 //! integrators and the same Δt as the units.
 
 use crate::interface::{GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad, ABSENT_X};
-use crate::structure::{StructuralModel, StructureError};
+use crate::structure::{StructuralModel, StructureError, StructureState};
 use crate::vehicle::{TrainError, TrainInputs, TrainModel};
 use crate::master::predict::Extrapolator;
 use nalgebra::{DMatrix, DVector};
@@ -276,7 +276,6 @@ impl MonolithicSolver {
         let (mut t_train, mut t_struct) = (0.0, 0.0);
         let t1 = self.time + h;
         let n = train.wheelset_count();
-        let slots = structure.n_wheelsets();
         let nf = self.forces.len();
         let t0 = Instant::now();
         // Free response and exact condensation of the structure at t + h.
@@ -411,22 +410,27 @@ impl MonolithicSolver {
         self.forces.copy_from_slice(&out);
         self.predictor.push(&self.forces);
         let t0 = Instant::now();
-        // From the free step's end plus the response to the converged forces (one solve), where the
-        // structure can; otherwise a whole step.
-        let loads = loads_from(train, slots, t1, &self.forces);
-        let made = match &response.free_end {
-            Some(free_end) => structure.step_by_force_change(h, free_end, &loads, &loads)?,
-            None => false,
-        };
-        if !made {
-            structure.step(h, &loads, self.ground)?;
-        }
+        self.structure_step(train, structure, h, response.free_end.as_ref())?;
         t_struct += since(t0);
         self.time = t1;
         self.times.train += t_train;
         self.times.structure += t_struct;
         self.times.solver += since(t_start) - t_train - t_struct;
         Ok(MonolithicStep { iterations, active: active.len(), jacobian: built, converged: accepted.is_none(), residual: accepted.unwrap_or(last_r) })
+    }
+
+    /// The structure's step with the converged forces: from the free step's end `free_end` plus the
+    /// response to the forces (one solve), where the structure can; otherwise a whole step.
+    fn structure_step<S: StructuralModel + ?Sized>(&self, train: &TrainModel, structure: &mut S, h: f64, free_end: Option<&StructureState>) -> Result<(), MonolithicError> {
+        let loads = loads_from(train, structure.n_wheelsets(), self.time + h, &self.forces);
+        let made = match free_end {
+            Some(free_end) => structure.step_by_force_change(h, free_end, &loads, &loads)?,
+            None => false,
+        };
+        if !made {
+            structure.step(h, &loads, self.ground)?;
+        }
+        Ok(())
     }
 }
 
