@@ -149,6 +149,28 @@ impl InfluenceCache {
         }
     }
 
+    /// The solved columns of the equations `loaded` (in order, each once) at the equations the weights
+    /// `reads` read: the gathered matrix (`nr` entries per loaded equation, the read equations in
+    /// order, each once), `nr`, and the read weights by gathered index. The columns must be solved.
+    fn gather(&self, loaded: &[usize], reads: &[Vec<(usize, [f64; 3])>]) -> (Vec<f64>, usize, Vec<Vec<(usize, [f64; 3])>>) {
+        let mut read: Vec<usize> = reads.iter().flatten().map(|&(j, _)| j).collect();
+        read.sort_unstable();
+        read.dedup();
+        let nr = read.len();
+        let mut g = vec![0.0; loaded.len() * nr];
+        for (row, i) in g.chunks_mut(nr.max(1)).zip(loaded) {
+            let col = &self.columns[i].1;
+            for (x, &j) in row.iter_mut().zip(&read) {
+                *x = col[j];
+            }
+        }
+        let read_at = reads
+            .iter()
+            .map(|rw| rw.iter().map(|&(j, c)| (read.binary_search(&j).expect("every equation read is listed"), c)).collect())
+            .collect();
+        (g, nr, read_at)
+    }
+
     /// Make sure the columns of the equations `eqs` are solved (for the step length the cache holds),
     /// marking them used by the current call; drops the columns unused for [`INFLUENCE_KEEP`] calls.
     fn ensure(&mut self, core: &mut SteppingCore, asm: &Assembled, eqs: impl Iterator<Item = usize>) -> Result<(), StructureError> {
@@ -1006,22 +1028,7 @@ impl FeBridge {
         cache.ensure(&mut self.core, &self.layout.asm, eqs.iter().copied())?;
         let rail_reads: Vec<Vec<(usize, [f64; 3])>> =
             seed.iter().flat_map(|l| Side::BOTH.map(|side| self.layout.rail_read_weights(side, l.x))).collect();
-        let mut read: Vec<usize> = rail_reads.iter().flatten().map(|&(j, _)| j).collect();
-        read.sort_unstable();
-        read.dedup();
-        let nr = read.len();
-        // The columns at the equations read, and the read weights by gathered index.
-        let mut g = vec![0.0; eqs.len() * nr];
-        for (row, i) in g.chunks_mut(nr.max(1)).zip(&eqs) {
-            let col = &cache.columns[i].1;
-            for (x, &j) in row.iter_mut().zip(&read) {
-                *x = col[j];
-            }
-        }
-        let read_at: Vec<Vec<(usize, [f64; 3])>> = rail_reads
-            .iter()
-            .map(|rw| rw.iter().map(|&(j, c)| (read.binary_search(&j).expect("every equation read is listed"), c)).collect())
-            .collect();
+        let (g, nr, read_at) = cache.gather(&eqs, &rail_reads);
         let (fu, fv) = self.core.integ.response_factors(h);
         let mut a = vec![0.0; nr];
         for (k, l) in seed.iter().enumerate() {
@@ -1135,22 +1142,7 @@ impl FeBridge {
         let mut loaded: Vec<usize> = load_w.iter().flatten().map(|&(i, _)| i).collect();
         loaded.sort_unstable();
         loaded.dedup();
-        let mut read_eq: Vec<usize> = read_w.iter().flatten().map(|&(j, _)| j).collect();
-        read_eq.sort_unstable();
-        read_eq.dedup();
-        let nr = read_eq.len();
-        let mut gathered = vec![0.0; loaded.len() * nr];
-        for (row, i) in gathered.chunks_mut(nr.max(1)).zip(&loaded) {
-            let col = &cache.columns[i].1;
-            for (x, &j) in row.iter_mut().zip(&read_eq) {
-                *x = col[j];
-            }
-        }
-        // Read weights by gathered index.
-        let read_at: Vec<Vec<(usize, [f64; 3])>> = read_w
-            .iter()
-            .map(|rw| rw.iter().map(|&(j, c)| (read_eq.binary_search(&j).expect("every equation read is listed"), c)).collect())
-            .collect();
+        let (gathered, nr, read_at) = cache.gather(&loaded, &read_w);
         let mut out = Vec::with_capacity(loads.len());
         let mut a = vec![0.0; nr];
         for lw in &load_w {
