@@ -1047,19 +1047,7 @@ impl FeBridge {
                             *x += w * gv;
                         }
                     }
-                    let col = &mut m[(8 * k + 4 * side.index() + q) * rows..][..rows];
-                    for (slot, rw) in read_at.iter().enumerate() {
-                        let mut d = [0.0; 3];
-                        for &(j, c) in rw {
-                            for mm in 0..3 {
-                                d[mm] += c[mm] * a[j];
-                            }
-                        }
-                        for mm in 0..3 {
-                            col[6 * slot + mm] = fu * d[mm];
-                            col[6 * slot + 3 + mm] = fv * d[mm];
-                        }
-                    }
+                    rail_outputs(&read_at, &a, fu, fv, &mut m[(8 * k + 4 * side.index() + q) * rows..][..rows]);
                 }
             }
         }
@@ -1155,23 +1143,30 @@ impl FeBridge {
                 }
             }
             let mut col = vec![0.0; 6 * read_w.len()];
-            for (r, rw) in read_at.iter().enumerate() {
-                let mut da = [0.0; 3];
-                for &(j, c) in rw {
-                    for m in 0..3 {
-                        da[m] += c[m] * a[j];
-                    }
-                }
-                for m in 0..3 {
-                    col[6 * r + m] = fu * da[m];
-                    col[6 * r + 3 + m] = fv * da[m];
-                }
-            }
+            rail_outputs(&read_at, &a, fu, fv, &mut col);
             out.push(col);
         }
         Ok(Some(out))
     }
 
+}
+
+/// The rail motion `[uy, uz, rx, vy, vz, wx]` per read slot into `out` (6 per slot) from the end-of-step
+/// acceleration change `a` at the gathered read equations (`read_at`: weights by gathered index) and
+/// the response factors `Δu = fu·Δa`, `Δv = fv·Δa`.
+fn rail_outputs(read_at: &[Vec<(usize, [f64; 3])>], a: &[f64], fu: f64, fv: f64, out: &mut [f64]) {
+    for (slot, rw) in read_at.iter().enumerate() {
+        let mut d = [0.0; 3];
+        for &(j, c) in rw {
+            for m in 0..3 {
+                d[m] += c[m] * a[j];
+            }
+        }
+        for m in 0..3 {
+            out[6 * slot + m] = fu * d[m];
+            out[6 * slot + 3 + m] = fv * d[m];
+        }
+    }
 }
 
 impl FeLayout {
