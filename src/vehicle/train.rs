@@ -620,32 +620,29 @@ impl TrainModel {
         Ok(())
     }
 
-    /// [`Self::substep`] with the full cars spread over the lanes (interleaved: neighbouring cars,
-    /// which reach the bridge together, on different threads) and the other cars stepped here.
+    /// [`Self::substep`] with the full cars shared out between this thread and the lanes (one queue,
+    /// taken from the back: the rear cars first) and the other cars stepped here.
     fn substep_on_lanes(&mut self, lanes: &lanes::Lanes, hht: &Hht, t: f64, jobs: &[CarJob]) -> Result<Vec<Result<(), CarStepError>>, TrainError> {
         let shared = lanes::Shared { hht: *hht, newton: self.settings.newton, law: Arc::clone(&self.law), time: t };
-        let mut batches: Vec<Vec<lanes::CarJob>> = (0..=lanes.len()).map(|_| Vec::new()).collect();
-        let n_batches = batches.len();
+        let mut queue: Vec<lanes::CarJob> = Vec::new();
         let mut results: Vec<Result<(), CarStepError>> = Vec::with_capacity(self.cars.len());
-        let mut k = 0;
         for (c, (car, (rails, loads, axle))) in self.cars.iter_mut().zip(jobs).enumerate() {
             results.push(Ok(()));
             match car {
                 CarSystem::Full(_) => {
                     let placeholder = CarSystem::Force(MovingForceDef { axle_load: 0.0, axles: 1, axle_spacing: 0.0 });
                     if let CarSystem::Full(f) = std::mem::replace(car, placeholder) {
-                        batches[k % n_batches].push((c, f, *rails, *loads));
+                        queue.push((c, f, *rails, *loads));
                     }
-                    k += 1;
                 }
                 CarSystem::Sprung(s) => sprung_step(s, hht, *axle, loads.ground.az),
                 CarSystem::Force(_) => {}
             }
         }
-        let done = match lanes.run(batches, &shared) {
+        let done = match lanes.run(queue, &shared) {
             Ok(Ok(done)) => done,
             Ok(Err(problem)) => return Err(TrainError::Setting { name: "threads", problem }),
-            Err(batches) => batches.into_iter().flat_map(|b| lanes::step_cars(b, &shared)).collect(),
+            Err(queue) => lanes::step_cars(queue, &shared),
         };
         for (c, car, r) in done {
             self.cars[c] = CarSystem::Full(car);

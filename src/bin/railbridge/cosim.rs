@@ -71,9 +71,8 @@ pub struct CosimArgs {
     pub no_blocks: bool,
     /// Implicit algorithms: make the bridge's save and first step of each step on a second thread
     /// while the train makes its first iteration (`on`), or call the units one after the other only
-    /// (`off`; the results agree within the coupling tolerance). `auto`: on, unless `--threads` puts
-    /// the train's cars on more threads than one (the two would compete for the second core).
-    #[arg(long, value_enum, default_value_t = Overlap::Auto)]
+    /// (`off`; the results agree within the coupling tolerance).
+    #[arg(long, value_enum, default_value_t = Overlap::On)]
     pub overlap: Overlap,
     /// Go on with a warning when a step does not converge, instead of stopping.
     #[arg(long)]
@@ -107,11 +106,9 @@ pub struct PredictorArgs {
 /// `--overlap`.
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Overlap {
-    /// On unless the train runs on more than one thread.
-    Auto,
-    /// Always.
+    /// The bridge's costly part beside the train's first iteration.
     On,
-    /// Never.
+    /// The units one after the other.
     Off,
 }
 
@@ -175,11 +172,7 @@ pub fn run(a: CosimArgs) -> anyhow::Result<()> {
         predictor_lags: a.predictor.predictor_lags,
         predictor_window: a.predictor.predictor_window,
         block_by_wheelset: !a.no_blocks,
-        overlap: match a.overlap {
-            Overlap::On => true,
-            Overlap::Off => false,
-            Overlap::Auto => a.threads.is_none_or(|n| n == 1),
-        },
+        overlap: a.overlap == Overlap::On,
     };
     let tty = std::io::stderr().is_terminal();
     let cfg = RunConfig {

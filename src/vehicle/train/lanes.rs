@@ -1,34 +1,29 @@
 //! Threads that step cars beside the calling thread ([`TrainSettings::threads`] ≥ 2), kept from one
 //! sub-step to the next.
 //!
-//! The calling thread steps its share of the cars itself, and each lane (a thread of its own, started
-//! with the train) steps the rest: a sub-step wakes one sleeping thread per lane, not a pool whose
-//! workers all have to wake while the caller sleeps. A lane blocks on its channel between batches, so
-//! an idle train holds no core; the caller polls for a lane's answer for at most [`SPIN`] before it
-//! blocks too. The cars travel to the lane and back by value (a boxed car is moved, not copied): safe
-//! Rust, no shared mutable state; each car is stepped exactly as the serial loop steps it, so the
-//! results do not depend on the number of threads.
+//! A sub-step's cars go into one queue. The calling thread and the lanes (threads started with the
+//! train, blocking between sub-steps) take cars from it one at a time until it is empty, and the caller
+//! waits only for the cars a lane has taken. So a lane that wakes late, or gets no core because another
+//! thread holds it (the bridge's step beside the train, `CouplingOptions::overlap`), costs nothing: the
+//! caller steps the cars the lane has not reached. The cars travel by value (a boxed car is moved, not
+//! copied): safe Rust, and each car is stepped exactly as the serial loop steps it, so the results do
+//! not depend on the number of threads or on which thread took which car.
 //!
 //! [`TrainSettings::threads`]: super::TrainSettings::threads
 
 use super::super::car::{CarLoads, CarStepError, FullCarSystem, NewtonSettings};
 use super::super::contact_law::{ContactLaw, RailInput};
 use super::super::integrator::Hht;
-use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
-
-/// How long the caller polls for a lane's answer before it blocks (a lane that finishes within it
-/// answers without a wake-up).
-const SPIN: Duration = Duration::from_micros(50);
+use std::sync::mpsc::{self, Sender};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 /// One car's sub-step: its index in the train, the car, its rails and loads.
 pub(super) type CarJob = (usize, Box<FullCarSystem>, [[RailInput; 2]; 4], CarLoads);
 
-/// A lane's answer: each car back with its result.
+/// The cars back with their results.
 type Done = Vec<(usize, Box<FullCarSystem>, Result<(), CarStepError>)>;
 
-/// What a lane needs for a batch besides the cars.
+/// What a sub-step's cars need besides themselves.
 #[derive(Clone)]
 pub(super) struct Shared {
     pub hht: Hht,
@@ -37,9 +32,60 @@ pub(super) struct Shared {
     pub time: f64,
 }
 
+/// One sub-step's queue: the cars not yet taken, the cars taken and not yet back, and those back.
+struct Work {
+    shared: Shared,
+    state: Mutex<Queue>,
+    back: Condvar,
+}
+
+struct Queue {
+    jobs: Vec<CarJob>,
+    out: usize,
+    done: Done,
+    /// A lane panicked while stepping a car (the car is lost).
+    lost: bool,
+}
+
+fn lock(m: &Mutex<Queue>) -> MutexGuard<'_, Queue> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Take cars from `work` until none is left.
+fn drain(work: &Work) {
+    loop {
+        let job = {
+            let mut q = lock(&work.state);
+            let job = q.jobs.pop();
+            q.out += usize::from(job.is_some());
+            job
+        };
+        let Some((c, mut car, rails, loads)) = job else { return };
+        let s = &work.shared;
+        let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| car.step(&s.hht, &s.newton, s.law.as_ref(), &rails, &loads, s.time)));
+        let mut q = lock(&work.state);
+        q.out -= 1;
+        match stepped {
+            Ok(r) => q.done.push((c, car, r)),
+            Err(_) => q.lost = true,
+        }
+        drop(q);
+        work.back.notify_all();
+    }
+}
+
+/// Step the cars of a batch on this thread, as the serial loop does.
+pub(super) fn step_cars(cars: Vec<CarJob>, s: &Shared) -> Done {
+    cars.into_iter()
+        .map(|(c, mut car, rails, loads)| {
+            let r = car.step(&s.hht, &s.newton, s.law.as_ref(), &rails, &loads, s.time);
+            (c, car, r)
+        })
+        .collect()
+}
+
 struct Lane {
-    to: Option<Sender<(Vec<CarJob>, Shared)>>,
-    from: Receiver<Done>,
+    to: Option<Sender<Arc<Work>>>,
     handle: Option<std::thread::JoinHandle<()>>,
 }
 
@@ -54,74 +100,47 @@ impl std::fmt::Debug for Lanes {
     }
 }
 
-/// Poll `rx` for `spin`, then block; `None` when the other end is gone.
-fn receive<T>(rx: &Receiver<T>, spin: Duration) -> Option<T> {
-    let t0 = Instant::now();
-    loop {
-        match rx.try_recv() {
-            Ok(v) => return Some(v),
-            Err(TryRecvError::Disconnected) => return None,
-            Err(TryRecvError::Empty) if t0.elapsed() < spin => std::hint::spin_loop(),
-            Err(TryRecvError::Empty) => return rx.recv().ok(),
-        }
-    }
-}
-
-/// Step the cars of a batch as the serial loop does.
-pub(super) fn step_cars(cars: Vec<CarJob>, s: &Shared) -> Done {
-    cars.into_iter()
-        .map(|(c, mut car, rails, loads)| {
-            let r = car.step(&s.hht, &s.newton, s.law.as_ref(), &rails, &loads, s.time);
-            (c, car, r)
-        })
-        .collect()
-}
-
 impl Lanes {
     /// `n` lanes besides the caller; an error says what the system refused.
     pub fn new(n: usize) -> Result<Self, String> {
         let mut lanes = Vec::with_capacity(n);
         for k in 0..n {
-            let (to, rx) = mpsc::channel::<(Vec<CarJob>, Shared)>();
-            let (tx, from) = mpsc::channel::<Done>();
+            let (to, rx) = mpsc::channel::<Arc<Work>>();
             let handle = std::thread::Builder::new()
                 .name(format!("railbridge-cars-{}", k + 1))
                 .spawn(move || {
-                    while let Ok((cars, shared)) = rx.recv() {
-                        if tx.send(step_cars(cars, &shared)).is_err() {
-                            return;
-                        }
+                    while let Ok(work) = rx.recv() {
+                        drain(&work);
                     }
                 })
                 .map_err(|e| format!("could not start a thread for the cars: {e}"))?;
-            lanes.push(Lane { to: Some(to), from, handle: Some(handle) });
+            lanes.push(Lane { to: Some(to), handle: Some(handle) });
         }
         Ok(Self(Arc::new(Mutex::new(lanes))))
     }
 
-    /// Step `batches[k + 1]` on lane `k` and `batches[0]` on this thread; every car comes back (in no
-    /// particular order). `Err` hands the batches back untouched when another clone holds the lanes
-    /// (the caller then steps them itself); a lane that stopped (a panic while stepping) is an
-    /// `Ok(Err(..))`, its cars lost.
-    pub fn run(&self, mut batches: Vec<Vec<CarJob>>, shared: &Shared) -> Result<Result<Done, String>, Vec<Vec<CarJob>>> {
-        let Ok(lanes) = self.0.try_lock() else { return Err(batches) };
-        let own = batches.remove(0);
-        let mut sent = 0;
-        for (lane, batch) in lanes.iter().zip(batches) {
-            if lane.to.as_ref().is_some_and(|to| to.send((batch, shared.clone())).is_ok()) {
-                sent += 1;
-            } else {
-                return Ok(Err("a thread stepping cars has stopped".into()));
+    /// Step the cars `jobs` on this thread and the lanes; every car comes back (in no particular
+    /// order). `Err` hands the jobs back untouched when another clone holds the lanes (the caller then
+    /// steps them itself); a car lost to a panic on a lane is an `Ok(Err(..))`.
+    pub fn run(&self, jobs: Vec<CarJob>, shared: &Shared) -> Result<Result<Done, String>, Vec<CarJob>> {
+        let Ok(lanes) = self.0.try_lock() else { return Err(jobs) };
+        let n = jobs.len();
+        let work = Arc::new(Work { shared: shared.clone(), state: Mutex::new(Queue { jobs, out: 0, done: Vec::with_capacity(n), lost: false }), back: Condvar::new() });
+        for lane in lanes.iter() {
+            // A lane that is gone leaves its share to this thread.
+            if let Some(to) = &lane.to {
+                let _ = to.send(Arc::clone(&work));
             }
         }
-        let mut done = step_cars(own, shared);
-        for lane in lanes.iter().take(sent) {
-            match receive(&lane.from, SPIN) {
-                Some(d) => done.extend(d),
-                None => return Ok(Err("a thread stepping cars stopped while stepping them".into())),
-            }
+        drain(&work);
+        let mut q = lock(&work.state);
+        while q.out > 0 {
+            q = work.back.wait(q).unwrap_or_else(|p| p.into_inner());
         }
-        Ok(Ok(done))
+        if q.lost {
+            return Ok(Err("a thread stepping cars panicked while stepping one".into()));
+        }
+        Ok(Ok(std::mem::take(&mut q.done)))
     }
 
     /// Number of lanes besides the caller.
