@@ -19,10 +19,10 @@ use std::sync::Arc;
 
 mod lanes;
 mod substep;
+pub use substep::{EVENT_IMPACT_CHANGE, EVENT_IMPACT_LOAD, EVENT_LOAD_CHANGE, EVENT_MIN_STEP};
 
 /// One car's sub-step inputs: its rails, its loads, and the axle motion of a sprung-mass car.
-type CarJob = ([[RailInput; 2]; 4], CarLoads, (f64, f64));
-pub use substep::{EVENT_IMPACT_CHANGE, EVENT_IMPACT_LOAD, EVENT_LOAD_CHANGE, EVENT_MIN_STEP};
+type CarInputs = ([[RailInput; 2]; 4], CarLoads, (f64, f64));
 
 /// Settings of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -594,12 +594,12 @@ impl TrainModel {
     /// each car on one thread exactly as it is stepped serially, so the results are bit-identical to a
     /// serial run. A failure is reported for the first failing car in train order.
     fn substep(&mut self, hht: &Hht, t: f64, inp: &TrainInputs) -> Result<(), TrainError> {
-        let jobs: Vec<CarJob> = (0..self.cars.len())
+        let jobs: Vec<CarInputs> = (0..self.cars.len())
             .map(|c| (self.car_rails(c, t, inp), self.car_loads(c, inp), self.sprung_axle(self.first_wheelset(c), t, inp)))
             .collect();
         let law = self.law.as_ref();
         let newton = self.settings.newton;
-        let run = |(car, (rails, loads, axle)): (&mut CarSystem, &CarJob)| match car {
+        let run = |(car, (rails, loads, axle)): (&mut CarSystem, &CarInputs)| match car {
             CarSystem::Full(f) => f.step(hht, &newton, law, rails, loads, t),
             CarSystem::Sprung(s) => {
                 sprung_step(s, hht, *axle, loads.ground.az);
@@ -622,9 +622,9 @@ impl TrainModel {
 
     /// [`Self::substep`] with the full cars shared out between this thread and the lanes (one queue,
     /// taken from the back: the rear cars first) and the other cars stepped here.
-    fn substep_on_lanes(&mut self, lanes: &lanes::Lanes, hht: &Hht, t: f64, jobs: &[CarJob]) -> Result<Vec<Result<(), CarStepError>>, TrainError> {
+    fn substep_on_lanes(&mut self, lanes: &lanes::Lanes, hht: &Hht, t: f64, jobs: &[CarInputs]) -> Result<Vec<Result<(), CarStepError>>, TrainError> {
         let shared = lanes::Shared { hht: *hht, newton: self.settings.newton, law: Arc::clone(&self.law), time: t };
-        let mut queue: Vec<lanes::CarJob> = Vec::new();
+        let mut queue: Vec<lanes::QueuedCar> = Vec::new();
         let mut results: Vec<Result<(), CarStepError>> = Vec::with_capacity(self.cars.len());
         for (c, (car, (rails, loads, axle))) in self.cars.iter_mut().zip(jobs).enumerate() {
             results.push(Ok(()));
@@ -639,11 +639,7 @@ impl TrainModel {
                 CarSystem::Force(_) => {}
             }
         }
-        let done = match lanes.run(queue, &shared) {
-            Ok(Ok(done)) => done,
-            Ok(Err(problem)) => return Err(TrainError::Setting { name: "threads", problem }),
-            Err(queue) => lanes::step_cars(queue, &shared),
-        };
+        let done = lanes.run(queue, &shared).map_err(|problem| TrainError::Setting { name: "threads", problem })?;
         for (c, car, r) in done {
             self.cars[c] = CarSystem::Full(car);
             results[c] = r;

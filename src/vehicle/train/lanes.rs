@@ -17,8 +17,8 @@ use super::super::integrator::Hht;
 use std::sync::mpsc::{self, Sender};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
-/// One car's sub-step: its index in the train, the car, its rails and loads.
-pub(super) type CarJob = (usize, Box<FullCarSystem>, [[RailInput; 2]; 4], CarLoads);
+/// One car in a sub-step's queue: its index in the train, the car, its rails and loads.
+pub(super) type QueuedCar = (usize, Box<FullCarSystem>, [[RailInput; 2]; 4], CarLoads);
 
 /// The cars back with their results.
 type Done = Vec<(usize, Box<FullCarSystem>, Result<(), CarStepError>)>;
@@ -40,7 +40,7 @@ struct Work {
 }
 
 struct Queue {
-    jobs: Vec<CarJob>,
+    jobs: Vec<QueuedCar>,
     out: usize,
     done: Done,
     /// A lane panicked while stepping a car (the car is lost).
@@ -74,23 +74,13 @@ fn drain(work: &Work) {
     }
 }
 
-/// Step the cars of a batch on this thread, as the serial loop does.
-pub(super) fn step_cars(cars: Vec<CarJob>, s: &Shared) -> Done {
-    cars.into_iter()
-        .map(|(c, mut car, rails, loads)| {
-            let r = car.step(&s.hht, &s.newton, s.law.as_ref(), &rails, &loads, s.time);
-            (c, car, r)
-        })
-        .collect()
-}
-
 struct Lane {
     to: Option<Sender<Arc<Work>>>,
     handle: Option<std::thread::JoinHandle<()>>,
 }
 
-/// The lanes of a train (shared by its clones; a clone stepping while another holds them steps
-/// serially).
+/// The lanes of a train (shared by its clones; a clone stepping while another sends them work steps
+/// its cars itself).
 #[derive(Clone)]
 pub(super) struct Lanes(Arc<Mutex<Vec<Lane>>>);
 
@@ -120,15 +110,14 @@ impl Lanes {
     }
 
     /// Step the cars `jobs` on this thread and the lanes; every car comes back (in no particular
-    /// order). `Err` hands the jobs back untouched when another clone holds the lanes (the caller then
-    /// steps them itself); a car lost to a panic on a lane is an `Ok(Err(..))`.
-    pub fn run(&self, jobs: Vec<CarJob>, shared: &Shared) -> Result<Result<Done, String>, Vec<CarJob>> {
-        let Ok(lanes) = self.0.try_lock() else { return Err(jobs) };
+    /// order). A car lost to a panic on a lane is an error.
+    pub fn run(&self, jobs: Vec<QueuedCar>, shared: &Shared) -> Result<Done, String> {
         let n = jobs.len();
         let work = Arc::new(Work { shared: shared.clone(), state: Mutex::new(Queue { jobs, out: 0, done: Vec::with_capacity(n), lost: false }), back: Condvar::new() });
-        for lane in lanes.iter() {
-            // A lane that is gone leaves its share to this thread.
-            if let Some(to) = &lane.to {
+        // A lane that is gone, or lanes held by another clone of the train at this moment, leave their
+        // share to this thread.
+        if let Ok(lanes) = self.0.try_lock() {
+            for to in lanes.iter().filter_map(|l| l.to.as_ref()) {
                 let _ = to.send(Arc::clone(&work));
             }
         }
@@ -138,9 +127,9 @@ impl Lanes {
             q = work.back.wait(q).unwrap_or_else(|p| p.into_inner());
         }
         if q.lost {
-            return Ok(Err("a thread stepping cars panicked while stepping one".into()));
+            return Err("a thread stepping cars panicked while stepping one".into());
         }
-        Ok(Ok(std::mem::take(&mut q.done)))
+        Ok(std::mem::take(&mut q.done))
     }
 
     /// Number of lanes besides the caller.
