@@ -253,6 +253,14 @@ pub struct TimeSplit {
     pub waited: f64,
 }
 
+impl TimeSplit {
+    /// The wall time the two units took: both units' times with what they spent at the same time
+    /// counted once.
+    pub fn units(&self) -> f64 {
+        self.first + self.second - self.alongside
+    }
+}
+
 /// Two units coupled: the first (train) feeds `f` to the second (bridge), which feeds `x` back.
 pub struct Coupler<A: CouplingUnit, B: CouplingUnit> {
     /// The first unit (its connected inputs are the `x` variables).
@@ -408,9 +416,8 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
     /// taken on a second thread while the first unit saves and steps with `x_guess`: the second unit
     /// steps with the forces of the last step and goes back to its save, so that its step with the
     /// first unit's new forces is then a repetition from the same state (a linear unit answers it
-    /// from that first step and the response to the change of forces). Returns the time the second
-    /// unit spent alongside the first.
-    fn evaluate_overlapped(&mut self, t: f64, h: f64, x_guess: &[f64], x_out: &mut [f64]) -> Result<f64, CouplingError> {
+    /// from that first step and the response to the change of forces).
+    fn evaluate_overlapped(&mut self, t: f64, h: f64, x_guess: &[f64], x_out: &mut [f64]) -> Result<(), CouplingError> {
         let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
         // The forces of the last step extrapolated linearly (a repetition with any forces is exact for a
         // linear unit; the wheelset positions among them are then those of the coming step, to
@@ -461,8 +468,7 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
             self.second.set_inputs(&self.f).map_err(|e| unit_err(&b, e))?;
             self.second.do_step(t, h).map_err(|e| unit_err(&b, e))?;
             self.second.get_outputs(x_out).map_err(|e| unit_err(&b, e))
-        })?;
-        Ok(alongside)
+        })
     }
 
     /// One evaluation of the fixed-point map: the overlapped first one of a step when `*overlapped`
@@ -472,7 +478,7 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
         if !std::mem::take(overlapped) {
             return self.evaluate(t, h, x_guess, x_out);
         }
-        let result = self.evaluate_overlapped(t, h, x_guess, x_out).map(|_| ());
+        let result = self.evaluate_overlapped(t, h, x_guess, x_out);
         if result.is_err() {
             self.save_both()?;
         }
@@ -505,9 +511,8 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
     /// Advance the coupled system from `t` by `h`.
     pub fn step(&mut self, t: f64, h: f64) -> Result<StepReport, CouplingError> {
         let t_master = std::time::Instant::now();
-        let units = |ts: &TimeSplit| ts.first + ts.second - ts.alongside;
-        let (unit_before, n) = (units(&self.time), self.x.len());
-        let f_start = self.opts.overlap.then(|| self.f.clone());
+        let (unit_before, n) = (self.time.units(), self.x.len());
+        let f_start = (self.opts.overlap && self.opts.algorithm.is_implicit()).then(|| self.f.clone());
         let report = match self.opts.algorithm {
             Algorithm::Jacobi => {
                 let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
@@ -536,7 +541,7 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
         if f_start.is_some() {
             self.f_before = f_start;
         }
-        let unit_after = units(&self.time);
+        let unit_after = self.time.units();
         self.time.master += t_master.elapsed().as_secs_f64() - (unit_after - unit_before);
         Ok(report)
     }

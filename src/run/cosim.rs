@@ -235,7 +235,7 @@ impl CoupledSystem for CoSimulation {
 
     fn time_split(&self, total: f64) -> TimeSplit {
         match &self.stage {
-            Stage::Coupled(c) => TimeSplit { first: c.time.first, second: c.time.second, alongside: c.time.alongside, waited: c.time.waited, master: total - c.time.first - c.time.second + c.time.alongside },
+            Stage::Coupled(c) => TimeSplit { master: total - c.time.units(), ..c.time },
             _ => TimeSplit { master: total, ..TimeSplit::default() },
         }
     }

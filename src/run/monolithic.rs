@@ -221,7 +221,7 @@ impl CoupledSystem for MonolithicSystem {
     }
 
     fn time_split(&self, _total: f64) -> TimeSplit {
-        self.solver.as_ref().map_or_else(TimeSplit::default, |s| TimeSplit { first: s.times.train, second: s.times.structure, master: s.times.solver, alongside: 0.0, waited: 0.0 })
+        self.solver.as_ref().map_or_else(TimeSplit::default, |s| TimeSplit { first: s.times.train, second: s.times.structure, master: s.times.solver, ..TimeSplit::default() })
     }
 
     fn jacobians(&self) -> usize {
