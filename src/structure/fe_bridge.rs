@@ -149,6 +149,25 @@ impl InfluenceCache {
         }
     }
 
+    /// Hold the columns for steps of length `h` (those of another length are dropped).
+    fn set_step_length(&mut self, h: f64) {
+        if self.h != h {
+            self.columns.clear();
+            self.gathered = None;
+            self.h = h;
+        }
+    }
+
+    /// A call for the step of length `h` from `start_positions` with the wheelsets of `seed` at their
+    /// end positions: the cache set to `h` and the call counted ([`Self::count_step`]); returns the
+    /// step's key (its length, start and end positions).
+    fn start_step(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad]) -> Vec<f64> {
+        self.set_step_length(h);
+        let key: Vec<f64> = std::iter::once(h).chain(start_positions.iter().copied()).chain(seed.iter().map(|l| l.x)).collect();
+        self.count_step(&key);
+        key
+    }
+
     /// The solved columns of the equations `loaded` (in order, each once) at the equations the weights
     /// `reads` read: the gathered matrix (`nr` entries per loaded equation, the read equations in
     /// order, each once), `nr`, and the read weights by gathered index. The columns must be solved.
@@ -894,25 +913,14 @@ impl FeBridge {
         self.span_midspan(0)
     }
     /// [`StructuralModel::step_sensitivity`] for wheel forces alone from the solved columns of
-    /// `cache`: `Δa = (1 + α)·K_eff⁻¹·Δf` at the equations read, `Δu = β·h²·Δa`, `Δv = γ·h·Δa`.
-    /// `midspan`: also the midspan response (else left at zero, for spans none).
-    fn sensitivity_from_columns(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache, midspan: bool) -> Result<StepSensitivity, StructureError> {
-        if cache.h != h {
-            cache.columns.clear();
-            cache.gathered = None;
-            cache.h = h;
-        }
-        let key: Vec<f64> = std::iter::once(h).chain(start_positions.iter().copied()).chain(seed.iter().map(|l| l.x)).collect();
-        cache.count_step(&key);
-        if !midspan {
-            return self.rails_from_condensed(h, &key, seed, cache);
-        }
+    /// `cache`: `Δa = (1 + α)·K_eff⁻¹·Δf` at the equations read, `Δu = β·h²·Δa`, `Δv = γ·h·Δa`, with
+    /// the midspan response.
+    fn sensitivity_from_columns(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<StepSensitivity, StructureError> {
+        cache.start_step(h, start_positions, seed);
         let loads = self.layout.seed_load_weights(seed);
-        // The equations the wheelsets' loads reach whatever their values: their columns are solved and
-        // gathered by the first call of a step, also when it has no change of forces (a master that
-        // prepares a step's repetitions off its serial path, `CouplingOptions::overlap`).
+        // The equations the wheelsets' loads reach whatever their values (as the condensed response).
         let eqs = self.layout.seed_load_equations(seed);
-        let n_spans = if midspan { self.span_count() } else { 0 };
+        let n_spans = self.span_count();
         let mut out = StepSensitivity { rails: vec![0.0; 12 * seed.len()], midspan: vec![MidspanResponse::default(); n_spans] };
         if eqs.is_empty() {
             return Ok(out);
@@ -983,21 +991,24 @@ impl FeBridge {
         Ok(out)
     }
 
-    /// [`FeBridge::sensitivity_from_columns`] for the rail motion alone: the sum of the condensed
-    /// response of the step's unit load components times the seed's components. The response is formed
-    /// by the first call for a step (key: its length, start and end positions; end positions within
-    /// [`POSITION_MATCH`] of the key's count as the same) and serves its repetitions: a call then
-    /// costs one multiply-add per rail output and loaded component instead of a pass over the cached
-    /// columns at every equation read.
-    fn rails_from_condensed(&mut self, h: f64, key: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<StepSensitivity, StructureError> {
-        let n_start = key.len() - 1 - seed.len();
+    /// [`FeBridge::sensitivity_from_columns`] for the rail motion alone (the rail part of
+    /// `StepSensitivity::rails`): the sum of the condensed response of the step's unit load components
+    /// times the seed's components. The response is formed by the first call for a step (key: its
+    /// length, start and end positions; end positions within [`POSITION_MATCH`] of the key's count as
+    /// the same), whatever the seed's forces (a master may prepare a step's repetitions off its serial
+    /// path, `CouplingOptions::overlap`), and serves its repetitions: a call then costs one multiply-add
+    /// per rail output and loaded component instead of a pass over the cached columns at every
+    /// equation read.
+    fn rails_from_condensed(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<Vec<f64>, StructureError> {
+        let key = cache.start_step(h, start_positions, seed);
+        let n_start = start_positions.len();
         let same = cache.condensed.as_ref().is_some_and(|c| {
             c.key.len() == key.len()
-                && c.key.iter().zip(key).enumerate().all(|(i, (a, b))| a.to_bits() == b.to_bits() || (i > n_start && (a - b).abs() <= POSITION_MATCH))
+                && c.key.iter().zip(&key).enumerate().all(|(i, (a, b))| a.to_bits() == b.to_bits() || (i > n_start && (a - b).abs() <= POSITION_MATCH))
         });
         if !same {
             let m = self.condensed_rails(h, seed, cache)?;
-            cache.condensed = Some(Condensed { key: key.to_vec(), rows: 12 * seed.len(), m });
+            cache.condensed = Some(Condensed { key, rows: 12 * seed.len(), m });
         }
         let c = cache.condensed.as_ref().expect("formed above");
         let mut rails = vec![0.0; c.rows];
@@ -1013,7 +1024,7 @@ impl FeBridge {
                 }
             }
         }
-        Ok(StepSensitivity { rails, midspan: Vec::new() })
+        Ok(rails)
     }
 
     /// The condensed rail response of [`Condensed`] for the wheelsets of `seed` at their positions
@@ -1105,11 +1116,7 @@ impl FeBridge {
         if self.layout.modal.is_some() || self.options.substeps != 1 {
             return Ok(None);
         }
-        if cache.h != h {
-            cache.columns.clear();
-            cache.gathered = None;
-            cache.h = h;
-        }
+        cache.set_step_length(h);
         // Load weights: equation → coefficient, per load component.
         let load_w: Vec<Vec<(usize, f64)>> = loads
             .iter()
@@ -1597,7 +1604,7 @@ impl StructuralModel for FeBridge {
         }
         check_inputs(seed, ground, &[])?;
         let mut cache = std::mem::take(&mut self.influence);
-        let result = self.sensitivity_from_columns(h, start_positions, seed, &mut cache, true);
+        let result = self.sensitivity_from_columns(h, start_positions, seed, &mut cache);
         self.influence = cache;
         result
     }
@@ -1613,9 +1620,9 @@ impl StructuralModel for FeBridge {
         }
         check_inputs(seed, GroundAcceleration::default(), &[])?;
         let mut cache = std::mem::take(&mut self.influence);
-        let result = self.sensitivity_from_columns(h, start_positions, seed, &mut cache, false);
+        let result = self.rails_from_condensed(h, start_positions, seed, &mut cache);
         self.influence = cache;
-        Ok(Some(result?.rails))
+        Ok(Some(result?))
     }
 
     /// Full-order single-step bridges: by one solve of the change of forces with their factorised
