@@ -364,8 +364,6 @@ pub struct BridgeModel {
     /// The rail outputs (the layout of [`rail_motion_vector`]) a repeated step answered: they stay the
     /// outputs of this state, also once the step is made.
     answered: Option<Vec<f64>>,
-    /// Steps answered from a first attempt since instantiation.
-    repeats_answered: u64,
     /// Cost counters since instantiation (see [`BridgeCounters`]).
     counters: BridgeCounters,
     /// Write the counters to stderr when dropped ([`COUNTERS_SWITCH`]).
@@ -497,7 +495,6 @@ impl BridgeModel {
             pending_base: None,
             pending: None,
             answered: None,
-            repeats_answered: 0,
             counters: BridgeCounters::default(),
             print_counters: std::env::var_os(COUNTERS_SWITCH).is_some(),
             saves: Cell::new(0),
@@ -507,13 +504,13 @@ impl BridgeModel {
     /// The unit's cost counters since instantiation.
     pub fn counters(&self) -> BridgeCounters {
         let (columns_solved, columns_solved_again) = self.span.as_ref().map_or((0, 0), |s| s.influence_columns_solved());
-        BridgeCounters { saves: self.saves.get(), repeats_answered: self.repeats_answered, columns_solved, columns_solved_again, ..self.counters }
+        BridgeCounters { saves: self.saves.get(), columns_solved, columns_solved_again, ..self.counters }
     }
 
     /// Steps answered from their first attempt since instantiation (see
     /// [`set_repeat_fast`](Self::set_repeat_fast)).
     pub fn repeats_answered(&self) -> u64 {
-        self.repeats_answered
+        self.counters.repeats_answered
     }
 
     /// Answer a step repeated from a saved state (restored by fmi3SetFMUState, as an iterating master
@@ -641,7 +638,7 @@ impl BridgeModel {
         self.fill_motion(&rails);
         self.answered = Some(rails);
         self.last_step = Some((h, start));
-        self.repeats_answered += 1;
+        self.counters.repeats_answered += 1;
         Ok(true)
     }
 
