@@ -44,81 +44,82 @@ fn instance(file: Option<&str>) -> fmi3Instance {
     inst
 }
 
-/// The value references of every wheelset's inputs (position, then four force components per wheel)
-/// and outputs (six rail-motion components per wheel), in the order the cases fill them.
-fn wheelset_refs() -> (Vec<fmi3ValueReference>, Vec<fmi3ValueReference>) {
-    let mut in_vr = Vec::new();
-    let mut out_vr = Vec::new();
-    for k in 1..=WHEELSETS {
-        in_vr.push(vr_wheelset_x(k));
-        for s in Side::BOTH {
-            in_vr.extend((0..4).map(|q| vr_force(k, s, q)));
-            out_vr.extend((0..6).map(|q| vr_motion(k, s, q)));
-        }
-    }
-    (in_vr, out_vr)
+/// Every wheelset's inputs (position, then four force components per wheel) and outputs (six
+/// rail-motion components per wheel) by value reference, with their values.
+struct Wheelsets {
+    in_vr: Vec<fmi3ValueReference>,
+    out_vr: Vec<fmi3ValueReference>,
+    vals: Vec<f64>,
+    out: Vec<f64>,
 }
 
-/// Set all 144 wheelset inputs, fmi3DoStep, get all 192 rail outputs; the train (16 wheelsets 2.5 m
-/// apart, 80 m/s) restarts at `x0` after `run` metres so that it stays on the bridge.
+impl Wheelsets {
+    fn new() -> Self {
+        let mut in_vr = Vec::new();
+        let mut out_vr = Vec::new();
+        for k in 1..=WHEELSETS {
+            in_vr.push(vr_wheelset_x(k));
+            for s in [Side::Left, Side::Right] {
+                in_vr.extend((0..4).map(|q| vr_force(k, s, q)));
+                out_vr.extend((0..6).map(|q| vr_motion(k, s, q)));
+            }
+        }
+        let (vals, out) = (vec![0.0; in_vr.len()], vec![0.0; out_vr.len()]);
+        Self { in_vr, out_vr, vals, out }
+    }
+
+    /// Set all 144 inputs for the end of the step from `t` by `h` (the train, 16 wheelsets 2.5 m apart
+    /// at 80 m/s, restarting at `x0` after `run` metres so that it stays on the bridge; vertical forces
+    /// `fz` on the left and right wheels), fmi3DoStep, get all 192 outputs.
+    fn attempt(&mut self, inst: fmi3Instance, x0: f64, run: f64, t: f64, h: f64, fz: (f64, f64)) {
+        for (k, chunk) in self.vals.chunks_mut(9).enumerate() {
+            chunk[0] = x0 + (80.0 * (t + h)) % run + 2.5 * (WHEELSETS - 1 - k) as f64;
+            chunk[3] = fz.0;
+            chunk[7] = fz.1;
+        }
+        let (mut a, mut b, mut e, mut last) = (0u8, 0u8, 0u8, 0.0);
+        // SAFETY: a live instance; arrays of the lengths passed; out pointers valid.
+        unsafe {
+            assert_eq!(fmi3SetFloat64(inst, self.in_vr.as_ptr(), self.in_vr.len(), self.vals.as_ptr(), self.vals.len()), fmi3OK);
+            assert_eq!(fmi3DoStep(inst, t, h, 0, &mut a, &mut b, &mut e, &mut last), fmi3OK);
+            assert_eq!(fmi3GetFloat64(inst, self.out_vr.as_ptr(), self.out_vr.len(), self.out.as_mut_ptr(), self.out.len()), fmi3OK);
+        }
+    }
+}
+
+/// Set all 144 wheelset inputs, fmi3DoStep, get all 192 rail outputs, step after step.
 fn step_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f64) {
-    let (in_vr, out_vr) = wheelset_refs();
+    let mut w = Wheelsets::new();
     let h = 5e-4;
     let mut t = 0.0;
-    let mut vals = vec![0.0; in_vr.len()];
-    let mut out = vec![0.0; out_vr.len()];
-    let (mut a, mut b, mut e, mut last) = (0u8, 0u8, 0u8, 0.0);
     c.bench_function(label, |bn| {
         bn.iter(|| {
-            let t1 = t + h;
-            for (k, chunk) in vals.chunks_mut(9).enumerate() {
-                chunk[0] = x0 + (80.0 * t1) % run + 2.5 * (WHEELSETS - 1 - k) as f64;
-                chunk[3] = -8e4;
-                chunk[7] = -8e4;
-            }
-            // SAFETY: arrays of the lengths passed; out pointers valid.
-            unsafe {
-                assert_eq!(fmi3SetFloat64(inst, in_vr.as_ptr(), in_vr.len(), vals.as_ptr(), vals.len()), fmi3OK);
-                assert_eq!(fmi3DoStep(inst, t, h, 0, &mut a, &mut b, &mut e, &mut last), fmi3OK);
-                assert_eq!(fmi3GetFloat64(inst, out_vr.as_ptr(), out_vr.len(), out.as_mut_ptr(), out.len()), fmi3OK);
-            }
-            t = t1;
+            w.attempt(inst, x0, run, t, h, (-8e4, -8e4));
+            t += h;
         })
     });
 }
 
 /// One communication step of an iterating master: save the state, then four attempts (set the inputs,
 /// fmi3DoStep, get the outputs), the last three after restoring the state and with wheel forces a few
-/// kN apart; the train (16 wheelsets 2.5 m apart, 80 m/s) restarts at `x0` after `run` metres.
+/// kN apart.
 fn iterated_case(c: &mut Criterion, label: &str, inst: fmi3Instance, x0: f64, run: f64) {
-    let (in_vr, out_vr) = wheelset_refs();
+    let mut w = Wheelsets::new();
     let h = 1e-3;
     let mut t = 0.0;
-    let mut vals = vec![0.0; in_vr.len()];
-    let mut out = vec![0.0; out_vr.len()];
     let mut state: fmi3FMUState = null_mut();
-    let (mut a, mut b, mut e, mut last) = (0u8, 0u8, 0u8, 0.0);
     c.bench_function(label, |bn| {
         bn.iter(|| {
-            let t1 = t + h;
-            // SAFETY: live instance; the slot is ours; arrays of the lengths passed.
-            unsafe {
-                assert_eq!(fmi3GetFMUState(inst, &mut state), fmi3OK);
-                for attempt in 0..4 {
-                    if attempt > 0 {
-                        assert_eq!(fmi3SetFMUState(inst, state), fmi3OK);
-                    }
-                    for (k, chunk) in vals.chunks_mut(9).enumerate() {
-                        chunk[0] = x0 + (80.0 * t1) % run + 2.5 * (WHEELSETS - 1 - k) as f64;
-                        chunk[3] = -8e4 + 2e3 * attempt as f64;
-                        chunk[7] = -8e4 - 1e3 * attempt as f64;
-                    }
-                    assert_eq!(fmi3SetFloat64(inst, in_vr.as_ptr(), in_vr.len(), vals.as_ptr(), vals.len()), fmi3OK);
-                    assert_eq!(fmi3DoStep(inst, t, h, 0, &mut a, &mut b, &mut e, &mut last), fmi3OK);
-                    assert_eq!(fmi3GetFloat64(inst, out_vr.as_ptr(), out_vr.len(), out.as_mut_ptr(), out.len()), fmi3OK);
+            // SAFETY: a live instance; the slot is ours.
+            unsafe { assert_eq!(fmi3GetFMUState(inst, &mut state), fmi3OK) };
+            for attempt in 0..4 {
+                if attempt > 0 {
+                    // SAFETY: the state was returned by fmi3GetFMUState of this instance.
+                    unsafe { assert_eq!(fmi3SetFMUState(inst, state), fmi3OK) };
                 }
+                w.attempt(inst, x0, run, t, h, (-8e4 + 2e3 * attempt as f64, -8e4 - 1e3 * attempt as f64));
             }
-            t = t1;
+            t += h;
         })
     });
     // SAFETY: the slot was returned by fmi3GetFMUState of this instance.
