@@ -155,7 +155,11 @@ fn bench(c: &mut Criterion) {
     });
     unsafe {
         fmi3FreeFMUState(fe, &mut state);
+        fmi3FreeInstance(fe);
     }
+    // A fresh instance: the iterated case counts its time from 0, and fmi3DoStep checks the
+    // communication point against the instance's time.
+    let fe = instance(Some("alverca"));
     iterated_case(c, "bridge alverca: iterated communication step (get state, 4 attempts with set state, K = 16)", fe, 5.0, 150.0);
     unsafe {
         fmi3FreeInstance(fe);
