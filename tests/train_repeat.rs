@@ -8,12 +8,13 @@
 //! again) and compares it with a fresh unit restored through the decoded path and with a unit never
 //! restored. This test's step is made in halved pieces (the sub-step event rule trips on it).
 //!
-//! Tolerance. A step has converged when its last displacement increment is below 1e-11 m and the
-//! increment after it below 1e-14 m (`NewtonSettings`), so the answers of two starting points each lie
-//! within about 1e-11 m of the exact solution and differ by at most 2e-11 m. Through the wheel-rail
-//! contact stiffness of about 1.3e9 N/m that is 0.026 N of contact force (0.02 N·m of moment with the
-//! 0.75 m lever of the contact points); the displacement outputs get 2e-11 m. Factors (Nadal, Prud'homme,
-//! unloading) are ratios of forces over loads of about 50 kN: 0.026 N over 50 kN, doubled, 1e-6.
+//! Tolerance. A step has converged when the error left in it (the increment the iteration matrix gives
+//! for its residual) is below 1e-12 m, on pieces shorter than 1 ms below 1e-12 m times (h / 1 ms)²
+//! (`NewtonSettings`), so the answers of two starting points each lie within about 1e-12 m of the exact
+//! solution and differ by at most 2e-12 m. Through the wheel-rail contact stiffness of about 1.3e9 N/m
+//! that is 0.0026 N of contact force (0.002 N·m of moment with the 0.75 m lever of the contact
+//! points); the displacement outputs get 2e-12 m. Factors (Nadal, Prud'homme, unloading) are ratios of
+//! forces over loads of about 50 kN: 0.0026 N over 50 kN, doubled, 1e-7.
 //! A step of P pieces whose pieces are all warm-started gathers up to P such differences, one per
 //! piece, each carried on by the later pieces (the HHT-α scheme does not amplify them over a step):
 //! its outputs, and the outputs of the steps after it, are compared within P times the tolerance.
@@ -26,10 +27,10 @@ use railbridge::vehicle::train::TrainState;
 use std::path::{Path, PathBuf};
 
 const H: f64 = 1e-3;
-const FORCE_TOL: f64 = 0.026;
-const MOMENT_TOL: f64 = 0.02;
-const DISP_TOL: f64 = 2e-11;
-const FACTOR_TOL: f64 = 1e-6;
+const FORCE_TOL: f64 = 0.0026;
+const MOMENT_TOL: f64 = 0.002;
+const DISP_TOL: f64 = 2e-12;
+const FACTOR_TOL: f64 = 1e-7;
 
 fn resources() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("resources")
@@ -227,8 +228,8 @@ fn a_repeated_step_through_the_kept_state_and_warm_start_agrees_with_the_decoded
     assert_eq!((a_steps, a_it, a_warm, a_rep), (per(&fc, 0).0, per(&fc, 0).1, 0, 0), "step A: from the predictor in both");
     // B: (almost) every piece starts from A's attempt of that piece, none fails, none is an exact
     // repeat (the inputs differ), and they need at least 20 % fewer Newton iterations than from the
-    // predictor (measured: 427 against 574) and at least 40 % fewer contact evaluations (they start
-    // with the tangents made at A's end, so refresh them less; measured: 2708 against 5916).
+    // predictor (measured: 495 against 634) and at least 40 % fewer contact evaluations (they start
+    // with the tangents made at A's end, so refresh them less; measured: 2980 against 6136).
     assert!(10 * b_warm >= 9 * b_steps, "step B: {b_warm} of {b_steps} car steps warm-started");
     assert_eq!((b_fail, b_rep), (0, 0), "step B: warm starts failed / exact repeats");
     assert_eq!(b_warm_it, b_it, "step B: every iteration is a warm-started one's here");

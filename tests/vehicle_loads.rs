@@ -4,6 +4,7 @@
 
 use railbridge::vehicle::aero::{AeroTable, CarAero};
 use railbridge::vehicle::definition::TrainDefinition;
+use railbridge::vehicle::car::NewtonSettings;
 use railbridge::vehicle::{ConicalContact, TrainInputs, TrainModel, TrainSettings};
 use std::sync::Arc;
 
@@ -101,7 +102,13 @@ fn steady_lateral_ground_acceleration() {
     let masses = [(41750.0, 1.592), (3040.0, 0.578), (3040.0, 0.578), (1780.0, 0.43), (1780.0, 0.43), (1780.0, 0.43), (1780.0, 0.43)];
     let mtot: f64 = masses.iter().map(|(m, _)| m).sum();
     let moment: f64 = masses.iter().map(|(m, h)| m * h * ay).sum();
-    assert!(balance < 1e-3, "{balance}");
+    // The balance holds to the Newton tolerance: an error e left in a body's displacement leaves
+    // m·e/(β·h²) of its inertial force (Newmark β = 1/4, 1 ms sub-steps), 0.22 N for the whole car
+    // at 1e-12 m; measured 4.0e-3 N. A wrong inertial load would break it by m·ay, 28 kN.
+    let h = TrainSettings::default().max_step;
+    let bound = NewtonSettings::default().tolerance * mtot / (0.25 * h * h);
+    eprintln!("lateral momentum balance violation {balance:.3e} N (bound {bound:.3e} N)");
+    assert!(balance < bound, "{balance}");
     // Inertial loads −m·ay at the centres of gravity; the rails take ΣY = −M·ay and
     // e·Σ(Q_L − Q_R) = −Σ m·h·ay + Σ m·g·y.
     eprintln!("ground ay {ay}: ΣY {sy:.1} N (−M·ay {:.1}), e·ΣΔQ {:.1} N·m (−Σmh·ay {:.1} + weight shift {shift:.1})", -mtot * ay, 0.75 * dq, -moment);

@@ -44,12 +44,22 @@ pub type WheelsetTangent = [[f64; 6]; 6];
 /// Convergence and iteration settings of the Newton loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonSettings {
-    /// Converged when every displacement increment is below this, m or rad. Default 1e-11: through
-    /// the contact stiffness of about 1.3e9 N/m that is 0.013 N of wheel load, well below what a
-    /// coupled solution asks of the train's forces (the monolithic reference converges them to 1 N, the
-    /// co-simulation's interface tolerance corresponds to about 10 N); a looser train tolerance turns
-    /// into noise that the coupling iterations cannot get below.
+    /// Converged when the error left in every DOF is below this, m or rad, for steps of
+    /// `reference_step` or longer: the increment the iteration matrix gives for the residual at the
+    /// iterate (with kept tangents the iterations converge linearly, at a rate below `contraction`,
+    /// so the error is at most that increment over 1 − `contraction`). Default 1e-12: through the
+    /// contact stiffness of about 1.3e9 N/m that is 1.3e-3 N of wheel load, and through the
+    /// wheelset's HHT mass term of about 7e9 N/m at 1 ms 7e-3 N of residual force, well below what a
+    /// coupled solution asks of the train's forces (the monolithic reference converges them to 1 N,
+    /// the co-simulation's interface tolerance corresponds to about 10 N); a looser train tolerance
+    /// turns into noise that the coupling iterations cannot get below, and 1e-11 m lets the bodies'
+    /// momentum balance drift by 4e-3 N (`tests/vehicle_loads.rs`).
     pub tolerance: f64,
+    /// Steps shorter than this (the pieces of a sub-step halved around a contact event, down to a few
+    /// µs) converge to `tolerance` times `(h / reference_step)²`, so that the error left in the
+    /// accelerations (the displacement error over β·h²) is no larger than on a step of this length.
+    /// Default 1e-3 s, the train's default time step.
+    pub reference_step: f64,
     /// Maximum iterations per step. Default 16.
     pub max_iterations: usize,
     /// Modified Newton: a step starts from the contact tangents the previous step ended with, and
@@ -61,11 +71,6 @@ pub struct NewtonSettings {
     /// ... and after an iteration whose increment is larger than this fraction of the previous one
     /// (convergence too slow for the tangents in use). Default 0.05.
     pub contraction: f64,
-    /// A step has converged when, besides the last increment being below `tolerance`, the increment
-    /// that would follow it is below this fraction of `tolerance` (with kept tangents the iterations
-    /// converge linearly, and the error left is about that next increment). Default 1e-3: through the
-    /// wheelset's HHT mass term of about 7e9 N/m at 1 ms, 1e-4 N of residual force per DOF.
-    pub settle: f64,
     /// A step whose iterations stall (a contact-point jump of the profiles) is accepted if the last
     /// increment is below this, m or rad. Default 1e-4 (0.1 mm, or 0.1 mrad of spin angle: the size
     /// of the hops between the two branches of a jump seen at 350 km/h on 2.5 mm irregularities).
@@ -75,11 +80,11 @@ pub struct NewtonSettings {
 impl Default for NewtonSettings {
     fn default() -> Self {
         Self {
-            tolerance: 1e-11,
+            tolerance: 1e-12,
+            reference_step: 1e-3,
             max_iterations: 16,
             refresh: 5,
             contraction: 0.05,
-            settle: 1e-3,
             stall_tolerance: 1e-4,
         }
     }
@@ -1161,6 +1166,7 @@ impl FullCarSystem {
         let mut iterations = 0;
         let mut refreshes = 0;
         let mut pending: Option<CarVector> = None;
+        let tolerance = newton.tolerance * (hht.h / newton.reference_step).min(1.0).powi(2);
         for _ in 0..newton.max_iterations {
             iterations += 1;
             let refreshed = lu.is_none() || due;
@@ -1185,12 +1191,12 @@ impl FullCarSystem {
             let increment = dq[imax].abs();
             last = increment * lambda;
             worst = if imax >= NB { (imax - NB) / 6 } else { 4 };
-            // Converged when the full Newton increment is below the tolerance (a backtracked step at the
-            // noise floor of the residual counts too) and the increment the iteration matrix gives for
-            // the new residual (the error left; with tangents older than the iterate Newton converges
-            // only linearly) is below `settle` of it: as close to the solution as full Newton gets.
+            // Converged when the increment the iteration matrix gives for the new residual (the error
+            // left) is below the tolerance in every DOF. (The criterion used to ask besides that the
+            // increment just made be below the tolerance and the error left below 1e-3 of it: a
+            // convergence to 1e-14 m, 1e-5 N of wheel load, for 1.6 times the iterations.)
             let next = sm.solve(lu.as_ref().expect("set above"), &r).ok_or(CarStepError::Singular("dynamic step"))?;
-            if increment < newton.tolerance && next.amax() < newton.settle * newton.tolerance {
+            if next.amax() < tolerance {
                 converged = true;
                 break;
             }
