@@ -371,6 +371,7 @@ fn alverca_state_round_trip_is_bit_identical() {
         hht_alpha: -0.05,
         solver: SolverKind::Sparse,
         modal_modes: None,
+        prefetch: true,
     };
     let mut b = FeBridge::new(&def, 16, opts).unwrap();
     b.set_current_wind(&[5.0; 10]);

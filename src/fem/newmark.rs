@@ -49,7 +49,9 @@ impl HhtParameters {
 pub struct HhtIntegrator {
     params: HhtParameters,
     solver: SolverKind,
-    factor: Option<(f64, SpdFactor)>,
+    /// The factorised effective matrix and the step it is for; shared with the threads that solve
+    /// influence columns ahead of need (`structure::prefetch`).
+    factor: Option<(f64, std::sync::Arc<SpdFactor>)>,
     factorisations: usize,
     rhs: Vec<f64>,
     ut: Vec<f64>,
@@ -100,7 +102,7 @@ impl HhtIntegrator {
         let a = 1.0 + p.alpha;
         let kc = CsrMatrix::linear_combination(a * p.gamma * h, &sys.c, a * p.beta * h * h, &sys.k);
         let eff = CsrMatrix::linear_combination(1.0, &sys.m, 1.0, &kc);
-        self.factor = Some((h, SpdFactor::factor(self.solver, &eff)?));
+        self.factor = Some((h, std::sync::Arc::new(SpdFactor::factor(self.solver, &eff)?)));
         self.factorisations += 1;
         Ok(())
     }
@@ -117,6 +119,14 @@ impl HhtIntegrator {
             *x *= 1.0 + alpha;
         }
         Ok((beta * h * h, gamma * h))
+    }
+
+    /// The factorised effective matrix for step `h` (factorised now if needed) and the scale `1 + α`
+    /// of [`HhtIntegrator::end_load_response`]: `Δa = scale·K_eff⁻¹·df`.
+    pub fn shared_factor(&mut self, sys: &LinearDynamics, h: f64) -> Result<(std::sync::Arc<SpdFactor>, f64), FemError> {
+        self.ensure_factor(sys, h)?;
+        let (_, f) = self.factor.as_ref().expect("factorised above");
+        Ok((std::sync::Arc::clone(f), 1.0 + self.params.alpha))
     }
 
     /// [`HhtIntegrator::end_load_response`] for `k` load changes stored one after the other in `df`

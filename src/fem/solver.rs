@@ -71,6 +71,14 @@ impl SpdFactor {
         }
     }
 
+    /// Order of the factorised matrix.
+    pub fn order(&self) -> usize {
+        match self {
+            SpdFactor::Band(f) => f.order(),
+            SpdFactor::Sparse(f) => faer::linalg::solvers::ShapeCore::nrows(f.as_ref()),
+        }
+    }
+
     /// Solve `A·X = B` in place for the `k` right-hand sides stored one after the other in `x`
     /// (column-major, `x.len()` a multiple of `k`): the factor is read once for all of them.
     pub fn solve_many_in_place(&self, x: &mut [f64], k: usize) {

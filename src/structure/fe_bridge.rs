@@ -32,6 +32,7 @@ use crate::fem::model::{Assembled, BeamElement, FeModel, PointMass, SpringDamper
 use crate::fem::newmark::{rayleigh_coefficients, HhtIntegrator, HhtParameters, LinearDynamics};
 use crate::fem::solver::{SolverKind, SpdFactor};
 use crate::fem::sparse::CsrMatrix;
+use super::prefetch::Prefetcher;
 
 /// Options of the solution that are not part of the bridge's physics.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -48,6 +49,10 @@ pub struct SolveOptions {
     /// those of the free structure, without static correction, so local track deflection under a
     /// wheel converges slowly with `n` (see `tests/structure_modal.rs` for the error).
     pub modal_modes: Option<usize>,
+    /// Solve the influence columns of the rail nodes the wheelsets will reach a few steps ahead on a
+    /// background thread at the lowest priority (`structure::prefetch`), instead of on the step that
+    /// first loads them. The results are bit-identical either way. Default true.
+    pub prefetch: bool,
 }
 
 impl Default for SolveOptions {
@@ -57,6 +62,7 @@ impl Default for SolveOptions {
             hht_alpha: 0.0,
             solver: SolverKind::Sparse,
             modal_modes: None,
+            prefetch: true,
         }
     }
 }
@@ -112,12 +118,20 @@ pub struct InfluenceCache {
     /// [`FeBridge::end_force_rail_response`]: the rail motion's response to each unit load component
     /// of the wheelsets at the positions of the step it was formed for.
     condensed: Option<Condensed>,
-    /// Columns solved since the bridge was built (a cost counter).
+    /// Columns solved on the step that needed them since the bridge was built (a cost counter).
     solved: u64,
     /// The equations whose column was ever solved, to count those solved again after being dropped.
     ever: std::collections::HashSet<usize>,
     /// Columns solved again after being dropped (a cost counter).
     solved_again: u64,
+    /// The background solver of the columns the wheelsets will need ([`InfluenceCache::ahead`]),
+    /// started on the first request.
+    prefetch: Option<Prefetcher>,
+    /// [`InfluenceCache::ahead`]: the positions of its last call and the equations it last requested.
+    ahead_from: Vec<f64>,
+    ahead_eqs: Vec<usize>,
+    /// Columns taken from the background solver (a cost counter).
+    prefetched: u64,
 }
 
 /// The response of the rail motion at every wheelset (12 values per slot, the layout of
@@ -203,6 +217,16 @@ impl InfluenceCache {
         }
         missing.sort_unstable();
         missing.dedup();
+        if let Some(p) = &self.prefetch {
+            // Those the background solver has solved (the others are withdrawn from its queue).
+            let taken = p.take(h, &missing);
+            self.prefetched += taken.len() as u64;
+            for (i, col) in taken {
+                self.solved_again += u64::from(!self.ever.insert(i));
+                self.columns.insert(i, (now, col));
+            }
+            missing.retain(|i| !self.columns.contains_key(i));
+        }
         if !missing.is_empty() {
             // Solved together: the factor is read once for all the new columns (a wheelset entering
             // a rail element needs those of both its nodes on both rails at once).
@@ -237,6 +261,60 @@ pub const POSITION_MATCH: f64 = 1e-9;
 /// the rail nodes within about 83 m plus the train's length (the monolithic run of the 2-car Alverca
 /// crossing peaks at 214 MB resident, all included).
 const INFLUENCE_KEEP: u64 = 1_000;
+
+/// Steps ahead [`InfluenceCache::ahead`] looks: at 300 km/h and 1 ms, 2 m, three sleeper bays (the
+/// columns of a bay's nodes are solved together when the first wheelset enters it, about every 7 steps).
+const AHEAD_STEPS: f64 = 24.0;
+
+impl InfluenceCache {
+    /// Have the background solver solve the columns of the rail equations the wheelsets at
+    /// `positions` will load [`AHEAD_STEPS`] steps from now (moving as they did since the last call),
+    /// for steps of length `h`; the first call requests those of the positions in between too. Once
+    /// the wheelsets stop moving, or with another number of them, nothing is requested.
+    fn ahead(&mut self, core: &mut SteppingCore, layout: &FeLayout, h: f64, positions: &[f64]) -> Result<(), StructureError> {
+        let first = self.ahead_from.is_empty();
+        let far: Vec<f64> = if first || self.ahead_from.len() != positions.len() {
+            Vec::new()
+        } else {
+            positions.iter().zip(&self.ahead_from).map(|(x, x0)| x + AHEAD_STEPS * (x - x0)).collect()
+        };
+        let moved = far.iter().zip(positions).any(|(a, b)| a != b);
+        self.ahead_from.clear();
+        self.ahead_from.extend_from_slice(positions);
+        if !moved {
+            return Ok(());
+        }
+        let seed = |xs: &[f64]| xs.iter().map(|&x| WheelsetLoad { x, ..Default::default() }).collect::<Vec<_>>();
+        let mut eqs = layout.seed_load_equations(&seed(&far));
+        if eqs == self.ahead_eqs {
+            return Ok(());
+        }
+        self.ahead_eqs = eqs.clone();
+        if self.prefetch.is_none() {
+            // The first request: the bays between here and there too.
+            for k in 1..AHEAD_STEPS as usize {
+                let s = k as f64 / AHEAD_STEPS;
+                let xs: Vec<f64> = positions.iter().zip(&far).map(|(x, f)| x + s * (f - x)).collect();
+                eqs.extend(layout.seed_load_equations(&seed(&xs)));
+            }
+            eqs.sort_unstable();
+            eqs.dedup();
+        }
+        eqs.retain(|i| !self.columns.contains_key(i));
+        if eqs.is_empty() {
+            return Ok(());
+        }
+        if self.prefetch.is_none() {
+            match Prefetcher::start() {
+                Some(p) => self.prefetch = Some(p),
+                None => return Ok(()),
+            }
+        }
+        let (factor, scale) = core.integ.shared_factor(&core.sys, h).map_err(|source| singular(&layout.asm, source))?;
+        self.prefetch.as_ref().expect("started above").request(h, &factor, scale, &eqs);
+        Ok(())
+    }
+}
 
 impl Clone for InfluenceCache {
     /// A clone starts empty: the columns are solved again on demand.
@@ -1037,6 +1115,10 @@ impl FeBridge {
             return Ok(m);
         }
         cache.ensure(&mut self.core, &self.layout.asm, eqs.iter().copied())?;
+        if self.options.prefetch {
+            let positions: Vec<f64> = seed.iter().map(|l| l.x).collect();
+            cache.ahead(&mut self.core, &self.layout, h, &positions)?;
+        }
         let rail_reads: Vec<Vec<(usize, [f64; 3])>> =
             seed.iter().flat_map(|l| Side::BOTH.map(|side| self.layout.rail_read_weights(side, l.x))).collect();
         let (g, nr, read_at) = cache.gather(&eqs, &rail_reads);
@@ -1063,6 +1145,14 @@ impl FeBridge {
             }
         }
         Ok(m)
+    }
+
+    /// Block until the background solver of influence columns ([`SolveOptions::prefetch`]) has solved
+    /// every column requested so far: for tests and benchmarks that need it to have done its work.
+    pub fn wait_for_columns_ahead(&self) {
+        if let Some(p) = &self.influence.prefetch {
+            p.wait_idle();
+        }
     }
 
     /// The running maximum |vertical deck acceleration| updated with the deck's current accelerations.
@@ -1128,6 +1218,9 @@ impl FeBridge {
             .collect();
         cache.calls += 1;
         cache.ensure(&mut self.core, &self.layout.asm, load_w.iter().flatten().map(|&(i, _)| i))?;
+        if self.options.prefetch {
+            cache.ahead(&mut self.core, &self.layout, h, read)?;
+        }
         let (fu, fv) = self.core.integ.response_factors(h);
         // Read weights per position and side: equation → [uy, uz, rx] coefficients.
         let read_w: Vec<Vec<(usize, [f64; 3])>> =
@@ -1577,8 +1670,8 @@ impl StructuralModel for FeBridge {
         self.core.loads.iter().map(|l| l.x).collect()
     }
 
-    fn influence_columns_solved(&self) -> (u64, u64) {
-        (self.influence.solved, self.influence.solved_again)
+    fn influence_columns_solved(&self) -> (u64, u64, u64) {
+        (self.influence.solved + self.influence.prefetched, self.influence.solved_again, self.influence.prefetched)
     }
 
     /// Time, ground acceleration, the running maximum deck acceleration, the wind held for `t` and

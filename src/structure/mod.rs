@@ -8,6 +8,7 @@ mod stepping;
 mod error;
 pub mod fe_bridge;
 pub mod model;
+mod prefetch;
 pub mod simple_span;
 #[cfg(test)]
 mod static_state_tests;

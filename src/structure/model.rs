@@ -305,10 +305,11 @@ pub trait StructuralModel: std::fmt::Debug + Send {
         Ok(false)
     }
 
-    /// Influence columns (`K_eff⁻¹·e_i`) the model has solved since it was built, and how many of them
-    /// were solved again after being dropped: cost counters, 0 (the default) for a model without them.
-    fn influence_columns_solved(&self) -> (u64, u64) {
-        (0, 0)
+    /// Influence columns (`K_eff⁻¹·e_i`) the model has solved since it was built, how many of them
+    /// were solved again after being dropped, and how many of them were solved ahead of need on a
+    /// background thread: cost counters, 0 (the default) for a model without them.
+    fn influence_columns_solved(&self) -> (u64, u64, u64) {
+        (0, 0, 0)
     }
 }
 
