@@ -80,6 +80,10 @@ pub struct NodeOverlap {
     pub wheel_slope: (f64, f64),
     /// Rail profile slope and second derivative in the rail frame.
     pub rail_slope: (f64, f64),
+    /// Turn of the normal of the node's share, times its area, m²·rad: the strip's force is along
+    /// `area·normal + turn·τ`, `τ` the normal turned by +90° in the cross-section (`[0, −n_z, n_y]`); the
+    /// normal at the centre of the share, to first order.
+    pub turn: f64,
     /// Overlap of the next node along the profile, m (−∞ where the walk ends there).
     pub(crate) next_overlap: f64,
 }
@@ -158,9 +162,9 @@ pub const MAX_POINTS: usize = 3;
 /// growing as the step squared: on the cone-on-cylinder closed form (tests/contact_conical.rs, tolerance
 /// 2e-4 rad) it is 1.0e-4 rad at 0.5 mm, 1.5e-4 at 0.6 mm and 2.1e-4 at 0.7 mm. The cost grows with the
 /// number of overlapping nodes (about 15 % less per wheelset at 0.7 mm).
-pub const NODE_STEP: f64 = 0.5e-3;
+pub const NODE_STEP: f64 = 1.0e-3;
 /// Nodes per coarse interval (coarse step 2 mm of arc).
-const STRIDE: usize = 4;
+const STRIDE: usize = 2;
 /// Safety factor on the refinement margin (the coverage test checks it against the visit of every node).
 const SAFETY: f64 = 2.0;
 /// Most coarse nodes in one visit (stack buffer; longer profiles get a longer stride).
@@ -486,9 +490,13 @@ impl WheelRailGeometry {
                 st.in_region = true;
                 st.regions += 1;
             }
-            let prev = if k == 0 { run.prev_o } else { run.o[k - 1] };
-            let next = if k + 1 < n { run.o[k + 1] } else { f64::NEG_INFINITY };
-            self.finish(fr, run, k, prev, next, st.region, visit);
+            // The neighbours' overlaps and the turn of the rail normal from this node to them
+            // (`n_i × n_j = c_i·c_j·(h'_j − h'_i)`, the sine of the angle; only read where the neighbour
+            // is on the walk).
+            let (c, dh) = (run.cos_t[k], run.dh[k]);
+            let (prev, turn_prev) = if k == 0 { (run.prev_o, c * run.prev_c * (run.prev_dh - dh)) } else { (run.o[k - 1], c * run.cos_t[k - 1] * (run.dh[k - 1] - dh)) };
+            let (next, turn_next) = if k + 1 < n { (run.o[k + 1], c * run.cos_t[k + 1] * (run.dh[k + 1] - dh)) } else { (f64::NEG_INFINITY, 0.0) };
+            self.finish(fr, run, k, [prev, next], [turn_prev, turn_next], st.region, visit);
         }
         if last {
             st.close();
@@ -496,6 +504,8 @@ impl WheelRailGeometry {
             run.settled = 0;
         } else {
             run.prev_o = run.o[n - 2];
+            run.prev_c = run.cos_t[n - 2];
+            run.prev_dh = run.dh[n - 2];
             run.first += n - 1;
             run.v[0] = run.v[n - 1];
             run.o[0] = run.o[n - 1];
@@ -512,11 +522,12 @@ impl WheelRailGeometry {
         }
     }
 
-    /// Completes an overlapping node (slot `k` of the run, overlaps `o_prev`, `o_next` of its neighbours,
-    /// −∞ where off the walk): its share of the overlap integral and its points.
+    /// Completes an overlapping node (slot `k` of the run; `nbs`: the overlaps of its neighbours before
+    /// and after, −∞ where off the walk; `turns`: the turn of the rail normal from this node to them,
+    /// rad): its share of the overlap integral, the turn of its share's normal, and its points.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn finish(&self, fr: &Frame, run: &Run, k: usize, o_prev: f64, o_next: f64, region: usize, visit: &mut impl NodeSink) {
+    fn finish(&self, fr: &Frame, run: &Run, k: usize, nbs: [f64; 2], turns: [f64; 2], region: usize, visit: &mut impl NodeSink) {
         let h = self.step;
         let i = run.first + k;
         let nd = &self.nodes.data[i];
@@ -525,19 +536,30 @@ impl WheelRailGeometry {
         let b_local = 0.5 * (nd.b_wheel + b_rail);
         // Each interval to a neighbour: the linear interpolant's positive part, plus the parabola
         // correction B·t(h − t) integrated over the overlapping length, shared by the overlap weights.
+        // With it the first moment (about this node, towards the neighbour) of the node's part of the
+        // interval: the rail normal, turning by `turn` from this node to the neighbour, is taken at the
+        // centre of that part (linear in the turn), so that the summed force has no direction bias from
+        // lumping each part on its node.
         let mut area = 0.0;
+        // Σ first moment × turn / h: the node's force is k·(area·n + turn·τ), τ the normal turned by +90°.
+        let mut turn = 0.0;
         let inv_h2 = self.inv_h2;
-        for nb in [o_prev, o_next] {
+        let inv_h = 1.0 / h;
+        for (nb, dth) in nbs.into_iter().zip(turns) {
             if nb > 0.0 {
                 // Whole interval overlapping: half the trapezoid, and the interval's parabola correction
                 // h³·B/6 in proportion to the overlaps, with the node's own B (so that the share is
                 // h³·B_i/6 when the neighbour's overlap vanishes, as below).
                 // B is capped at (o_i + o_j)/h²: only where the overlaps are smaller than the parabola's
                 // bulge B·h²/4 does the cap act, and it makes the formula meet the one below as o_j → 0.
+                // The node's part is `share` of the interval's integral, and so of its first moment
+                // h²(o_i + 2 o_j)/6 + B·h⁴/12.
                 let share = co / (co + nb);
                 let cap = (co + nb) * inv_h2;
                 let b = if b_local < cap { b_local } else { cap };
                 area += 0.5 * h * co + share * h * h * h * b / 6.0;
+                let h2 = h * h;
+                turn += share * h2 * ((co + 2.0 * nb) / 6.0 + b * h2 / 12.0) * dth;
             } else if nb > f64::NEG_INFINITY {
                 // Overlap ends inside the interval. With B > 0: the parabola through both nodes with
                 // curvature −2B, o(t) = o_i + p·t − B·t², p = (o_j − o_i)/h + B·h, integrated up to its
@@ -553,9 +575,11 @@ impl WheelRailGeometry {
                     let disc = (p * p + 4.0 * b * co).sqrt();
                     let t = 2.0 * co / (disc - p);
                     area += t * (co + t * (0.5 * p - t * b / 3.0));
+                    turn += t * t * (0.5 * co + t * (p / 3.0 - 0.25 * t * b)) * dth;
                 } else {
                     let t = h * co / (co - nb);
                     area += 0.5 * co * t + t * t * t * b_local / 6.0;
+                    turn += t * t * (co / 6.0 + t * t * b_local / 12.0) * dth;
                 }
             }
             // (Off the rail beyond: the rail ends, so does the overlap.)
@@ -582,7 +606,8 @@ impl WheelRailGeometry {
             b_curv: b_local,
             wheel_slope: (nd.df, nd.d2f),
             rail_slope: (dh, d2h),
-            next_overlap: o_next,
+            turn: turn * inv_h,
+            next_overlap: nbs[1],
         });
     }
 }
@@ -614,8 +639,10 @@ struct Run {
     n: usize,
     /// Slots whose `o` and `cos_t` are formed.
     settled: usize,
-    /// Overlap of the node before slot 0 (−∞ where the run starts there).
+    /// Overlap of the node before slot 0 (−∞ where the run starts there), its cos θ and rail slope.
     prev_o: f64,
+    prev_c: f64,
+    prev_dh: f64,
     /// Vertical overlap (rail frame), m: positive where the normal overlap is.
     v: [f64; FINE],
     /// Overlap along the rail normal, m.
@@ -631,7 +658,7 @@ struct Run {
 
 impl Default for Run {
     fn default() -> Self {
-        Self { first: 0, n: 0, settled: 0, prev_o: f64::NEG_INFINITY, v: [0.0; FINE], o: [0.0; FINE], cos_t: [0.0; FINE], u: [0.0; FINE], h: [0.0; FINE], dh: [0.0; FINE], d2h: [0.0; FINE], p: [[0.0; FINE]; 3] }
+        Self { first: 0, n: 0, settled: 0, prev_o: f64::NEG_INFINITY, prev_c: 1.0, prev_dh: 0.0, v: [0.0; FINE], o: [0.0; FINE], cos_t: [0.0; FINE], u: [0.0; FINE], h: [0.0; FINE], dh: [0.0; FINE], d2h: [0.0; FINE], p: [[0.0; FINE]; 3] }
     }
 }
 

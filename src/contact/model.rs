@@ -347,17 +347,19 @@ impl NodeSink for Sums<'_> {
         let fel = k * nd.area;
         let q = nd.rail_point;
         let n = nd.normal;
-        let fnode = if chi > 0.0 {
+        // The elastic force along the normal at the centre of the node's share (`area·n + turn·τ`, τ the
+        // normal turned by +90°, see `NodeOverlap::turn`), in the cross-section (no x component).
+        let ke = k * nd.turn;
+        let fe = [fel * n[1] - ke * n[2], fel * n[2] + ke * n[1]];
+        let f = if chi > 0.0 {
             let dv = kin.slip(q);
             let rate = -(dv[1] * n[1] + dv[2] * n[2]);
-            (fel * (1.0 + chi * rate)).max(0.0)
+            let g = (1.0 + chi * rate).max(0.0);
+            [g * fe[0], g * fe[1]]
         } else {
-            fel
+            fe
         };
-        // The node's force lies in the cross-section (no x component): its moment about the centre
-        // is the cross product with that zero written out (the same bits: the terms with the zero
-        // vanish exactly, and the sums start from +0).
-        let f = [fnode * n[1], fnode * n[2]];
+        // The moment about the centre is the cross product with the zero x component written out.
         let rc = [q[0] - centre[0], q[1] - centre[1], q[2] - centre[2]];
         let m = [rc[1] * f[1] - rc[2] * f[0], -(rc[0] * f[1]), rc[0] * f[0]];
         let o = nd.overlap;
@@ -368,8 +370,8 @@ impl NodeSink for Sums<'_> {
             acc.m[i] += m[i];
             acc.wq[i] += w * q[i];
         }
-        acc.fel[1] += fel * n[1];
-        acc.fel[2] += fel * n[2];
+        acc.fel[1] += fe[0];
+        acc.fel[2] += fe[1];
         acc.w += w;
         acc.ws += w * nd.s;
         acc.wu += w * nd.u;
