@@ -116,8 +116,9 @@ pub struct WheelRailGeometry {
     rail_kappa: Vec<f64>,
     /// Largest rail curvature, 1/m.
     rail_kappa_max: f64,
-    /// `1/step²`, 1/m².
+    /// `1/step²`, 1/m², and `1/step`, 1/m.
     inv_h2: f64,
+    inv_h: f64,
     /// Coarse nodes: `l`, `r` and F' (contiguous, for the vectorised first pass).
     coarse_l: Vec<f64>,
     coarse_r: Vec<f64>,
@@ -167,6 +168,10 @@ pub const NODE_STEP: f64 = 1.0e-3;
 const STRIDE: usize = 2;
 /// Safety factor on the refinement margin (the coverage test checks it against the visit of every node).
 const SAFETY: f64 = 2.0;
+/// 1/3, 1/6, 1/12 (multiplications in the per-node formulas).
+const THIRD: f64 = 1.0 / 3.0;
+const SIXTH: f64 = 1.0 / 6.0;
+const TWELFTH: f64 = 1.0 / 12.0;
 /// Most coarse nodes in one visit (stack buffer; longer profiles get a longer stride).
 const MAX_COARSE: usize = 128;
 
@@ -299,7 +304,7 @@ impl WheelRailGeometry {
         let coarse_l = (0..n_coarse).map(|j| nodes.data[j * stride].l).collect();
         let coarse_r = (0..n_coarse).map(|j| nodes.data[j * stride].r).collect();
         let coarse_df = (0..n_coarse).map(|j| nodes.data[j * stride].df).collect();
-        Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, inv_h2: 1.0 / (NODE_STEP * NODE_STEP), coarse_l, coarse_r, coarse_df }
+        Self { wheel, rail, r0, tape_y, rail_origin_y, flange_split, nodes, step: NODE_STEP, stride, margin, margin_rail, rail_kappa, rail_kappa_max, inv_h2: 1.0 / (NODE_STEP * NODE_STEP), inv_h: 1.0 / NODE_STEP, coarse_l, coarse_r, coarse_df }
     }
 
     /// Largest rail curvature over the rail coordinates between `u0` and `u1` (one bin of padding), 1/m;
@@ -544,7 +549,7 @@ impl WheelRailGeometry {
         // Σ first moment × turn / h: the node's force is k·(area·n + turn·τ), τ the normal turned by +90°.
         let mut turn = 0.0;
         let inv_h2 = self.inv_h2;
-        let inv_h = 1.0 / h;
+        let inv_h = self.inv_h;
         for (nb, dth) in nbs.into_iter().zip(turns) {
             if nb > 0.0 {
                 // Whole interval overlapping: half the trapezoid, and the interval's parabola correction
@@ -557,9 +562,9 @@ impl WheelRailGeometry {
                 let share = co / (co + nb);
                 let cap = (co + nb) * inv_h2;
                 let b = if b_local < cap { b_local } else { cap };
-                area += 0.5 * h * co + share * h * h * h * b / 6.0;
                 let h2 = h * h;
-                turn += share * h2 * ((co + 2.0 * nb) / 6.0 + b * h2 / 12.0) * dth;
+                area += 0.5 * h * co + share * h2 * h * b * SIXTH;
+                turn += share * h2 * ((co + 2.0 * nb) * SIXTH + b * h2 * TWELFTH) * dth;
             } else if nb > f64::NEG_INFINITY {
                 // Overlap ends inside the interval. With B > 0: the parabola through both nodes with
                 // curvature −2B, o(t) = o_i + p·t − B·t², p = (o_j − o_i)/h + B·h, integrated up to its
@@ -571,15 +576,15 @@ impl WheelRailGeometry {
                 // from zero (continuous birth).
                 if b_local > 0.0 {
                     let b = b_local.min((co - nb) * inv_h2);
-                    let p = ((nb - co) / h + b * h).min(0.0);
+                    let p = ((nb - co) * inv_h + b * h).min(0.0);
                     let disc = (p * p + 4.0 * b * co).sqrt();
                     let t = 2.0 * co / (disc - p);
-                    area += t * (co + t * (0.5 * p - t * b / 3.0));
-                    turn += t * t * (0.5 * co + t * (p / 3.0 - 0.25 * t * b)) * dth;
+                    area += t * (co + t * (0.5 * p - t * b * THIRD));
+                    turn += t * t * (0.5 * co + t * (p * THIRD - 0.25 * t * b)) * dth;
                 } else {
                     let t = h * co / (co - nb);
-                    area += 0.5 * co * t + t * t * t * b_local / 6.0;
-                    turn += t * t * (co / 6.0 + t * t * b_local / 12.0) * dth;
+                    area += 0.5 * co * t + t * t * t * b_local * SIXTH;
+                    turn += t * t * (co * SIXTH + t * t * b_local * TWELFTH) * dth;
                 }
             }
             // (Off the rail beyond: the rail ends, so does the overlap.)

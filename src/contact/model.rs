@@ -30,33 +30,57 @@ pub const B_FLOOR: f64 = 0.1;
 /// Stiffness of a strip of the wheel profile per unit overlap area (Pa), `k = ¾·Kh(A, B)·√B`: for a
 /// lateral overlap profile `d − B·t²`, `∫(d − B·t²)⁺ dt = (4/3)·d^1.5/√B`, so `Σ k·o·Δℓ = Kh·d^1.5`, the
 /// Hertz force. `Kh` scales as `(curvature)^−½`, so `k` depends on the ratio `B/A` only (times E*); it is
-/// tabulated against `x = (B/(A+B))^¼` (smooth down to `B → 0`, where `k ∝ B^¼`), `B` floored at
-/// [`B_FLOOR`]·A.
+/// tabulated against `x = B/(A+B)` (one division per look-up, no roots; `B` floored at [`B_FLOOR`]·A, so
+/// `x ≥ 1/11`, away from the `k ∝ B^¼` root at `B → 0`) up to `B/A = 100` (1 601 nodes to `B/A = 1000`,
+/// so that the natural end condition's error has died out where the spline is used). Beyond, where
+/// `k ∝ (B/A)^¼ ∝ (1 − x)^−¼`, a second spline carries `k·z` against `z = (1 − x)^¼` up to `B/A = 1e5`
+/// (the Hertz table's range), shifted to meet the first at `B/A = 100` (continuous; the shift is below
+/// 1e-7 of `k`). Both are within 1e-6 of the Hertz table.
 #[derive(Debug, Clone)]
 pub struct StripStiffness {
     spline: crate::profile::UniformSpline,
     x_min: f64,
     x_max: f64,
+    /// `k·z` against `z = (1 − x)^¼` for `x > x_max`, and its shift.
+    far: crate::profile::UniformSpline,
+    z_min: f64,
+    shift: f64,
 }
+
+/// Largest `B/A` of the strip-stiffness spline in `B/(A+B)` ([`StripStiffness`]).
+const STIFFNESS_SPLINE_RATIO: f64 = 100.0;
 
 impl StripStiffness {
     /// Tabulates `k` for `E*` (Pa) with the given Hertz table.
     pub fn new(hertz: &HertzTable, e_star: f64) -> Self {
-        let x_of = |ratio: f64| (ratio / (1.0 + ratio)).sqrt().sqrt();
+        let x_of = |ratio: f64| ratio / (1.0 + ratio);
         let x_min = x_of(B_FLOOR);
-        // Up to B/A = 1e5 (the Hertz table's range).
-        let x_max = x_of(1.0 / HertzTable::MIN_RATIO);
-        let n = 801;
-        let h = (x_max - x_min) / (n - 1) as f64;
-        let ks = (0..n)
+        let x_max = x_of(STIFFNESS_SPLINE_RATIO);
+        let x_end = x_of(10.0 * STIFFNESS_SPLINE_RATIO);
+        // With A = 1, B = x/(1 − x).
+        let exact = |x: f64| {
+            let b = x / (1.0 - x);
+            0.75 * hertz.at_approach(1.0, b, e_star).0 * b.sqrt()
+        };
+        let n = 1601;
+        let h = (x_end - x_min) / (n - 1) as f64;
+        let ks = (0..n).map(|i| exact(x_min + h * i as f64)).collect();
+        let spline = crate::profile::UniformSpline::natural(x_min, h, ks);
+        // The far spline in z = (1 − x)^¼ = (1 + B/A)^−¼, from B/A = 1e5 to 10 (overlapping the first).
+        let z_of = |ratio: f64| (1.0 + ratio).powf(-0.25);
+        let (z_min, z_max) = (z_of(1.0 / HertzTable::MIN_RATIO), z_of(10.0));
+        let m = 801;
+        let hz = (z_max - z_min) / (m - 1) as f64;
+        let gs = (0..m)
             .map(|i| {
-                let x = x_min + h * i as f64;
-                let r = x.powi(4); // B/(A+B)
-                let b = r / (1.0 - r); // with A = 1
-                0.75 * hertz.at_approach(1.0, b, e_star).0 * b.sqrt()
+                let z = z_min + hz * i as f64;
+                z * exact(1.0 - z.powi(4))
             })
             .collect();
-        Self { spline: crate::profile::UniformSpline::natural(x_min, h, ks), x_min, x_max }
+        let far = crate::profile::UniformSpline::natural(z_min, hz, gs);
+        let z_c = (1.0 - x_max).sqrt().sqrt();
+        let shift = spline.value(x_max) - far.value(z_c) / z_c;
+        Self { spline, x_min, x_max, far, z_min, shift }
     }
 
     /// `k` (Pa) for the Hertz constants `a_curv` (> 0) and `b_curv` (any sign, floored), 1/m.
@@ -65,8 +89,19 @@ impl StripStiffness {
         let floor = B_FLOOR * a_curv;
         // (`max` without the NaN case: the inputs are finite.)
         let b = if b_curv > floor { b_curv } else { floor };
-        let x = (b / (a_curv + b)).sqrt().sqrt().clamp(self.x_min, self.x_max);
-        self.spline.value(x)
+        let x = b / (a_curv + b);
+        if x <= self.x_max {
+            self.spline.value(if x > self.x_min { x } else { self.x_min })
+        } else {
+            self.beyond(x)
+        }
+    }
+
+    /// `k` beyond the first spline (`B/A` > 100), from the far spline.
+    #[cold]
+    fn beyond(&self, x: f64) -> f64 {
+        let z = (1.0 - x).sqrt().sqrt().max(self.z_min);
+        self.far.value(z) / z + self.shift
     }
 }
 
