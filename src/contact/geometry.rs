@@ -159,10 +159,10 @@ struct NodeData {
 pub const MAX_POINTS: usize = 3;
 /// Arc-length step of the wheel-profile grid, m. Chosen by measurement (docs/contact.md, "Grid step"):
 /// the strip integral is exact for a parabolic overlap at any step (a single Hertzian contact within
-/// 0.21 % of `Kh·d^1.5` at 0.5, 0.7 and 1.0 mm), but the direction of the summed normal carries a bias
-/// growing as the step squared: on the cone-on-cylinder closed form (tests/contact_conical.rs, tolerance
-/// 2e-4 rad) it is 1.0e-4 rad at 0.5 mm, 1.5e-4 at 0.6 mm and 2.1e-4 at 0.7 mm. The cost grows with the
-/// number of overlapping nodes (about 15 % less per wheelset at 0.7 mm).
+/// 0.21 % of `Kh·d^1.5` at 0.5, 0.7 and 1.0 mm); with each node's force along the normal at the centre
+/// of its share, the direction of the summed normal on the cone-on-cylinder closed form
+/// (tests/contact_conical.rs, tolerance 2e-4 rad) is within 4.4e-5 rad at 1.0 mm (lumped on the node's
+/// normal: 1.0e-4 rad at 0.5 mm, 2.1e-4 at 0.7 mm). The cost grows with the number of overlapping nodes.
 pub const NODE_STEP: f64 = 1.0e-3;
 /// Nodes per coarse interval (coarse step 2 mm of arc).
 const STRIDE: usize = 2;
