@@ -84,6 +84,14 @@ pub struct NodeOverlap {
     /// `area·normal + turn·τ`, `τ` the normal turned by +90° in the cross-section (`[0, −n_z, n_y]`); the
     /// normal at the centre of the share, to first order.
     pub turn: f64,
+    /// The node's part of the weight `∫ o^2.5 dℓ / h` of the region's reference point, m^2.5, and its
+    /// first moment along the profile about the node (towards increasing `s`), m^3.5: the weighted sum of
+    /// a quantity `X` gets `weight·X + weight_moment·dX/dℓ`.
+    pub(crate) weight: f64,
+    pub(crate) weight_moment: f64,
+    /// `dS/dℓ` at the node and the rail point's derivative along the wheel profile's arc, `dq/dℓ`.
+    pub(crate) ds_dl: f64,
+    pub(crate) rail_tangent: [f64; 3],
     /// Overlap of the next node along the profile, m (−∞ where the walk ends there).
     pub(crate) next_overlap: f64,
 }
@@ -153,6 +161,8 @@ struct NodeData {
     a_curv: f64,
     /// The wheel's part of the Hertz constant across, 1/m.
     b_wheel: f64,
+    /// `dS/dℓ = 1/√(1 + F'²)` (profile coordinate per arc length).
+    ds_dl: f64,
 }
 
 /// Most contact points per wheel.
@@ -168,6 +178,9 @@ pub const NODE_STEP: f64 = 1.0e-3;
 const STRIDE: usize = 2;
 /// Safety factor on the refinement margin (the coverage test checks it against the visit of every node).
 const SAFETY: f64 = 2.0;
+/// The two Gauss points of an interval of unit length, from its start.
+const GAUSS_NEAR: f64 = 0.211_324_865_405_187_1;
+const GAUSS_FAR: f64 = 0.788_675_134_594_812_9;
 /// 1/3, 1/6, 1/12 (multiplications in the per-node formulas).
 const THIRD: f64 = 1.0 / 3.0;
 const SIXTH: f64 = 1.0 / 6.0;
@@ -259,7 +272,7 @@ impl WheelRailGeometry {
             let (f, df, d2f) = wheel.profile.eval(s);
             let q = 1.0 + df * df;
             nodes.s.push(s);
-            nodes.data.push(NodeData { l: tape_y + s, r: r0 + f, df, s, d2f, a_curv: 0.5 / ((r0 + f) * q.sqrt()), b_wheel: -d2f / (q * q.sqrt()) });
+            nodes.data.push(NodeData { l: tape_y + s, r: r0 + f, df, s, d2f, a_curv: 0.5 / ((r0 + f) * q.sqrt()), b_wheel: -d2f / (q * q.sqrt()), ds_dl: 1.0 / q.sqrt() });
         }
         let stride = STRIDE.max(n_nodes.div_ceil(MAX_COARSE - 1));
         // Refinement margin per coarse interval: the overlap between two nodes H apart can exceed the
@@ -392,6 +405,7 @@ impl WheelRailGeometry {
     }
 
     /// [`WheelRailGeometry::overlaps`] in the frames `fr` of `pose` (formed by the caller).
+    #[inline(always)]
     pub(crate) fn overlaps_in(&self, fr: &Frame, pose: &SidePose, exhaustive: bool, visit: &mut impl NodeSink) -> usize {
         let n = self.nodes.s.len();
         let m = self.stride;
@@ -400,7 +414,7 @@ impl WheelRailGeometry {
         // the wheelset's and the rail's roll).
         let (u_lo, u_hi) = self.rail.profile.range();
         let off = fr.origin[0] - self.tape_y - pose.y;
-        let slack = 6e-3 + (self.r0 + 0.05) * ((pose.roll).abs() + (pose.rail_droll).abs());
+        let slack = 2e-3 + (self.r0 + 0.05) * ((pose.roll).abs() + (pose.rail_droll).abs());
         let s_lo = u_lo + off - slack;
         let s_hi = u_hi + off + slack;
         let first = self.nodes.s.partition_point(|&s| s < s_lo) / m;
@@ -445,6 +459,7 @@ impl WheelRailGeometry {
                     // the previous interval).
                     run.first = i0;
                     run.prev_o = f64::NEG_INFINITY;
+                    run.prev_iw = (0.0, 0.0);
                     run.push_coarse(&cv, kk);
                 }
                 for nd in &self.nodes.data[i0 + 1..i0 + m] {
@@ -473,6 +488,56 @@ impl WheelRailGeometry {
         st.regions
     }
 
+    /// The reference-point weight of the interval between two nodes (overlaps `ol`, `or`, local Hertz
+    /// constants `bl`, `br`): `∫ (o⁺)^2.5 dℓ / h` and its first moment about the left node, `∫ t·(o⁺)^2.5
+    /// dℓ / h`, by two-point Gauss on the interval's model of the overlap: the linear interpolant plus
+    /// the parabola `B·t(L − t)` with the mean of the two constants (capped as the areas' are), `L` the
+    /// whole interval or, where one node does not overlap, the part up to the model's zero (with `B > 0`
+    /// the parabola through both nodes, as the area's end piece). One
+    /// model for both nodes (each takes its part, as of the area), continuous in the node values: it meets
+    /// the end piece's as a node's overlap passes zero; zero where neither overlaps.
+    #[inline(always)]
+    fn interval_weight(&self, ol: f64, or: f64, bl: f64, br: f64) -> (f64, f64) {
+        let h = self.step;
+        let b = 0.5 * (bl + br);
+        let g = |o: f64| {
+            let o = o.max(0.0);
+            o * o * o.sqrt()
+        };
+        if ol > 0.0 && or > 0.0 {
+            // o(γh) = o_l + (o_r − o_l)·γ + B·h²·γ(1 − γ), γ(1 − γ) = 1/6 at both Gauss points.
+            let b = b.min((ol + or) * self.inv_h2);
+            let (d, c6) = (or - ol, b * h * h * SIXTH);
+            let (g1, g2) = (g(ol + d * GAUSS_NEAR + c6), g(ol + d * GAUSS_FAR + c6));
+            (0.5 * (g1 + g2), 0.5 * h * (g1 * GAUSS_NEAR + g2 * GAUSS_FAR))
+        } else if ol > 0.0 || or > 0.0 {
+            // An end piece of length t from the overlapping node a (the other, z, does not overlap).
+            // With B ≤ 0 up to the interpolant's zero, o = o_a·(1 − γ) + B·t²·γ(1 − γ) at γ·t from a.
+            // With B > 0 the parabola through both nodes up to its root, as the area's end piece.
+            let (oa, oz) = if ol > 0.0 { (ol, or) } else { (or, ol) };
+            let b = b.min((oa - oz) * self.inv_h2);
+            let (t, g1, g2) = if b > 0.0 {
+                let p = ((oz - oa) * self.inv_h + b * h).min(0.0);
+                let t = 2.0 * oa / ((p * p + 4.0 * b * oa).sqrt() - p);
+                let (t1, t2) = (GAUSS_NEAR * t, GAUSS_FAR * t);
+                (t, g(oa + t1 * (p - b * t1)), g(oa + t2 * (p - b * t2)))
+            } else {
+                let t = h * oa / (oa - oz);
+                let c6 = b * t * t * SIXTH;
+                (t, g(oa * GAUSS_FAR + c6), g(oa * GAUSS_NEAR + c6))
+            };
+            let w = 0.5 * t * self.inv_h * (g1 + g2);
+            let m = 0.5 * t * self.inv_h * t * (g1 * GAUSS_NEAR + g2 * GAUSS_FAR);
+            if ol > 0.0 {
+                (w, m)
+            } else {
+                (w, h * w - m)
+            }
+        } else {
+            (0.0, 0.0)
+        }
+    }
+
     /// Completes the nodes of the run buffer whose neighbours are known: all of them at the end of the
     /// run (`last`, the node after the last is off the walk), otherwise all but the last, which is moved
     /// to the front of the buffer (its predecessor's overlap is kept).
@@ -480,10 +545,17 @@ impl WheelRailGeometry {
     fn flush(&self, fr: &Frame, st: &mut Walk, run: &mut Run, last: bool, visit: &mut impl NodeSink) {
         let n = run.n;
         // The overlap along the normal and cos θ of the new nodes (a loop the compiler can vectorise).
+        let data = &self.nodes.data[run.first..run.first + n];
         for k in run.settled..n {
             let c = 1.0 / (1.0 + run.dh[k] * run.dh[k]).sqrt();
             run.cos_t[k] = c;
             run.o[k] = run.v[k] * c;
+            // The local Hertz constant across: half the wheel's and the rail's curvature terms.
+            run.b[k] = 0.5 * (data[k].b_wheel - run.d2h[k] * c * c * c);
+        }
+        // The reference-point weights of the intervals between the buffered nodes (each once).
+        for k in 0..n - 1 {
+            (run.iw[k], run.im[k]) = self.interval_weight(run.o[k], run.o[k + 1], run.b[k], run.b[k + 1]);
         }
         let done = if last { n } else { n - 1 };
         for k in 0..done {
@@ -501,7 +573,9 @@ impl WheelRailGeometry {
             let (c, dh) = (run.cos_t[k], run.dh[k]);
             let (prev, turn_prev) = if k == 0 { (run.prev_o, c * run.prev_c * (run.prev_dh - dh)) } else { (run.o[k - 1], c * run.cos_t[k - 1] * (run.dh[k - 1] - dh)) };
             let (next, turn_next) = if k + 1 < n { (run.o[k + 1], c * run.cos_t[k + 1] * (run.dh[k + 1] - dh)) } else { (f64::NEG_INFINITY, 0.0) };
-            self.finish(fr, run, k, [prev, next], [turn_prev, turn_next], st.region, visit);
+            let iw_prev = if k == 0 { run.prev_iw } else { (run.iw[k - 1], run.im[k - 1]) };
+            let iw_next = if k + 1 < n { (run.iw[k], run.im[k]) } else { (0.0, 0.0) };
+            self.finish(fr, run, k, [prev, next], [turn_prev, turn_next], [iw_prev, iw_next], st.region, visit);
         }
         if last {
             st.close();
@@ -511,6 +585,7 @@ impl WheelRailGeometry {
             run.prev_o = run.o[n - 2];
             run.prev_c = run.cos_t[n - 2];
             run.prev_dh = run.dh[n - 2];
+            run.prev_iw = (run.iw[n - 2], run.im[n - 2]);
             run.first += n - 1;
             run.v[0] = run.v[n - 1];
             run.o[0] = run.o[n - 1];
@@ -519,6 +594,7 @@ impl WheelRailGeometry {
             run.h[0] = run.h[n - 1];
             run.dh[0] = run.dh[n - 1];
             run.d2h[0] = run.d2h[n - 1];
+            run.b[0] = run.b[n - 1];
             for q in 0..3 {
                 run.p[q][0] = run.p[q][n - 1];
             }
@@ -529,16 +605,16 @@ impl WheelRailGeometry {
 
     /// Completes an overlapping node (slot `k` of the run; `nbs`: the overlaps of its neighbours before
     /// and after, −∞ where off the walk; `turns`: the turn of the rail normal from this node to them,
-    /// rad): its share of the overlap integral, the turn of its share's normal, and its points.
+    /// rad; `iws`: the reference-point weights of those intervals, [`WheelRailGeometry::interval_weight`]):
+    /// its share of the overlap integral, the turn of its share's normal, its weight, and its points.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn finish(&self, fr: &Frame, run: &Run, k: usize, nbs: [f64; 2], turns: [f64; 2], region: usize, visit: &mut impl NodeSink) {
+    fn finish(&self, fr: &Frame, run: &Run, k: usize, nbs: [f64; 2], turns: [f64; 2], iws: [(f64, f64); 2], region: usize, visit: &mut impl NodeSink) {
         let h = self.step;
         let i = run.first + k;
         let nd = &self.nodes.data[i];
         let (co, cos_t, dh, d2h) = (run.o[k], run.cos_t[k], run.dh[k], run.d2h[k]);
-        let b_rail = -d2h * cos_t * cos_t * cos_t;
-        let b_local = 0.5 * (nd.b_wheel + b_rail);
+        let b_local = run.b[k];
         // Each interval to a neighbour: the linear interpolant's positive part, plus the parabola
         // correction B·t(h − t) integrated over the overlapping length, shared by the overlap weights.
         // With it the first moment (about this node, towards the neighbour) of the node's part of the
@@ -548,9 +624,14 @@ impl WheelRailGeometry {
         let mut area = 0.0;
         // Σ first moment × turn / h: the node's force is k·(area·n + turn·τ), τ the normal turned by +90°.
         let mut turn = 0.0;
-        let inv_h2 = self.inv_h2;
-        let inv_h = self.inv_h;
-        for (nb, dth) in nbs.into_iter().zip(turns) {
+        // The reference point's weight ∫ o^2.5 over the node's parts of its two intervals (see
+        // `interval_weight`): `share` of a whole interval (as its area), all of an end piece; and its first
+        // moment about the node, signed along the profile.
+        let (mut wgt, mut wmom) = (0.0, 0.0);
+        let (inv_h, inv_h2) = (self.inv_h, self.inv_h2);
+        for (((nb, dth), (iw, im)), next) in nbs.into_iter().zip(turns).zip(iws).zip([false, true]) {
+            // The interval's moment about this node (`im` is about its left node).
+            let m_here = if next { im } else { -(h * iw - im) };
             if nb > 0.0 {
                 // Whole interval overlapping: half the trapezoid, and the interval's parabola correction
                 // h³·B/6 in proportion to the overlaps, with the node's own B (so that the share is
@@ -587,6 +668,10 @@ impl WheelRailGeometry {
                     turn += t * t * (co * SIXTH + t * t * b_local * TWELFTH) * dth;
                 }
             }
+            // (The weights: `share` of a whole interval, all of an end piece; zero off the walk.)
+            let frac = if nb > 0.0 { co / (co + nb) } else { 1.0 };
+            wgt += frac * iw;
+            wmom += frac * m_here;
             // (Off the rail beyond: the rail ends, so does the overlap.)
         }
         let area = if area > 0.0 { area } else { 0.0 };
@@ -595,6 +680,9 @@ impl WheelRailGeometry {
         let q = [p[0], fr.origin[0] + u * fr.eu[0] + hh * fr.eh[0], fr.origin[1] + u * fr.eu[1] + hh * fr.eh[1]];
         let (nu, nh) = (-dh * cos_t, cos_t);
         let normal = [0.0, nu * fr.eu[0] + nh * fr.eh[0], nu * fr.eu[1] + nh * fr.eh[1]];
+        // dq/dℓ = dS/dℓ·(e_u + h'·e_h) (the rail coordinate moves with S under the wheel point).
+        let ds_dl = nd.ds_dl;
+        let rail_tangent = [0.0, ds_dl * (fr.eu[0] + dh * fr.eh[0]), ds_dl * (fr.eu[1] + dh * fr.eh[1])];
         visit.node(&NodeOverlap {
             region,
             index: i,
@@ -612,6 +700,10 @@ impl WheelRailGeometry {
             wheel_slope: (nd.df, nd.d2f),
             rail_slope: (dh, d2h),
             turn: turn * inv_h,
+            weight: wgt,
+            weight_moment: wmom,
+            ds_dl,
+            rail_tangent,
             next_overlap: nbs[1],
         });
     }
@@ -648,6 +740,13 @@ struct Run {
     prev_o: f64,
     prev_c: f64,
     prev_dh: f64,
+    /// Reference-point weight and moment of the interval before slot 0.
+    prev_iw: (f64, f64),
+    /// Local Hertz constant across per node, 1/m; per interval (slot k to k + 1) the reference-point
+    /// weight and its moment about slot k ([`WheelRailGeometry::interval_weight`]).
+    b: [f64; FINE],
+    iw: [f64; FINE],
+    im: [f64; FINE],
     /// Vertical overlap (rail frame), m: positive where the normal overlap is.
     v: [f64; FINE],
     /// Overlap along the rail normal, m.
@@ -663,7 +762,7 @@ struct Run {
 
 impl Default for Run {
     fn default() -> Self {
-        Self { first: 0, n: 0, settled: 0, prev_o: f64::NEG_INFINITY, prev_c: 1.0, prev_dh: 0.0, v: [0.0; FINE], o: [0.0; FINE], cos_t: [0.0; FINE], u: [0.0; FINE], h: [0.0; FINE], dh: [0.0; FINE], d2h: [0.0; FINE], p: [[0.0; FINE]; 3] }
+        Self { first: 0, n: 0, settled: 0, prev_o: f64::NEG_INFINITY, prev_c: 1.0, prev_dh: 0.0, prev_iw: (0.0, 0.0), b: [0.0; FINE], iw: [0.0; FINE], im: [0.0; FINE], v: [0.0; FINE], o: [0.0; FINE], cos_t: [0.0; FINE], u: [0.0; FINE], h: [0.0; FINE], dh: [0.0; FINE], d2h: [0.0; FINE], p: [[0.0; FINE]; 3] }
     }
 }
 

@@ -398,19 +398,23 @@ impl NodeSink for Sums<'_> {
         let rc = [q[0] - centre[0], q[1] - centre[1], q[2] - centre[2]];
         let m = [rc[1] * f[1] - rc[2] * f[0], -(rc[0] * f[1]), rc[0] * f[0]];
         let o = nd.overlap;
-        let w = o * o * o.sqrt();
+        // The reference point's weight and its first moment along the profile (see `NodeOverlap::weight`).
+        let (w, wm) = (nd.weight, nd.weight_moment);
+        let dq = nd.rail_tangent;
         acc.f[1] += f[0];
         acc.f[2] += f[1];
         for i in 0..3 {
             acc.m[i] += m[i];
-            acc.wq[i] += w * q[i];
+            acc.wq[i] += w * q[i] + wm * dq[i];
         }
         acc.fel[1] += fe[0];
         acc.fel[2] += fe[1];
         acc.w += w;
-        acc.ws += w * nd.s;
-        acc.wu += w * nd.u;
-        acc.wr += w * nd.radius;
+        // (dS/dℓ, the rail coordinate as S, the radius r0 + F(S).)
+        let ms = wm * nd.ds_dl;
+        acc.ws += w * nd.s + ms;
+        acc.wu += w * nd.u + ms;
+        acc.wr += w * nd.radius + ms * nd.wheel_slope.0;
         acc.wa += w * nd.a_curv;
         acc.wb += w * nd.b_curv;
         acc.area += nd.area;
