@@ -175,7 +175,7 @@ pub const MAX_POINTS: usize = 3;
 /// normal: 1.0e-4 rad at 0.5 mm, 2.1e-4 at 0.7 mm). The cost grows with the number of overlapping nodes.
 pub const NODE_STEP: f64 = 1.0e-3;
 /// Nodes per coarse interval (coarse step 2 mm of arc).
-const STRIDE: usize = 2;
+const STRIDE: usize = 4;
 /// Safety factor on the refinement margin (the coverage test checks it against the visit of every node).
 const SAFETY: f64 = 2.0;
 /// The two Gauss points of an interval of unit length, from its start.
@@ -414,7 +414,7 @@ impl WheelRailGeometry {
         // the wheelset's and the rail's roll).
         let (u_lo, u_hi) = self.rail.profile.range();
         let off = fr.origin[0] - self.tape_y - pose.y;
-        let slack = 2e-3 + (self.r0 + 0.05) * ((pose.roll).abs() + (pose.rail_droll).abs());
+        let slack = 6e-3 + (self.r0 + 0.05) * ((pose.roll).abs() + (pose.rail_droll).abs());
         let s_lo = u_lo + off - slack;
         let s_hi = u_hi + off + slack;
         let first = self.nodes.s.partition_point(|&s| s < s_lo) / m;
