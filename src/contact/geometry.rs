@@ -169,13 +169,15 @@ struct NodeData {
 pub const MAX_POINTS: usize = 3;
 /// Arc-length step of the wheel-profile grid, m. Chosen by measurement (docs/contact.md, "Grid step"):
 /// the strip integral is exact for a parabolic overlap at any step (a single Hertzian contact within
-/// 0.21 % of `Kh·d^1.5` at 0.5, 0.7 and 1.0 mm); with each node's force along the normal at the centre
-/// of its share, the direction of the summed normal on the cone-on-cylinder closed form
-/// (tests/contact_conical.rs, tolerance 2e-4 rad) is within 4.4e-5 rad at 1.0 mm (lumped on the node's
-/// normal: 1.0e-4 rad at 0.5 mm, 2.1e-4 at 0.7 mm). The cost grows with the number of overlapping nodes.
-pub const NODE_STEP: f64 = 1.0e-3;
-/// Nodes per coarse interval (coarse step 2 mm of arc).
-const STRIDE: usize = 4;
+/// 0.2 % of `Kh·d^1.5` at 0.5 … 1.25 mm); each node's force acts along the normal at the centre of its
+/// share and the reference point's weights are integrated per interval (two-point Gauss), so that on
+/// the cone-on-cylinder closed form (tests/contact_conical.rs, tolerances 2e-4 rad, 20 µm, 2 µm) the
+/// worst over y = −5 … 5 mm is 4.2e-5 rad, 4.4 µm and 0.06 µm at 1.25 mm (node values lumped on the
+/// nodes, as before: 1.0e-4 rad, 2.9 µm, 0.05 µm at 0.5 mm; 2.1e-4 rad at 0.7 mm). The cost grows with
+/// the number of overlapping nodes.
+pub const NODE_STEP: f64 = 1.25e-3;
+/// Nodes per coarse interval (coarse step 3.75 mm of arc).
+const STRIDE: usize = 3;
 /// Safety factor on the refinement margin (the coverage test checks it against the visit of every node).
 const SAFETY: f64 = 2.0;
 /// The two Gauss points of an interval of unit length, from its start.
