@@ -9,7 +9,7 @@
 use std::path::Path;
 
 use railbridge::interface::{GroundAcceleration, RailLoad, Side, WheelsetLoad};
-use railbridge::structure::{FeBridge, InfluenceCounters, LoadComponent, SolveOptions, StructuralModel};
+use railbridge::structure::{FeBridge, LoadComponent, SolveOptions, StructuralModel};
 
 const H: f64 = 1e-3;
 const SPEED: f64 = 300.0 / 3.6;
@@ -39,28 +39,22 @@ fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
 }
 
-/// The bridge unit's use under an iterating master that overlaps its first attempt: per step the
-/// condensed rail response formed for the wheelset positions extrapolated from the last two steps
-/// (`2·x − x_before`, the overlapped first attempt), then answered for the train's own positions and
-/// forces, twice with other forces, then the step; returns every value read and the column counters.
-fn unit_path(prefetch: bool) -> (Vec<u64>, InfluenceCounters) {
+/// The bridge unit's use: per step the condensed rail response to the step's forces (formed on the
+/// first call of the step, answered on the second with other forces), then the step; returns every
+/// value read and the column counters.
+fn unit_path(prefetch: bool) -> (Vec<u64>, (u64, u64, u64)) {
     let mut b = bridge(prefetch);
     let mut out = Vec::new();
     for n in 1..=STEPS {
         let start: Vec<f64> = loads(n - 1).iter().map(|l| l.x).collect();
-        let before: Vec<f64> = loads(n.saturating_sub(2)).iter().map(|l| l.x).collect();
         let seed = loads(n);
-        let mut guess = seed.clone();
-        guess.iter_mut().zip(start.iter().zip(&before)).for_each(|(l, (x, x0))| l.x = 2.0 * x - x0);
-        let first = b.end_force_rail_response(H, &start, &guess).unwrap().unwrap();
-        let second = b.end_force_rail_response(H, &start, &seed).unwrap().unwrap();
+        let first = b.end_force_rail_response(H, &start, &seed).unwrap().unwrap();
         let mut other = seed.clone();
         other.iter_mut().for_each(|l| l.rails[0].fz *= 1.01);
-        let third = b.end_force_rail_response(H, &start, &other).unwrap().unwrap();
+        let second = b.end_force_rail_response(H, &start, &other).unwrap().unwrap();
         b.step(H, &seed, GroundAcceleration::default()).unwrap();
-        for v in [&first, &second, &third] {
-            out.extend(bits(v));
-        }
+        out.extend(bits(&first));
+        out.extend(bits(&second));
         for k in 0..AXLES.len() {
             for side in Side::BOTH {
                 let m = b.rail_motion(k, side);
@@ -76,7 +70,7 @@ fn unit_path(prefetch: bool) -> (Vec<u64>, InfluenceCounters) {
 
 /// The monolithic reference's use: per step the free end state and the response columns of every
 /// wheel's vertical and lateral load, then the step.
-fn monolithic_path(prefetch: bool) -> (Vec<u64>, InfluenceCounters) {
+fn monolithic_path(prefetch: bool) -> (Vec<u64>, (u64, u64, u64)) {
     let mut b = bridge(prefetch);
     let comps: Vec<LoadComponent> = (0..AXLES.len()).flat_map(|k| Side::BOTH.into_iter().flat_map(move |s| [(k, s, 1), (k, s, 2)])).collect();
     let mut out = Vec::new();
@@ -98,25 +92,18 @@ fn monolithic_path(prefetch: bool) -> (Vec<u64>, InfluenceCounters) {
 #[test]
 #[cfg_attr(debug_assertions, ignore = "heavy: runs in release")]
 fn columns_solved_ahead_give_bit_identical_results() {
-    for (name, path) in [("unit", unit_path as fn(bool) -> (Vec<u64>, InfluenceCounters)), ("monolithic", monolithic_path)] {
-        let (on, c_on) = path(true);
-        let (off, c_off) = path(false);
-        eprintln!(
-            "{name}: {} columns with the background solver ({} of them solved ahead, {} condensed responses formed ahead), {} without",
-            c_on.solved, c_on.ahead, c_on.responses_ahead, c_off.solved
-        );
+    for (name, path) in [("unit", unit_path as fn(bool) -> (Vec<u64>, (u64, u64, u64))), ("monolithic", monolithic_path)] {
+        let (on, (solved_on, _, ahead)) = path(true);
+        let (off, (solved_off, _, ahead_off)) = path(false);
+        eprintln!("{name}: {solved_on} columns with the background solver ({ahead} of them solved ahead), {solved_off} without");
         assert_eq!(on.len(), off.len());
         let differ = on.iter().zip(&off).filter(|(a, b)| a != b).count();
         assert_eq!(differ, 0, "{name}: {differ} of {} values differ with the background solver", on.len());
-        assert_eq!((c_off.ahead, c_off.responses_ahead), (0, 0), "{name}: nothing is done ahead with the background solver off");
-        assert_eq!(c_on.solved, c_off.solved, "{name}: the same columns are solved");
+        assert_eq!(ahead_off, 0, "{name}: nothing is solved ahead with the background solver off");
+        assert_eq!(solved_on, solved_off, "{name}: the same columns are solved");
         // Those of the first step are solved on the step (nothing was known ahead); after that the
         // leading wheelset's new bays come from the background solver.
-        assert!(c_on.ahead > 0 && 2 * c_on.ahead >= c_on.solved - first_step_columns(), "{name}: {} of {} columns solved ahead", c_on.ahead, c_on.solved);
-        if name == "unit" {
-            // Every step after the first has its condensed response formed ahead.
-            assert_eq!(c_on.responses_ahead, STEPS as u64 - 1, "{name}: condensed responses formed ahead");
-        }
+        assert!(ahead > 0 && 2 * ahead >= solved_on - first_step_columns(), "{name}: {ahead} of {solved_on} columns solved ahead");
     }
 }
 

@@ -399,8 +399,6 @@ pub struct BridgeCounters {
     pub columns_solved_again: u64,
     /// Of those, columns solved ahead of need on the structure's background thread.
     pub columns_ahead: u64,
-    /// Condensed rail responses of a step formed ahead on the structure's background thread.
-    pub responses_ahead: u64,
 }
 
 /// Environment variable that, set (to anything) when a unit is instantiated, makes it write its
@@ -507,8 +505,8 @@ impl BridgeModel {
 
     /// The unit's cost counters since instantiation.
     pub fn counters(&self) -> BridgeCounters {
-        let c = self.span.as_ref().map(|s| s.influence_columns_solved()).unwrap_or_default();
-        BridgeCounters { saves: self.saves.get(), columns_solved: c.solved, columns_solved_again: c.again, columns_ahead: c.ahead, responses_ahead: c.responses_ahead, ..self.counters }
+        let (columns_solved, columns_solved_again, columns_ahead) = self.span.as_ref().map_or((0, 0, 0), |s| s.influence_columns_solved());
+        BridgeCounters { saves: self.saves.get(), columns_solved, columns_solved_again, columns_ahead, ..self.counters }
     }
 
     /// Steps answered from their first attempt since instantiation (see
@@ -849,8 +847,8 @@ impl Drop for BridgeModel {
             let c = self.counters();
             let per = |n: u64| n as f64 / c.saves.max(1) as f64;
             eprintln!(
-                "bridge counters: {} saves, {} restores, {} do_steps; whole steps {} first + {} to make answered steps ({:.3} per save), {} answered steps made from the first attempt, {} repeats answered ({:.3} per save), {} columns solved ({:.3} per save, {} of them again after being dropped, {} ahead on the background thread), {} condensed rail responses formed ahead",
-                c.saves, c.restores, c.do_steps, c.whole_first, c.whole_settle, per(c.whole_first + c.whole_settle), c.made_from_first, c.repeats_answered, per(c.repeats_answered), c.columns_solved, per(c.columns_solved), c.columns_solved_again, c.columns_ahead, c.responses_ahead
+                "bridge counters: {} saves, {} restores, {} do_steps; whole steps {} first + {} to make answered steps ({:.3} per save), {} answered steps made from the first attempt, {} repeats answered ({:.3} per save), {} columns solved ({:.3} per save, {} of them again after being dropped, {} ahead on the background thread)",
+                c.saves, c.restores, c.do_steps, c.whole_first, c.whole_settle, per(c.whole_first + c.whole_settle), c.made_from_first, c.repeats_answered, per(c.repeats_answered), c.columns_solved, per(c.columns_solved), c.columns_solved_again, c.columns_ahead
             );
         }
     }

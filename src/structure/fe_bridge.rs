@@ -22,7 +22,7 @@
 
 use super::bridge_file::{Bearing, BridgeDefinition, Section};
 use super::stepping::{check_inputs, check_stepping, failed_equation, LoadMap, SteppingCore};
-use super::model::{InfluenceCounters, free_end_step, probe_columns, rigid_rail_motion, step_sensitivity_from_rest, EndStepResponse, LoadComponent, StepSensitivity, StructuralModel, StructureState};
+use super::model::{free_end_step, probe_columns, rigid_rail_motion, step_sensitivity_from_rest, EndStepResponse, LoadComponent, StepSensitivity, StructuralModel, StructureState};
 use super::simple_span::MidspanResponse;
 use super::StructureError;
 use crate::interface::{GroundAcceleration, RailMotion, Side, WheelsetLoad};
@@ -32,7 +32,7 @@ use crate::fem::model::{Assembled, BeamElement, FeModel, PointMass, SpringDamper
 use crate::fem::newmark::{rayleigh_coefficients, HhtIntegrator, HhtParameters, LinearDynamics};
 use crate::fem::solver::{SolverKind, SpdFactor};
 use crate::fem::sparse::CsrMatrix;
-use super::prefetch::{unit_response, Prefetcher, Task, TaskResult};
+use super::prefetch::Prefetcher;
 
 /// Options of the solution that are not part of the bridge's physics.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,7 +107,7 @@ pub struct InfluenceCache {
     /// Calls so far.
     calls: u64,
     /// Column by equation, with the call that last used it.
-    columns: std::collections::HashMap<usize, (u64, std::sync::Arc<Vec<f64>>)>,
+    columns: std::collections::HashMap<usize, (u64, Vec<f64>)>,
     /// [`StructuralModel::step_sensitivity`]: the step (its length and start and end positions) of
     /// the last call; calls for the same step count as one.
     step_key: Vec<f64>,
@@ -127,11 +127,6 @@ pub struct InfluenceCache {
     /// The background solver of the columns the wheelsets will need ([`InfluenceCache::ahead`]),
     /// started on the first request.
     prefetch: Option<Prefetcher>,
-    /// Condensed responses the background solver formed and a step used (a cost counter).
-    responses_ahead: u64,
-    /// Steps in a row whose condensed response the background solver had not formed (see
-    /// [`FeBridge::condensed_from_task`]).
-    task_misses: usize,
     /// [`InfluenceCache::ahead`]: the positions of its last call and the equations it last requested.
     ahead_from: Vec<f64>,
     ahead_eqs: Vec<usize>,
@@ -148,14 +143,6 @@ struct Condensed {
     key: Vec<f64>,
     rows: usize,
     m: Vec<f64>,
-    /// The next step's response was handed to the background solver ([`FeBridge::submit_next_condensed`]).
-    next_submitted: bool,
-}
-
-/// Whether the step keys `a` and `b` of [`Condensed`] name the same step: the same length and start
-/// positions, bit for bit, and end positions within [`POSITION_MATCH`].
-fn same_step(a: &[f64], b: &[f64], n_start: usize) -> bool {
-    a.len() == b.len() && a.iter().zip(b).enumerate().all(|(i, (x, y))| x.to_bits() == y.to_bits() || (i > n_start && (x - y).abs() <= POSITION_MATCH))
 }
 
 /// Entries `K_eff⁻¹[read[r], loads[c]]` at `m[c·read.len() + r]`.
@@ -199,7 +186,22 @@ impl InfluenceCache {
     /// `reads` read: the gathered matrix (`nr` entries per loaded equation, the read equations in
     /// order, each once), `nr`, and the read weights by gathered index. The columns must be solved.
     fn gather(&self, loaded: &[usize], reads: &[Vec<(usize, [f64; 3])>]) -> (Vec<f64>, usize, Vec<Vec<(usize, [f64; 3])>>) {
-        gather_columns(|i| &self.columns[&i].1[..], loaded, reads)
+        let mut read: Vec<usize> = reads.iter().flatten().map(|&(j, _)| j).collect();
+        read.sort_unstable();
+        read.dedup();
+        let nr = read.len();
+        let mut g = vec![0.0; loaded.len() * nr];
+        for (row, i) in g.chunks_mut(nr.max(1)).zip(loaded) {
+            let col = &self.columns[i].1;
+            for (x, &j) in row.iter_mut().zip(&read) {
+                *x = col[j];
+            }
+        }
+        let read_at = reads
+            .iter()
+            .map(|rw| rw.iter().map(|&(j, c)| (read.binary_search(&j).expect("every equation read is listed"), c)).collect())
+            .collect();
+        (g, nr, read_at)
     }
 
     /// Make sure the columns of the equations `eqs` are solved (for the step length the cache holds),
@@ -221,7 +223,7 @@ impl InfluenceCache {
             self.prefetched += taken.len() as u64;
             for (i, col) in taken {
                 self.solved_again += u64::from(!self.ever.insert(i));
-                self.columns.insert(i, (now, std::sync::Arc::new(col)));
+                self.columns.insert(i, (now, col));
             }
             missing.retain(|i| !self.columns.contains_key(i));
         }
@@ -238,7 +240,7 @@ impl InfluenceCache {
                 self.solved_again += u64::from(!self.ever.insert(i));
             }
             for (c, &i) in missing.iter().enumerate() {
-                self.columns.insert(i, (now, std::sync::Arc::new(block[c * neq..(c + 1) * neq].to_vec())));
+                self.columns.insert(i, (now, block[c * neq..(c + 1) * neq].to_vec()));
             }
         }
         if now % 100 == 0 {
@@ -259,9 +261,6 @@ pub const POSITION_MATCH: f64 = 1e-9;
 /// the rail nodes within about 83 m plus the train's length (the monolithic run of the 2-car Alverca
 /// crossing peaks at 214 MB resident, all included).
 const INFLUENCE_KEEP: u64 = 1_000;
-
-/// Misses in a row after which [`FeBridge::submit_next_condensed`] hands nothing more over.
-const TASK_MISSES: usize = 3;
 
 /// Steps ahead [`InfluenceCache::ahead`] looks: at 300 km/h and 1 ms, 2 m, three sleeper bays (the
 /// columns of a bay's nodes are solved together when the first wheelset enters it, about every 7 steps).
@@ -345,8 +344,7 @@ struct FeLayout {
 /// The bridge with its state.
 #[derive(Debug, Clone)]
 pub struct FeBridge {
-    /// Shared with the background solver's formation of the next step's condensed response.
-    layout: std::sync::Arc<FeLayout>,
+    layout: FeLayout,
     core: SteppingCore,
     options: SolveOptions,
     model: FeModel,
@@ -868,7 +866,7 @@ impl FeBridge {
         let core = SteppingCore::new(sol.sys, integ, sol.mass_factor, n_wheelsets, n_spans, options.substeps, true);
         let span_starts = deck.span_starts;
         Ok(Self {
-            layout: std::sync::Arc::new(FeLayout {
+            layout: FeLayout {
                 def: def.clone(),
                 asm,
                 modal: sol.modal,
@@ -877,7 +875,7 @@ impl FeBridge {
                 span_mids: (0..n_spans).map(|j| 0.5 * (span_starts[j] + span_starts[j + 1])).collect(),
                 span_starts,
                 wind_elems,
-            }),
+            },
             core,
             options,
             model,
@@ -1082,20 +1080,13 @@ impl FeBridge {
     fn rails_from_condensed(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<Vec<f64>, StructureError> {
         let key = cache.start_step(h, start_positions, seed);
         let n_start = start_positions.len();
-        let same = cache.condensed.as_ref().is_some_and(|c| same_step(&c.key, &key, n_start));
+        let same = cache.condensed.as_ref().is_some_and(|c| {
+            c.key.len() == key.len()
+                && c.key.iter().zip(&key).enumerate().all(|(i, (a, b))| a.to_bits() == b.to_bits() || (i > n_start && (a - b).abs() <= POSITION_MATCH))
+        });
         if !same {
-            let m = match self.condensed_from_task(h, &key, n_start, seed, cache)? {
-                Some(m) => m,
-                None => self.condensed_rails(h, seed, cache)?,
-            };
-            cache.condensed = Some(Condensed { key, rows: 12 * seed.len(), m, next_submitted: false });
-        } else if self.options.prefetch && cache.condensed.as_ref().is_some_and(|c| !c.next_submitted) {
-            // A repetition: the wheelsets' positions are the train's own (a first attempt may have had
-            // them extrapolated), so the next step's can be foreseen as a master extrapolates them.
-            self.submit_next_condensed(h, start_positions, seed, cache)?;
-            if let Some(c) = cache.condensed.as_mut() {
-                c.next_submitted = true;
-            }
+            let m = self.condensed_rails(h, seed, cache)?;
+            cache.condensed = Some(Condensed { key, rows: 12 * seed.len(), m });
         }
         let c = cache.condensed.as_ref().expect("formed above");
         let mut rails = vec![0.0; c.rows];
@@ -1114,93 +1105,50 @@ impl FeBridge {
         Ok(rails)
     }
 
-    /// Hand the formation of the next step's condensed rail response to the background solver: the
-    /// step from the end positions of `seed` to those a master extrapolates linearly from the last two
-    /// steps (`2·x − x_start`, as `CouplingOptions::overlap` does), with the cached columns and those
-    /// still missing solved by the task.
-    fn submit_next_condensed(&mut self, h: f64, start_positions: &[f64], seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<(), StructureError> {
-        if start_positions.len() != seed.len() || cache.task_misses >= TASK_MISSES {
-            return Ok(());
-        }
-        let next: Vec<WheelsetLoad> = seed.iter().zip(start_positions).map(|(l, &x0)| WheelsetLoad { x: 2.0 * l.x - x0, ..Default::default() }).collect();
-        let key: Vec<f64> = std::iter::once(h).chain(seed.iter().map(|l| l.x)).chain(next.iter().map(|l| l.x)).collect();
-        let eqs = self.layout.seed_load_equations(&next);
-        let mut have: std::collections::HashMap<usize, std::sync::Arc<Vec<f64>>> = std::collections::HashMap::new();
-        let mut missing = Vec::new();
-        for &i in &eqs {
-            match cache.columns.get(&i) {
-                Some((_, c)) => {
-                    have.insert(i, std::sync::Arc::clone(c));
-                }
-                None => missing.push(i),
-            }
-        }
-        if cache.prefetch.is_none() {
-            match Prefetcher::start() {
-                Some(p) => cache.prefetch = Some(p),
-                None => return Ok(()),
-            }
-        }
-        let (factor, scale) = self.core.integ.shared_factor(&self.core.sys, h).map_err(|source| singular(&self.layout.asm, source))?;
-        let factors = self.core.integ.response_factors(h);
-        let layout = std::sync::Arc::clone(&self.layout);
-        let task: Task = Box::new(move || {
-            let solved: Vec<(usize, Vec<f64>)> = missing.iter().map(|&i| (i, unit_response(&factor, scale, i))).collect();
-            let solved_at: std::collections::HashMap<usize, &[f64]> = solved.iter().map(|(i, c)| (*i, &c[..])).collect();
-            let matrix = layout.condensed_matrix(factors, &next, &eqs, |i| solved_at.get(&i).copied().unwrap_or_else(|| &have[&i][..]));
-            TaskResult { matrix, solved }
-        });
-        cache.prefetch.as_ref().expect("started above").submit(key, task);
-        Ok(())
-    }
-
-    /// The condensed rail response for the step of `key` from the background solver's task, if it
-    /// formed that step's (the columns it solved go into the cache); `None` otherwise.
-    fn condensed_from_task(&mut self, h: f64, key: &[f64], n_start: usize, seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<Option<Vec<f64>>, StructureError> {
-        if !self.options.prefetch {
-            return Ok(None);
-        }
-        // Bit for bit (a formation at positions that differ by round-off would change the results by
-        // round-off): a master that does not extrapolate as foreseen never gets one, and after a few
-        // misses none is handed over any more.
-        let _ = n_start;
-        let Some(p) = cache.prefetch.as_ref() else { return Ok(None) };
-        let found = p.take_task(|k| k.len() == key.len() && k.iter().zip(key).all(|(a, b)| a.to_bits() == b.to_bits()));
-        cache.task_misses = if found.is_some() { 0 } else { cache.task_misses + 1 };
-        let Some(r) = found else { return Ok(None) };
-        cache.responses_ahead += 1;
-        let now = cache.calls;
-        for (i, col) in r.solved {
-            cache.prefetched += 1;
-            cache.solved_again += u64::from(!cache.ever.insert(i));
-            cache.columns.entry(i).or_insert((now, std::sync::Arc::new(col)));
-        }
-        // Mark the step's columns used (all present now), and look ahead as a formation here would.
-        let eqs = self.layout.seed_load_equations(seed);
-        cache.ensure(&mut self.core, &self.layout.asm, eqs.iter().copied())?;
-        let positions: Vec<f64> = seed.iter().map(|l| l.x).collect();
-        cache.ahead(&mut self.core, &self.layout, h, &positions)?;
-        Ok(Some(r.matrix))
-    }
-
     /// The condensed rail response of [`Condensed`] for the wheelsets of `seed` at their positions
     /// (their forces unused), from the cached columns.
     fn condensed_rails(&mut self, h: f64, seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<Vec<f64>, StructureError> {
+        let rows = 12 * seed.len();
+        let mut m = vec![0.0; 8 * seed.len() * rows];
         let eqs = self.layout.seed_load_equations(seed);
-        if !eqs.is_empty() {
-            cache.ensure(&mut self.core, &self.layout.asm, eqs.iter().copied())?;
-            if self.options.prefetch {
-                let positions: Vec<f64> = seed.iter().map(|l| l.x).collect();
-                cache.ahead(&mut self.core, &self.layout, h, &positions)?;
+        if eqs.is_empty() {
+            return Ok(m);
+        }
+        cache.ensure(&mut self.core, &self.layout.asm, eqs.iter().copied())?;
+        if self.options.prefetch {
+            let positions: Vec<f64> = seed.iter().map(|l| l.x).collect();
+            cache.ahead(&mut self.core, &self.layout, h, &positions)?;
+        }
+        let rail_reads: Vec<Vec<(usize, [f64; 3])>> =
+            seed.iter().flat_map(|l| Side::BOTH.map(|side| self.layout.rail_read_weights(side, l.x))).collect();
+        let (g, nr, read_at) = cache.gather(&eqs, &rail_reads);
+        let (fu, fv) = self.core.integ.response_factors(h);
+        let mut a = vec![0.0; nr];
+        for (k, l) in seed.iter().enumerate() {
+            for side in Side::BOTH {
+                for q in 0..4 {
+                    let mut comp = [0.0; 4];
+                    comp[q] = 1.0;
+                    let lw = self.layout.rail_load_weights(side, l.x, comp);
+                    if lw.is_empty() {
+                        continue;
+                    }
+                    a.iter_mut().for_each(|x| *x = 0.0);
+                    for &(i, w) in &lw {
+                        let e = eqs.binary_search(&i).expect("every equation loaded is listed");
+                        for (x, gv) in a.iter_mut().zip(&g[e * nr..(e + 1) * nr]) {
+                            *x += w * gv;
+                        }
+                    }
+                    rail_outputs(&read_at, &a, fu, fv, &mut m[(8 * k + 4 * side.index() + q) * rows..][..rows]);
+                }
             }
         }
-        let factors = self.core.integ.response_factors(h);
-        Ok(self.layout.condensed_matrix(factors, seed, &eqs, |i| &cache.columns[&i].1[..]))
+        Ok(m)
     }
 
-    /// Block until the background solver of influence columns ([`SolveOptions::prefetch`]) has done
-    /// everything requested so far (columns, and the formation of the next step's condensed rail
-    /// response): for tests and benchmarks that need it to have done its work.
+    /// Block until the background solver of influence columns ([`SolveOptions::prefetch`]) has solved
+    /// every column requested so far: for tests and benchmarks that need it to have done its work.
     pub fn wait_for_columns_ahead(&self) {
         if let Some(p) = &self.influence.prefetch {
             p.wait_idle();
@@ -1321,62 +1269,7 @@ fn rail_outputs(read_at: &[Vec<(usize, [f64; 3])>], a: &[f64], fu: f64, fv: f64,
     }
 }
 
-/// [`InfluenceCache::gather`] from the columns `col(i)` of the equations `loaded`.
-fn gather_columns<'a>(col: impl Fn(usize) -> &'a [f64], loaded: &[usize], reads: &[Vec<(usize, [f64; 3])>]) -> (Vec<f64>, usize, Vec<Vec<(usize, [f64; 3])>>) {
-    let mut read: Vec<usize> = reads.iter().flatten().map(|&(j, _)| j).collect();
-    read.sort_unstable();
-    read.dedup();
-    let nr = read.len();
-    let mut g = vec![0.0; loaded.len() * nr];
-    for (row, &i) in g.chunks_mut(nr.max(1)).zip(loaded) {
-        let col = col(i);
-        for (x, &j) in row.iter_mut().zip(&read) {
-            *x = col[j];
-        }
-    }
-    let read_at = reads
-        .iter()
-        .map(|rw| rw.iter().map(|&(j, c)| (read.binary_search(&j).expect("every equation read is listed"), c)).collect())
-        .collect();
-    (g, nr, read_at)
-}
-
 impl FeLayout {
-    /// The condensed rail response of [`Condensed`] for the wheelsets of `seed` at their positions
-    /// (their forces unused), from the columns `col(i)` of the equations `eqs` they load (those of
-    /// [`FeLayout::seed_load_equations`]) and the response factors `(fu, fv)`.
-    fn condensed_matrix<'a>(&self, (fu, fv): (f64, f64), seed: &[WheelsetLoad], eqs: &[usize], col: impl Fn(usize) -> &'a [f64]) -> Vec<f64> {
-        let rows = 12 * seed.len();
-        let mut m = vec![0.0; 8 * seed.len() * rows];
-        if eqs.is_empty() {
-            return m;
-        }
-        let rail_reads: Vec<Vec<(usize, [f64; 3])>> = seed.iter().flat_map(|l| Side::BOTH.map(|side| self.rail_read_weights(side, l.x))).collect();
-        let (g, nr, read_at) = gather_columns(col, eqs, &rail_reads);
-        let mut a = vec![0.0; nr];
-        for (k, l) in seed.iter().enumerate() {
-            for side in Side::BOTH {
-                for q in 0..4 {
-                    let mut comp = [0.0; 4];
-                    comp[q] = 1.0;
-                    let lw = self.rail_load_weights(side, l.x, comp);
-                    if lw.is_empty() {
-                        continue;
-                    }
-                    a.iter_mut().for_each(|x| *x = 0.0);
-                    for &(i, w) in &lw {
-                        let e = eqs.binary_search(&i).expect("every equation loaded is listed");
-                        for (x, gv) in a.iter_mut().zip(&g[e * nr..(e + 1) * nr]) {
-                            *x += w * gv;
-                        }
-                    }
-                    rail_outputs(&read_at, &a, fu, fv, &mut m[(8 * k + 4 * side.index() + q) * rows..][..rows]);
-                }
-            }
-        }
-        m
-    }
-
     /// The equations the wheel loads of `seed` at their positions can reach (whatever the forces), in
     /// order, each once: a superset of those of [`FeLayout::seed_load_weights`].
     fn seed_load_equations(&self, seed: &[WheelsetLoad]) -> Vec<usize> {
@@ -1667,11 +1560,11 @@ impl StructuralModel for FeBridge {
     }
 
     fn set_current_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) {
-        self.core.set_current_inputs(&*self.layout, loads, ground)
+        self.core.set_current_inputs(&self.layout, loads, ground)
     }
 
     fn set_static_inputs(&mut self, loads: &[WheelsetLoad], ground: GroundAcceleration) -> Result<(), StructureError> {
-        self.core.set_static_inputs(&*self.layout, loads, ground)
+        self.core.set_static_inputs(&self.layout, loads, ground)
     }
 
     /// Normal to the deck, positive blowing towards +y; missing spans read 0.
@@ -1685,7 +1578,7 @@ impl StructuralModel for FeBridge {
     }
 
     fn step(&mut self, h: f64, loads_end: &[WheelsetLoad], ground_end: GroundAcceleration) -> Result<(), StructureError> {
-        self.core.step(&*self.layout, h, loads_end, ground_end)?;
+        self.core.step(&self.layout, h, loads_end, ground_end)?;
         self.track_max_deck_az();
         Ok(())
     }
@@ -1777,9 +1670,8 @@ impl StructuralModel for FeBridge {
         self.core.loads.iter().map(|l| l.x).collect()
     }
 
-    fn influence_columns_solved(&self) -> InfluenceCounters {
-        let c = &self.influence;
-        InfluenceCounters { solved: c.solved + c.prefetched, again: c.solved_again, ahead: c.prefetched, responses_ahead: c.responses_ahead }
+    fn influence_columns_solved(&self) -> (u64, u64, u64) {
+        (self.influence.solved + self.influence.prefetched, self.influence.solved_again, self.influence.prefetched)
     }
 
     /// Time, ground acceleration, the running maximum deck acceleration, the wind held for `t` and

@@ -16,5 +16,5 @@ mod static_state_tests;
 pub use bridge_file::{BridgeDefinition, BridgeFileError};
 pub use error::StructureError;
 pub use fe_bridge::{FeBridge, InfluenceCache, SolveOptions};
-pub use model::{bridge_file_model, simple_span_model, EndStepResponse, InfluenceCounters, LoadComponent, StepSensitivity, StructuralModel, StructureState};
+pub use model::{bridge_file_model, simple_span_model, EndStepResponse, LoadComponent, StepSensitivity, StructuralModel, StructureState};
 pub use simple_span::{MidspanResponse, SimpleSpanBridge, SimpleSpanParams};

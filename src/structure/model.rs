@@ -305,24 +305,12 @@ pub trait StructuralModel: std::fmt::Debug + Send {
         Ok(false)
     }
 
-    /// Cost counters of the influence columns (`K_eff⁻¹·e_i`) since the model was built; zero (the
-    /// default) for a model without them.
-    fn influence_columns_solved(&self) -> InfluenceCounters {
-        InfluenceCounters::default()
+    /// Influence columns (`K_eff⁻¹·e_i`) the model has solved since it was built, how many of them
+    /// were solved again after being dropped, and how many of them were solved ahead of need on a
+    /// background thread: cost counters, 0 (the default) for a model without them.
+    fn influence_columns_solved(&self) -> (u64, u64, u64) {
+        (0, 0, 0)
     }
-}
-
-/// Cost counters of a model's influence columns ([`StructuralModel::influence_columns_solved`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct InfluenceCounters {
-    /// Columns solved (on the step that needed them or ahead).
-    pub solved: u64,
-    /// Of those, columns solved again after being dropped.
-    pub again: u64,
-    /// Of those, columns solved ahead of need on the model's background thread.
-    pub ahead: u64,
-    /// Condensed rail responses of a step formed ahead on the background thread and used.
-    pub responses_ahead: u64,
 }
 
 /// [`StructuralModel::step_sensitivity`] by a step from rest: the state is set to rest (no motion,

@@ -24,22 +24,8 @@ struct Factor {
     scale: f64,
 }
 
-/// What a task gives: its result and the columns it solved on the way (for the cache).
-pub(crate) struct TaskResult {
-    pub(crate) matrix: Vec<f64>,
-    pub(crate) solved: Vec<(usize, Vec<f64>)>,
-}
-
-/// Work for the background thread beyond columns (the formation of the next step's condensed rail
-/// response), named by a key.
-pub(crate) type Task = Box<dyn FnOnce() -> TaskResult + Send>;
-
 #[derive(Default)]
 struct State {
-    /// The task waiting, the key of the one running, and the one finished with its result.
-    task: Option<(Vec<f64>, Task)>,
-    running: Option<Vec<f64>>,
-    finished: Option<(Vec<f64>, TaskResult)>,
     factor: Option<Factor>,
     /// Equations waiting, oldest first, and the same as a set.
     queue: VecDeque<usize>,
@@ -76,7 +62,7 @@ pub(crate) struct Prefetcher {
 impl std::fmt::Debug for Prefetcher {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let s = self.shared.lock();
-        f.debug_struct("Prefetcher").field("queued", &s.queue.len()).field("done", &s.done.len()).field("task", &s.task.is_some()).finish()
+        f.debug_struct("Prefetcher").field("queued", &s.queue.len()).field("done", &s.done.len()).finish()
     }
 }
 
@@ -137,46 +123,11 @@ impl Prefetcher {
 }
 
 impl Prefetcher {
-    /// Block until every queued column is solved and the task done (or the worker has ended).
+    /// Block until every queued column is solved (or the worker has ended).
     pub(crate) fn wait_idle(&self) {
         let mut s = self.shared.lock();
-        while !((s.queue.is_empty() && s.task.is_none() && s.running.is_none()) || s.dead || s.stop) {
+        while !(s.queue.is_empty() || s.dead || s.stop) {
             s = self.shared.idle.wait(s).unwrap_or_else(|e| e.into_inner());
-        }
-    }
-
-    /// Queue `task` under `key`, in place of any task not yet taken (it runs after the queued
-    /// columns).
-    pub(crate) fn submit(&self, key: Vec<f64>, task: Task) {
-        let mut s = self.shared.lock();
-        if s.dead {
-            return;
-        }
-        s.task = Some((key, task));
-        s.finished = None;
-        drop(s);
-        self.shared.wake.notify_one();
-    }
-
-    /// The result of the task whose key `matches`: finished, or waited for while it runs, or run here
-    /// if it has not started; `None` (and every other task dropped) when no task matches.
-    pub(crate) fn take_task(&self, matches: impl Fn(&[f64]) -> bool) -> Option<TaskResult> {
-        let mut s = self.shared.lock();
-        loop {
-            if s.finished.as_ref().is_some_and(|(k, _)| matches(k)) {
-                return s.finished.take().map(|(_, r)| r);
-            }
-            if s.running.as_ref().is_some_and(|k| matches(k)) && !s.dead {
-                s = self.shared.idle.wait(s).unwrap_or_else(|e| e.into_inner());
-                continue;
-            }
-            let pending = s.task.take();
-            s.finished = None;
-            drop(s);
-            return match pending {
-                Some((k, task)) if matches(&k) => Some(task()),
-                _ => None,
-            };
         }
     }
 }
@@ -205,16 +156,6 @@ fn work(shared: &Shared) {
                 if let (Some(f), Some(&i)) = (s.factor.clone(), s.queue.front()) {
                     break (i, f);
                 }
-                if let Some((key, task)) = s.task.take() {
-                    s.running = Some(key.clone());
-                    drop(s);
-                    let result = task();
-                    s = shared.lock();
-                    s.running = None;
-                    s.finished = Some((key, result));
-                    shared.idle.notify_all();
-                    continue;
-                }
                 s = shared.wake.wait(s).unwrap_or_else(|e| e.into_inner());
             }
         };
@@ -235,8 +176,6 @@ fn work(shared: &Shared) {
         s.dead = true;
         s.queue.clear();
         s.queued.clear();
-        s.task = None;
-        s.running = None;
     }
     shared.idle.notify_all();
 }
