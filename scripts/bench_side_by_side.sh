@@ -38,9 +38,10 @@ for kind in monolithic $algorithms; do
   run "new $kind" "$new" "$kind"
 done
 # The new code's IQN-ILS co-simulation without the overlapped first evaluation (the units called one
-# after the other, as the old code does), and with the train unit's cars on two threads (which turns
-# the overlap off: the two would compete for the second core); the monolithic reference likewise.
+# after the other, as the old code does), with the train unit's cars on two threads (beside the
+# overlapped bridge, and without the overlap), and the monolithic reference on two threads.
 run "new iqn-ils, overlap off" "$new" iqn-ils --overlap off
 run "new iqn-ils, threads 2" "$new" iqn-ils --threads 2
+run "new iqn-ils, threads 2, overlap off" "$new" iqn-ils --threads 2 --overlap off
 run "new monolithic, threads 2" "$new" monolithic --threads 2
 rm -rf "$out"
