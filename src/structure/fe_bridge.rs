@@ -1108,43 +1108,58 @@ impl FeBridge {
     /// The condensed rail response of [`Condensed`] for the wheelsets of `seed` at their positions
     /// (their forces unused), from the cached columns.
     fn condensed_rails(&mut self, h: f64, seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<Vec<f64>, StructureError> {
-        let rows = 12 * seed.len();
-        let mut m = vec![0.0; 8 * seed.len() * rows];
         let eqs = self.layout.seed_load_equations(seed);
         if eqs.is_empty() {
-            return Ok(m);
+            return Ok(vec![0.0; 8 * seed.len() * 12 * seed.len()]);
         }
         cache.ensure(&mut self.core, &self.layout.asm, eqs.iter().copied())?;
+        let positions: Vec<f64> = seed.iter().map(|l| l.x).collect();
         if self.options.prefetch {
-            let positions: Vec<f64> = seed.iter().map(|l| l.x).collect();
             cache.ahead(&mut self.core, &self.layout, h, &positions)?;
         }
-        let rail_reads: Vec<Vec<(usize, [f64; 3])>> =
-            seed.iter().flat_map(|l| Side::BOTH.map(|side| self.layout.rail_read_weights(side, l.x))).collect();
-        let (g, nr, read_at) = cache.gather(&eqs, &rail_reads);
+        // Every unit load component, column 8·k + 4·side + q.
+        let load_w: Vec<Vec<(usize, f64)>> = positions
+            .iter()
+            .flat_map(|&x| Side::BOTH.into_iter().flat_map(move |side| (0..4).map(move |q| (x, side, q))))
+            .map(|(x, side, q)| {
+                let mut comp = [0.0; 4];
+                comp[q] = 1.0;
+                self.layout.rail_load_weights(side, x, comp)
+            })
+            .collect();
+        Ok(self.load_responses(h, &positions, &load_w, &eqs, cache))
+    }
+
+    /// The rail motion `[uy, uz, rx, vy, vz, wx]` at the positions `read` (left then right rail at
+    /// each) caused by each unit load component of `load_w` (its weights by equation) at the end of a
+    /// step of length `h`, from the cached columns of `loaded` (every equation of `load_w`, in order,
+    /// each once): `12·read.len()` values per component, one component after the other, zero for a
+    /// component without weights (a wheel off the rails).
+    fn load_responses(&self, h: f64, read: &[f64], load_w: &[Vec<(usize, f64)>], loaded: &[usize], cache: &InfluenceCache) -> Vec<f64> {
+        let read_w: Vec<Vec<(usize, [f64; 3])>> =
+            read.iter().flat_map(|&x| Side::BOTH.map(|side| self.layout.rail_read_weights(side, x))).collect();
+        let rows = 6 * read_w.len();
+        // The columns' entries at the equations read, gathered once (each column is read at a few
+        // scattered entries, many times).
+        let (g, nr, read_at) = cache.gather(loaded, &read_w);
         let (fu, fv) = self.core.integ.response_factors(h);
+        let mut out = vec![0.0; rows * load_w.len()];
         let mut a = vec![0.0; nr];
-        for (k, l) in seed.iter().enumerate() {
-            for side in Side::BOTH {
-                for q in 0..4 {
-                    let mut comp = [0.0; 4];
-                    comp[q] = 1.0;
-                    let lw = self.layout.rail_load_weights(side, l.x, comp);
-                    if lw.is_empty() {
-                        continue;
-                    }
-                    a.iter_mut().for_each(|x| *x = 0.0);
-                    for &(i, w) in &lw {
-                        let e = eqs.binary_search(&i).expect("every equation loaded is listed");
-                        for (x, gv) in a.iter_mut().zip(&g[e * nr..(e + 1) * nr]) {
-                            *x += w * gv;
-                        }
-                    }
-                    rail_outputs(&read_at, &a, fu, fv, &mut m[(8 * k + 4 * side.index() + q) * rows..][..rows]);
+        for (c, lw) in load_w.iter().enumerate() {
+            if lw.is_empty() {
+                continue;
+            }
+            // K_eff⁻¹·(this load) at the equations read.
+            a.iter_mut().for_each(|x| *x = 0.0);
+            for &(i, w) in lw {
+                let e = loaded.binary_search(&i).expect("every equation loaded is listed");
+                for (x, gv) in a.iter_mut().zip(&g[e * nr..(e + 1) * nr]) {
+                    *x += w * gv;
                 }
             }
+            rail_outputs(&read_at, &a, fu, fv, &mut out[c * rows..(c + 1) * rows]);
         }
-        Ok(m)
+        out
     }
 
     /// Block until the background solver of influence columns ([`SolveOptions::prefetch`]) has solved
@@ -1216,36 +1231,18 @@ impl FeBridge {
                 self.layout.rail_load_weights(side, x, comp)
             })
             .collect();
-        cache.calls += 1;
-        cache.ensure(&mut self.core, &self.layout.asm, load_w.iter().flatten().map(|&(i, _)| i))?;
-        if self.options.prefetch {
-            cache.ahead(&mut self.core, &self.layout, h, read)?;
-        }
-        let (fu, fv) = self.core.integ.response_factors(h);
-        // Read weights per position and side: equation → [uy, uz, rx] coefficients.
-        let read_w: Vec<Vec<(usize, [f64; 3])>> =
-            read.iter().flat_map(|&x| Side::BOTH.map(|side| self.layout.rail_read_weights(side, x))).collect();
-        // The equations loaded and read, each once and in order, and the columns' entries there
-        // (gathered once per call: each column is read at a few scattered entries, many times).
+        // The equations loaded, each once and in order.
         let mut loaded: Vec<usize> = load_w.iter().flatten().map(|&(i, _)| i).collect();
         loaded.sort_unstable();
         loaded.dedup();
-        let (gathered, nr, read_at) = cache.gather(&loaded, &read_w);
-        let mut out = Vec::with_capacity(loads.len());
-        let mut a = vec![0.0; nr];
-        for lw in &load_w {
-            // K_eff⁻¹·(this load) at the equations read.
-            a.iter_mut().for_each(|x| *x = 0.0);
-            for &(i, w) in lw {
-                let k = loaded.binary_search(&i).expect("every equation loaded is listed");
-                for (x, g) in a.iter_mut().zip(&gathered[k * nr..(k + 1) * nr]) {
-                    *x += w * g;
-                }
-            }
-            let mut col = vec![0.0; 6 * read_w.len()];
-            rail_outputs(&read_at, &a, fu, fv, &mut col);
-            out.push(col);
+        cache.calls += 1;
+        cache.ensure(&mut self.core, &self.layout.asm, loaded.iter().copied())?;
+        if self.options.prefetch {
+            cache.ahead(&mut self.core, &self.layout, h, read)?;
         }
+        let responses = self.load_responses(h, read, &load_w, &loaded, cache);
+        let rows = 12 * read.len();
+        let out = (0..load_w.len()).map(|c| responses[c * rows..(c + 1) * rows].to_vec()).collect();
         Ok(Some(out))
     }
 
