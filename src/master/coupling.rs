@@ -399,16 +399,23 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
 
     /// One evaluation of the fixed-point map from `t`: train with `x_guess`, bridge with its forces.
     fn evaluate(&mut self, t: f64, h: f64, x_guess: &[f64], x_out: &mut [f64]) -> Result<(), CouplingError> {
-        let (a, b) = (self.first.name().to_string(), self.second.name().to_string());
+        let a = self.first.name().to_string();
         timed!(self.time.first, {
             self.first.set_inputs(x_guess).map_err(|e| unit_err(&a, e))?;
             self.first.do_step(t, h).map_err(|e| unit_err(&a, e))?;
             self.first.get_outputs(&mut self.f).map_err(|e| unit_err(&a, e))
         })?;
+        self.second_with_forces(t, h, x_out)
+    }
+
+    /// The second unit's step from `t` with the first unit's forces, its outputs into `x_out`.
+    fn second_with_forces(&mut self, t: f64, h: f64, x_out: &mut [f64]) -> Result<(), CouplingError> {
+        let name = self.second.name().to_string();
+        let name = name.as_str();
         timed!(self.time.second, {
-            self.second.set_inputs(&self.f).map_err(|e| unit_err(&b, e))?;
-            self.second.do_step(t, h).map_err(|e| unit_err(&b, e))?;
-            self.second.get_outputs(x_out).map_err(|e| unit_err(&b, e))
+            self.second.set_inputs(&self.f).map_err(|e| unit_err(name, e))?;
+            self.second.do_step(t, h).map_err(|e| unit_err(name, e))?;
+            self.second.get_outputs(x_out).map_err(|e| unit_err(name, e))
         })
     }
 
@@ -464,11 +471,7 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
         self.time.waited += (wall - ta).max(0.0);
         ra.map_err(|e| unit_err(&a, e))?;
         rb.map_err(|e| unit_err(&b, e))?;
-        timed!(self.time.second, {
-            self.second.set_inputs(&self.f).map_err(|e| unit_err(&b, e))?;
-            self.second.do_step(t, h).map_err(|e| unit_err(&b, e))?;
-            self.second.get_outputs(x_out).map_err(|e| unit_err(&b, e))
-        })
+        self.second_with_forces(t, h, x_out)
     }
 
     /// One evaluation of the fixed-point map: the overlapped first one of a step when `*overlapped`
