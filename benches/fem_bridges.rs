@@ -106,5 +106,59 @@ fn bench_modal(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench, bench_modal);
+/// One solve with the factorised effective matrix (1 ms step, as the co-simulation), by the
+/// project's compact simplicial factor and by faer's own solver on the same factorisation, and the
+/// interleaved solve of 16 right-hand sides (the influence columns).
+fn bench_solve(c: &mut Criterion) {
+    let res = source_resources();
+    let def = BridgeDefinition::from_path(&res.join("bridges/alverca.toml")).unwrap();
+    let b = FeBridge::new(&def, 16, SolveOptions::default()).unwrap();
+    let eff = effective(&b, 1e-3);
+    let n = eff.order();
+    let rhs: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin()).collect();
+    let ours = railbridge::fem::simplicial::SimplicialLlt::factor(&eff).unwrap().unwrap();
+    let mut trip = Vec::new();
+    for i in 0..n {
+        for (j, v) in eff.row(i) {
+            if j <= i {
+                trip.push(faer::sparse::Triplet::new(i, j, v));
+            }
+        }
+    }
+    let mat = faer::sparse::SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip).unwrap();
+    let theirs = mat.sp_cholesky(faer::Side::Lower).unwrap();
+    println!("alverca effective matrix: {n} equations, {} entries in L", ours.factor_nnz());
+    let mut g = c.benchmark_group("alverca/solve");
+    g.sample_size(50);
+    let mut x = rhs.clone();
+    g.bench_function("compact simplicial, one right-hand side", |bch| {
+        bch.iter(|| {
+            x.copy_from_slice(&rhs);
+            ours.solve_in_place(black_box(&mut x));
+        })
+    });
+    g.bench_function("faer, one right-hand side", |bch| {
+        bch.iter(|| {
+            x.copy_from_slice(&rhs);
+            faer::linalg::solvers::Solve::solve_in_place(&theirs, faer::MatMut::from_column_major_slice_mut(black_box(&mut x), n, 1));
+        })
+    });
+    let many: Vec<f64> = (0..16 * n).map(|i| (0.37 * i as f64).sin()).collect();
+    let mut xm = many.clone();
+    g.bench_function("compact simplicial, 16 right-hand sides", |bch| {
+        bch.iter(|| {
+            xm.copy_from_slice(&many);
+            ours.solve_many_in_place(black_box(&mut xm), 16);
+        })
+    });
+    g.bench_function("faer, 16 right-hand sides", |bch| {
+        bch.iter(|| {
+            xm.copy_from_slice(&many);
+            faer::linalg::solvers::Solve::solve_in_place(&theirs, faer::MatMut::from_column_major_slice_mut(black_box(&mut xm), n, 16));
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench, bench_modal, bench_solve);
 criterion_main!(benches);

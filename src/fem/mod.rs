@@ -5,6 +5,7 @@ pub mod beam;
 pub mod modal;
 pub mod model;
 pub mod newmark;
+pub mod simplicial;
 pub mod solver;
 pub mod sparse;
 

@@ -2,8 +2,8 @@
 //!
 //! Two are available and compared by `benches/fem_bridges.rs` on the bridges of the study:
 //! - [`SolverKind::Band`]: the crate's band Cholesky on the RCM numbering of [`super::model`];
-//! - [`SolverKind::Sparse`]: faer's sparse Cholesky (AMD fill-reducing ordering, simplicial or
-//!   supernodal chosen by faer), with the symbolic analysis kept for refactorisation.
+//! - [`SolverKind::Sparse`]: faer's simplicial sparse Cholesky (AMD fill-reducing ordering), solved
+//!   by [`SimplicialLlt`]'s own loops (faer's own solver only for a factor beyond 32-bit indices).
 //!
 //! Measured (alverca, 10 284 DOFs; volga, 26 532 DOFs): step with 16 wheelsets 0.66 / 1.38 ms with
 //! faer against 1.22 / 2.20 ms with the band solver; factorisation 11.6 / 27 ms against 35 / 50 ms.
@@ -13,6 +13,7 @@
 //! bit-identical.
 
 use super::banded::BandCholesky;
+use super::simplicial::SimplicialLlt;
 use super::sparse::CsrMatrix;
 use super::FemError;
 use faer::linalg::solvers::Solve;
@@ -32,8 +33,10 @@ pub enum SolverKind {
 pub enum SpdFactor {
     /// Band Cholesky.
     Band(BandCholesky),
-    /// faer sparse LLᵀ.
+    /// faer sparse LLᵀ (a factor too large for [`SimplicialLlt`]'s 32-bit indices).
     Sparse(Box<faer::sparse::linalg::solvers::Llt<usize, f64>>),
+    /// faer's simplicial LLᵀ in the compact form of [`SimplicialLlt`].
+    Simplicial(Box<SimplicialLlt>),
 }
 
 impl SpdFactor {
@@ -42,6 +45,12 @@ impl SpdFactor {
         match kind {
             SolverKind::Band => Ok(SpdFactor::Band(BandCholesky::factor(a)?)),
             SolverKind::Sparse => {
+                match SimplicialLlt::factor(a) {
+                    Ok(Some(f)) => return Ok(SpdFactor::Simplicial(Box::new(f))),
+                    Ok(None) => {}
+                    // faer does not say where it broke down; the band factorisation does
+                    Err(e) => return Err(BandCholesky::factor(a).err().unwrap_or(e)),
+                }
                 let n = a.order();
                 let mut trip = Vec::with_capacity(a.nnz() / 2 + n);
                 for i in 0..n {
@@ -76,11 +85,13 @@ impl SpdFactor {
         match self {
             SpdFactor::Band(f) => f.order(),
             SpdFactor::Sparse(f) => faer::linalg::solvers::ShapeCore::nrows(f.as_ref()),
+            SpdFactor::Simplicial(f) => f.order(),
         }
     }
 
     /// Solve `A·X = B` in place for the `k` right-hand sides stored one after the other in `x`
-    /// (column-major, `x.len()` a multiple of `k`): the factor is read once for all of them.
+    /// (column-major, `x.len()` a multiple of `k`): the factor is read once for several of them, and
+    /// each column comes out bit for bit as from [`Self::solve_in_place`].
     pub fn solve_many_in_place(&self, x: &mut [f64], k: usize) {
         if k == 0 || x.is_empty() {
             return;
@@ -89,6 +100,7 @@ impl SpdFactor {
         match self {
             SpdFactor::Band(f) => x.chunks_mut(n).for_each(|c| f.solve_in_place(c)),
             SpdFactor::Sparse(f) => f.solve_in_place(faer::MatMut::from_column_major_slice_mut(x, n, k)),
+            SpdFactor::Simplicial(f) => f.solve_many_in_place(x, k),
         }
     }
 
@@ -101,6 +113,7 @@ impl SpdFactor {
                 let m = faer::MatMut::from_column_major_slice_mut(x, n, 1);
                 f.solve_in_place(m);
             }
+            SpdFactor::Simplicial(f) => f.solve_in_place(x),
         }
     }
 }

@@ -147,25 +147,27 @@ impl Drop for Prefetcher {
 fn work(shared: &Shared) {
     lower_priority();
     let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| loop {
-        let (i, f) = {
+        let (batch, f) = {
             let mut s = shared.lock();
             loop {
                 if s.stop {
                     return;
                 }
-                if let (Some(f), Some(&i)) = (s.factor.clone(), s.queue.front()) {
-                    break (i, f);
+                if let (Some(f), false) = (s.factor.clone(), s.queue.is_empty()) {
+                    break (s.queue.iter().take(BATCH).copied().collect::<Vec<usize>>(), f);
                 }
                 s = shared.wake.wait(s).unwrap_or_else(|e| e.into_inner());
             }
         };
-        let col = unit_response(&f.factor, f.scale, i);
+        let cols = unit_responses(&f.factor, f.scale, &batch);
         let mut s = shared.lock();
-        // Keep it only if it was not withdrawn or made stale meanwhile.
+        // Keep each only if it was not withdrawn or made stale meanwhile.
         let current = s.factor.as_ref().is_some_and(|g| g.h_bits == f.h_bits && Arc::ptr_eq(&g.factor, &f.factor));
-        if current && s.queued.remove(&i) {
-            s.queue.retain(|&j| j != i);
-            s.done.insert(i, col);
+        for (i, col) in batch.into_iter().zip(cols) {
+            if current && s.queued.remove(&i) {
+                s.queue.retain(|&j| j != i);
+                s.done.insert(i, col);
+            }
         }
         if s.queue.is_empty() {
             shared.idle.notify_all();
@@ -180,16 +182,24 @@ fn work(shared: &Shared) {
     shared.idle.notify_all();
 }
 
-/// The column `scale·A⁻¹·e_i` of the factorised matrix `A` of order `factor`'s: the computation of
-/// [`crate::fem::newmark::HhtIntegrator::end_load_responses`] for one unit load.
-pub(crate) fn unit_response(factor: &SpdFactor, scale: f64, i: usize) -> Vec<f64> {
-    let mut col = vec![0.0; factor.order()];
-    col[i] = 1.0;
-    factor.solve_in_place(&mut col);
-    for x in col.iter_mut() {
-        *x *= scale;
+/// Columns the worker solves together: the factor's solve of four interleaved right-hand sides
+/// costs about 1.9 single solves on alverca (`benches/fem_bridges.rs`).
+const BATCH: usize = 4;
+
+/// The columns `scale·A⁻¹·e_i` of the factorised matrix `A` for each `i` of `eqs`, solved together
+/// (each bit for bit as alone, see [`SpdFactor::solve_many_in_place`]): the computation of
+/// [`crate::fem::newmark::HhtIntegrator::end_load_responses`] for unit loads.
+pub(crate) fn unit_responses(factor: &SpdFactor, scale: f64, eqs: &[usize]) -> Vec<Vec<f64>> {
+    let n = factor.order();
+    let mut block = vec![0.0; n * eqs.len()];
+    for (k, &i) in eqs.iter().enumerate() {
+        block[k * n + i] = 1.0;
     }
-    col
+    factor.solve_many_in_place(&mut block, eqs.len());
+    block
+        .chunks_exact(n)
+        .map(|c| c.iter().map(|x| x * scale).collect())
+        .collect()
 }
 
 /// The worker yields to every other thread of the process (it only does work ahead of need): the

@@ -141,7 +141,7 @@ impl SteppingCore {
         } else {
             let kind = match self.mass_factor {
                 SpdFactor::Band(_) => SolverKind::Band,
-                SpdFactor::Sparse(_) => SolverKind::Sparse,
+                SpdFactor::Sparse(_) | SpdFactor::Simplicial(_) => SolverKind::Sparse,
             };
             let factor = SpdFactor::factor(kind, &self.sys.k).map_err(|source| StructureError::Singular {
                 dof: failed_equation(&source).map_or_else(String::new, |i| map.equation_label(i)),
