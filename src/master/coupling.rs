@@ -9,7 +9,7 @@
 //! implicit, monolithic solution of the coupled equations at `t + h`.
 
 use crate::master::predict::{group_by_key, Extrapolator};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, DVectorView};
 
 /// Errors of the unit side (loading or calling a unit), carried through the algorithms.
 pub type UnitError = Box<dyn std::error::Error + Send + Sync>;
@@ -289,6 +289,8 @@ pub struct Coupler<A: CouplingUnit, B: CouplingUnit> {
     /// The first unit's outputs at the start of the last step (the overlapped first evaluation
     /// extrapolates from them and the current ones).
     f_before: Option<Vec<f64>>,
+    /// IQN-ILS: buffers of the update.
+    iqn: IqnBuffers,
     /// Time split accumulated over all steps.
     pub time: TimeSplit,
 }
@@ -360,6 +362,7 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
             train_history: Vec::new(),
             warnings: Vec::new(),
             f_before: None,
+            iqn: IqnBuffers::default(),
             time: TimeSplit::default(),
         })
     }
@@ -716,22 +719,22 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
                 let vb: Vec<DVector<f64>> = cols_v.iter().map(|v| DVector::from_iterator(nb, rows.iter().map(|&j| v[j]))).collect();
                 let wb: Vec<DVector<f64>> = cols_w.iter().map(|w| DVector::from_iterator(nb, rows.iter().map(|&j| w[j]))).collect();
                 // J ← J + (W − J·V)·V⁺ with V⁺ = R⁻¹Qᵀ from the filtered QR of V.
-                let FilteredQr { q, rr, kept } = FilteredQr::new(&vb.iter().collect::<Vec<_>>(), self.opts.filter);
-                if kept.is_empty() {
+                let qr = FilteredQr::new(&vb.iter().collect::<Vec<_>>(), self.opts.filter);
+                if qr.kept.is_empty() {
                     continue;
                 }
                 let mut jac = self.jacobians[b].take().unwrap_or_else(|| DMatrix::zeros(nb, nb));
-                let mut y: Vec<DVector<f64>> = Vec::with_capacity(kept.len());
-                for (i, &c) in kept.iter().enumerate() {
+                let mut y: Vec<DVector<f64>> = Vec::with_capacity(qr.len());
+                for (i, &c) in qr.kept.iter().enumerate() {
                     let mut z = &wb[c] - &jac * &vb[c];
                     for (k, yk) in y.iter().enumerate() {
-                        z.axpy(-rr[i][k], yk, 1.0);
+                        z.axpy(-qr.r(k, i), yk, 1.0);
                     }
-                    z /= rr[i][i];
+                    z /= qr.r(i, i);
                     y.push(z);
                 }
-                for (yi, qi) in y.iter().zip(&q) {
-                    jac.ger(1.0, yi, qi, 1.0);
+                for (i, yi) in y.iter().enumerate() {
+                    jac.ger(1.0, yi, &DVectorView::from_slice(qr.q(i), nb), 1.0);
                 }
                 if jac.iter().all(|v| v.is_finite()) {
                     self.jacobians[b] = Some(jac);
@@ -755,15 +758,16 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
             let vb: Vec<DVector<f64>> = cols_v.iter().map(|v| DVector::from_iterator(nb, rows.iter().map(|&j| v[j]))).collect();
             let mut rest = DVector::from_iterator(nb, rows.iter().map(|&j| r[j]));
             let qr = FilteredQr::new(&vb.iter().collect::<Vec<_>>(), self.opts.filter);
-            if qr.q.is_empty() && jac.is_none() {
+            if qr.len() == 0 && jac.is_none() {
                 continue;
             }
             any = true;
-            let alpha = qr.solve(&rest);
+            let alpha = qr.solve(rest.as_slice());
             // What this step's pairs do not explain: r + V·α = r − Q·Qᵀ·r.
-            for qi in &qr.q {
+            for i in 0..qr.len() {
+                let qi = DVectorView::from_slice(qr.q(i), nb);
                 let d = qi.dot(&rest);
-                rest.axpy(-d, qi, 1.0);
+                rest.axpy(-d, &qi, 1.0);
             }
             for (i, &c) in qr.kept.iter().enumerate() {
                 for &j in rows {
@@ -856,8 +860,9 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
     }
 
     /// IQN-ILS update: x̃ = x + W·α with α = argmin ‖V·α + r‖, V and W from this step's secant pairs
-    /// (newest first) and those of past steps, filtered by modified Gram–Schmidt.
-    fn iqn_update(&self, r: &[f64], x_out: &[f64], cols_v: &[DVector<f64>], cols_w: &[DVector<f64>]) -> Option<Vec<f64>> {
+    /// (newest first) and those of past steps, filtered by modified Gram–Schmidt. The factorisation
+    /// and the block's rows live in buffers kept from one iteration to the next.
+    fn iqn_update(&mut self, r: &[f64], x_out: &[f64], cols_v: &[DVector<f64>], cols_w: &[DVector<f64>]) -> Option<Vec<f64>> {
         let n = r.len();
         let mut vs: Vec<&DVector<f64>> = cols_v.iter().collect();
         let mut ws: Vec<&DVector<f64>> = cols_w.iter().collect();
@@ -869,20 +874,28 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
             return None;
         }
         let mut out = x_out.to_vec();
-        let all: Vec<Vec<usize>> = vec![(0..n).collect()];
+        let all: Vec<Vec<usize>> = if self.blocks.len() > 1 { Vec::new() } else { vec![(0..n).collect()] };
         let blocks = if self.blocks.len() > 1 { &self.blocks } else { &all };
+        let IqnBuffers { rows, rc, alpha, qr } = &mut self.iqn;
         for block in blocks {
             // The least squares on the rows that are not zero in every column and in the residual (the
             // interface variables of absent wheelsets, say): the same solution, at a fraction of the cost.
-            let rows: Vec<usize> = block.iter().copied().filter(|&j| r[j] != 0.0 || vs.iter().any(|v| v[j] != 0.0)).collect();
+            rows.clear();
+            rows.extend(block.iter().copied().filter(|&j| r[j] != 0.0 || vs.iter().any(|v| v[j] != 0.0)));
             if rows.is_empty() {
                 continue;
             }
-            let vr: Vec<DVector<f64>> = vs.iter().map(|v| DVector::from_iterator(rows.len(), rows.iter().map(|&j| v[j]))).collect();
-            let rc = DVector::from_iterator(rows.len(), rows.iter().map(|&j| r[j]));
-            let qr = FilteredQr::new(&vr.iter().collect::<Vec<_>>(), self.opts.filter);
-            let alpha = qr.solve(&rc);
-            let targets: &[usize] = if blocks.len() == 1 { &all[0] } else { block };
+            rc.clear();
+            rc.extend(rows.iter().map(|&j| r[j]));
+            let rows = &rows[..];
+            qr.factor(vs.len(), rows.len(), self.opts.filter, |c, u| {
+                let v = vs[c];
+                for (uk, &j) in u.iter_mut().zip(rows) {
+                    *uk = v[j];
+                }
+            });
+            qr.solve_into(rc, alpha);
+            let targets: &[usize] = if blocks.len() == 1 { &blocks[0] } else { block };
             for (i, &c) in qr.kept.iter().enumerate() {
                 let w = ws[c];
                 for &j in targets {
@@ -892,6 +905,20 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
         }
         out.iter().all(|v| v.is_finite()).then_some(out)
     }
+}
+
+/// Buffers of the IQN-ILS update, kept from one iteration to the next (the update factors every block
+/// at every iteration).
+#[derive(Debug, Default)]
+struct IqnBuffers {
+    /// The block's rows in the least squares.
+    rows: Vec<usize>,
+    /// The residual on those rows.
+    rc: Vec<f64>,
+    /// The least-squares coefficients.
+    alpha: Vec<f64>,
+    /// The factorisation of the block's secant columns.
+    qr: FilteredQr,
 }
 
 /// `I − G_b·J_b` of [`Coupler::newton_update`] for one block: `J_b = W_b·R⁻¹·Qᵀ·D_b` from the filtered
@@ -904,18 +931,18 @@ fn block_newton_matrix(
     weight: &[f64],
     gb: &DMatrix<f64>,
 ) -> Option<DMatrix<f64>> {
-    let (m, nb) = (qr.q.len(), xb.len());
+    let (m, nb) = (qr.len(), xb.len());
     if m == 0 {
         return None;
     }
-    // Y = R⁻¹·Qᵀ by back substitution, row by row (R[i][k] = rr[k][i] for k ≥ i).
+    // Y = R⁻¹·Qᵀ by back substitution, row by row (R[i][k] = `qr.r(i, k)` for k ≥ i).
     let mut y: Vec<DVector<f64>> = vec![DVector::zeros(nb); m];
     for i in (0..m).rev() {
-        let mut row = qr.q[i].clone();
+        let mut row = DVector::from_column_slice(qr.q(i));
         for k in i + 1..m {
-            row.axpy(-qr.rr[k][i], &y[k].clone(), 1.0);
+            row.axpy(-qr.r(i, k), &y[k].clone(), 1.0);
         }
-        y[i] = row / qr.rr[i][i];
+        y[i] = row / qr.r(i, i);
     }
     // J_b (|f_b| × nb) = Σ_i w_i ⊗ (y_i ∘ D_b).
     let mut jb = DMatrix::<f64>::zeros(fb.len(), nb);
@@ -943,66 +970,134 @@ fn interface_blocks(names: &[String]) -> Vec<Vec<usize>> {
     group_by_key(names, |n| if n.starts_with("wheelset[") { n.split('.').next().unwrap_or("") } else { "" })
 }
 
+/// The dot product of two slices of equal length in the summation order of nalgebra's `dot` for
+/// vectors of dynamic size (eight partial sums over the leading multiple of eight entries, combined in
+/// pairs, then the remaining entries in turn): the same value as `DVector::dot`, bit for bit, without
+/// the vectors.
+#[inline]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let split = n - n % 8;
+    let mut acc = [0.0f64; 8];
+    for (ca, cb) in a[..split].chunks_exact(8).zip(b[..split].chunks_exact(8)) {
+        for k in 0..8 {
+            acc[k] += ca[k] * cb[k];
+        }
+    }
+    let mut res = 0.0;
+    res += acc[0] + acc[4];
+    res += acc[1] + acc[5];
+    res += acc[2] + acc[6];
+    res += acc[3] + acc[7];
+    for k in split..n {
+        res += a[k] * b[k];
+    }
+    res
+}
+
 /// Modified Gram–Schmidt of secant columns with the filter (a column is dropped when its part
-/// orthogonal to the kept ones is below `filter` times its norm).
+/// orthogonal to the kept ones is below `filter` times its norm). The storage is kept from one
+/// factorisation to the next ([`FilteredQr::factor`]): the IQN-ILS update factors every block at every
+/// iteration.
+#[derive(Debug, Default)]
 struct FilteredQr {
-    /// Orthonormal columns.
-    q: Vec<DVector<f64>>,
-    /// R by columns: column i in `rr[i][0..=i]`.
-    rr: Vec<Vec<f64>>,
+    /// Rows of the columns.
+    dim: usize,
+    /// Orthonormal columns, `dim` values each, one after the other.
+    q: Vec<f64>,
+    /// R by columns: column i in `rr[i·dim..][..=i]`.
+    rr: Vec<f64>,
     /// Indices of the kept columns.
     kept: Vec<usize>,
+    /// Scratch column (the candidate being orthogonalised).
+    u: Vec<f64>,
 }
 
 impl FilteredQr {
     fn new(vs: &[&DVector<f64>], filter: f64) -> Self {
-        let mut qr = Self { q: Vec::new(), rr: Vec::new(), kept: Vec::new() };
+        let mut qr = Self::default();
         let dim = vs.first().map_or(0, |v| v.len());
-        // One scratch column and coefficient list for all candidates (most are filtered out).
-        let mut u = DVector::zeros(dim);
-        let mut coeffs = Vec::with_capacity(dim + 1);
-        for (c, v) in vs.iter().enumerate() {
-            if qr.q.len() == dim {
+        qr.factor(vs.len(), dim, filter, |c, u| u.copy_from_slice(vs[c].as_slice()));
+        qr
+    }
+
+    /// Factor the columns `0..count` of `dim` rows, column `c` written into its argument by
+    /// `column(c, ·)` (only the columns looked at are asked for).
+    fn factor(&mut self, count: usize, dim: usize, filter: f64, mut column: impl FnMut(usize, &mut [f64])) {
+        self.dim = dim;
+        self.kept.clear();
+        self.q.resize(dim * dim, 0.0);
+        self.rr.resize(dim * dim, 0.0);
+        self.u.resize(dim, 0.0);
+        let u = &mut self.u[..];
+        for c in 0..count {
+            let m = self.kept.len();
+            if m == dim {
                 // As many orthonormal columns as rows: what any further column has orthogonal to them
                 // is round-off, below the filter (the blocks have 12 rows, the columns of 16 steps are
                 // several times more).
                 break;
             }
-            u.copy_from(*v);
-            let norm0 = u.norm();
+            column(c, u);
+            let norm0 = dot(u, u).sqrt();
             if norm0 == 0.0 || !norm0.is_finite() {
                 continue;
             }
-            coeffs.clear();
-            for qi in &qr.q {
-                let d = qi.dot(&u);
-                u.axpy(-d, qi, 1.0);
-                coeffs.push(d);
+            let (q, coeffs) = (&self.q[..m * dim], &mut self.rr[m * dim..(m + 1) * dim]);
+            for (qi, coeff) in q.chunks_exact(dim).zip(coeffs.iter_mut()) {
+                let d = dot(qi, u);
+                let a = -d;
+                for (uk, qk) in u.iter_mut().zip(qi) {
+                    *uk += a * qk;
+                }
+                *coeff = d;
             }
-            let nu = u.norm();
+            let nu = dot(u, u).sqrt();
             if nu < filter * norm0 {
                 continue;
             }
-            coeffs.push(nu);
-            qr.q.push(&u / nu);
-            qr.rr.push(coeffs.clone());
-            qr.kept.push(c);
+            coeffs[m] = nu;
+            for (qk, uk) in self.q[m * dim..(m + 1) * dim].iter_mut().zip(u.iter()) {
+                *qk = uk / nu;
+            }
+            self.kept.push(c);
         }
-        qr
     }
 
-    /// α minimising ‖V·α + r‖ over the kept columns: R·α = −Qᵀ·r by back substitution.
-    fn solve(&self, r: &DVector<f64>) -> Vec<f64> {
-        let m = self.q.len();
-        let rhs: Vec<f64> = self.q.iter().map(|qi| -qi.dot(r)).collect();
-        let mut alpha = vec![0.0; m];
+    /// Number of kept columns.
+    fn len(&self) -> usize {
+        self.kept.len()
+    }
+
+    /// Orthonormal column `i`.
+    fn q(&self, i: usize) -> &[f64] {
+        &self.q[i * self.dim..(i + 1) * self.dim]
+    }
+
+    /// Entry `i` of column `k` of R (`i ≤ k`).
+    fn r(&self, i: usize, k: usize) -> f64 {
+        self.rr[k * self.dim + i]
+    }
+
+    /// α minimising ‖V·α + r‖ over the kept columns: R·α = −Qᵀ·r by back substitution, into `alpha`.
+    fn solve_into(&self, r: &[f64], alpha: &mut Vec<f64>) {
+        let m = self.len();
+        alpha.clear();
+        alpha.extend((0..m).map(|i| -dot(self.q(i), r)));
         for i in (0..m).rev() {
-            let mut s = rhs[i];
+            let mut s = alpha[i];
             for k in i + 1..m {
-                s -= self.rr[k][i] * alpha[k];
+                s -= self.r(i, k) * alpha[k];
             }
-            alpha[i] = s / self.rr[i][i];
+            alpha[i] = s / self.r(i, i);
         }
+    }
+
+    /// [`Self::solve_into`] into a new vector.
+    fn solve(&self, r: &[f64]) -> Vec<f64> {
+        let mut alpha = Vec::new();
+        self.solve_into(r, &mut alpha);
         alpha
     }
 }

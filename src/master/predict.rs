@@ -32,13 +32,6 @@ pub fn group_by_key<'a>(names: &'a [String], key: impl Fn(&'a str) -> &'a str) -
     groups
 }
 
-/// The normal equations of one group contributed by one step.
-#[derive(Debug, Clone)]
-struct Contribution {
-    ata: DMatrix<f64>,
-    atb: DVector<f64>,
-}
-
 /// Online extrapolation of a vector series (see the module docs).
 #[derive(Debug, Clone)]
 pub struct Extrapolator {
@@ -48,8 +41,10 @@ pub struct Extrapolator {
     scale: Vec<f64>,
     /// Past values, scaled, oldest first (at most `window + lags + 2`).
     past: VecDeque<Vec<f64>>,
-    /// Per step (oldest first), per group: that step's share of the normal equations.
-    contributions: VecDeque<Vec<Contribution>>,
+    /// Per step (oldest first): that step's share of the normal equations, group after group, each
+    /// as the lower triangle of AᵀA by rows (`lags·(lags + 1)/2` values) followed by Aᵀb (`lags`
+    /// values); see [`Extrapolator::share`].
+    contributions: VecDeque<Vec<f64>>,
 }
 
 impl Extrapolator {
@@ -57,6 +52,11 @@ impl Extrapolator {
     /// component in the fit (1 / its tolerance, say); `lags` = 0 is linear extrapolation alone.
     pub fn new(groups: Vec<Vec<usize>>, scale: Vec<f64>, lags: usize, window: usize) -> Self {
         Self { lags, window: window.max(1), groups, scale, past: VecDeque::new(), contributions: VecDeque::new() }
+    }
+
+    /// Values per group in a step's share of the normal equations: the lower triangle of AᵀA and Aᵀb.
+    fn share(&self) -> usize {
+        self.lags * (self.lags + 1) / 2 + self.lags
     }
 
     /// Groups of components by the last `.`-separated part of their names (`uy`, `Fz`, …).
@@ -85,36 +85,28 @@ impl Extrapolator {
         if l >= self.lags + 3 {
             let m = l - 1;
             let p = &self.past;
-            let contrib = self
-                .groups
-                .iter()
-                .map(|g| {
-                    let mut ata = DMatrix::zeros(self.lags, self.lags);
-                    let mut atb = DVector::zeros(self.lags);
-                    let mut a = vec![0.0; self.lags];
-                    for &j in g {
-                        if (m - self.lags - 1..=m).any(|i| p[i][j] == 0.0) {
-                            continue;
-                        }
-                        let b = p[m][j] - 2.0 * p[m - 1][j] + p[m - 2][j];
-                        for (k, ak) in a.iter_mut().enumerate() {
-                            *ak = p[m - 1 - k][j] - p[m - 2 - k][j];
-                        }
-                        for r in 0..self.lags {
-                            atb[r] += a[r] * b;
-                            for c in 0..=r {
-                                ata[(r, c)] += a[r] * a[c];
-                            }
+            let (lags, share) = (self.lags, self.share());
+            let mut contrib = vec![0.0; share * self.groups.len()];
+            let mut a = vec![0.0; lags];
+            for (g, part) in self.groups.iter().zip(contrib.chunks_exact_mut(share)) {
+                let (ata, atb) = part.split_at_mut(share - lags);
+                for &j in g {
+                    if (m - lags - 1..=m).any(|i| p[i][j] == 0.0) {
+                        continue;
+                    }
+                    let b = p[m][j] - 2.0 * p[m - 1][j] + p[m - 2][j];
+                    for (k, ak) in a.iter_mut().enumerate() {
+                        *ak = p[m - 1 - k][j] - p[m - 2 - k][j];
+                    }
+                    for r in 0..lags {
+                        atb[r] += a[r] * b;
+                        let row = &mut ata[r * (r + 1) / 2..][..=r];
+                        for (c, e) in row.iter_mut().enumerate() {
+                            *e += a[r] * a[c];
                         }
                     }
-                    for r in 0..self.lags {
-                        for c in 0..r {
-                            ata[(c, r)] = ata[(r, c)];
-                        }
-                    }
-                    Contribution { ata, atb }
-                })
-                .collect();
+                }
+            }
             self.contributions.push_back(contrib);
             while self.contributions.len() > self.window {
                 self.contributions.pop_front();
@@ -137,13 +129,25 @@ impl Extrapolator {
         // it is held, not extrapolated from the jump.
         let mut pred: Vec<f64> = (0..last.len()).map(|j| if prev[j] == 0.0 { last[j] } else { 2.0 * last[j] - prev[j] }).collect();
         if self.lags > 0 && self.contributions.len() == self.window && l >= self.lags + 2 {
+            let (lags, share) = (self.lags, self.share());
+            let mut sum = vec![0.0; share];
             for (gi, g) in self.groups.iter().enumerate() {
-                let mut ata = DMatrix::<f64>::zeros(self.lags, self.lags);
-                let mut atb = DVector::<f64>::zeros(self.lags);
+                // The steps' shares summed oldest first (on the lower triangle only: AᵀA is symmetric).
+                sum.fill(0.0);
                 for c in &self.contributions {
-                    ata += &c[gi].ata;
-                    atb += &c[gi].atb;
+                    for (s, v) in sum.iter_mut().zip(&c[gi * share..(gi + 1) * share]) {
+                        *s += v;
+                    }
                 }
+                let mut ata = DMatrix::<f64>::zeros(lags, lags);
+                for r in 0..lags {
+                    for c in 0..=r {
+                        let v = sum[r * (r + 1) / 2 + c];
+                        ata[(r, c)] = v;
+                        ata[(c, r)] = v;
+                    }
+                }
+                let atb = DVector::from_column_slice(&sum[share - lags..]);
                 // A small ridge keeps a group with (nearly) no motion solvable.
                 let ridge = 1e-9 * ata.trace() / self.lags as f64 + f64::MIN_POSITIVE;
                 for d in 0..self.lags {
