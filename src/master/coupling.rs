@@ -1010,8 +1010,24 @@ struct FilteredQr {
     rr: Vec<f64>,
     /// Indices of the kept columns.
     kept: Vec<usize>,
-    /// Scratch column (the candidate being orthogonalised).
+    /// Scratch columns (the candidates being orthogonalised, [`BATCH`] of them).
     u: Vec<f64>,
+    /// Their coefficients on the kept columns.
+    coeffs: Vec<f64>,
+}
+
+/// Candidate columns [`FilteredQr`] orthogonalises together.
+const BATCH: usize = 4;
+
+/// `u ← u − (q·u)·q` in the operations of nalgebra's `dot` and `axpy` (see [`dot`]); returns `q·u`.
+#[inline]
+fn project_out(q: &[f64], u: &mut [f64]) -> f64 {
+    let d = dot(q, u);
+    let a = -d;
+    for (uk, qk) in u.iter_mut().zip(q) {
+        *uk += a * qk;
+    }
+    d
 }
 
 impl FilteredQr {
@@ -1024,44 +1040,74 @@ impl FilteredQr {
 
     /// Factor the columns `0..count` of `dim` rows, column `c` written into its argument by
     /// `column(c, ·)` (only the columns looked at are asked for).
-    fn factor(&mut self, count: usize, dim: usize, filter: f64, mut column: impl FnMut(usize, &mut [f64])) {
+    fn factor(&mut self, count: usize, dim: usize, filter: f64, column: impl FnMut(usize, &mut [f64])) {
         self.dim = dim;
         self.kept.clear();
         self.q.resize(dim * dim, 0.0);
         self.rr.resize(dim * dim, 0.0);
-        self.u.resize(dim, 0.0);
-        let u = &mut self.u[..];
-        for c in 0..count {
-            let m = self.kept.len();
-            if m == dim {
-                // As many orthonormal columns as rows: what any further column has orthogonal to them
-                // is round-off, below the filter (the blocks have 12 rows, the columns of 16 steps are
-                // several times more).
-                break;
+        // The wheelset blocks' size (2 rails × 6 quantities, INTERFACE.md) with the size known to the
+        // compiler; the same operations in the same order as for any other size.
+        if dim == 12 {
+            self.orthogonalise::<12>(count, filter, column);
+        } else {
+            self.orthogonalise::<0>(count, filter, column);
+        }
+    }
+
+    /// The Gram–Schmidt loop of [`Self::factor`] for columns of `N` rows (`N` = 0: `self.dim`).
+    ///
+    /// The candidates are taken [`BATCH`] at a time: each is projected out of the columns kept before
+    /// its batch alongside the others (independent chains of operations the processor overlaps), then,
+    /// in turn, out of those its batch has added, and filtered. Every candidate meets the kept columns
+    /// in their order with the same operations as one at a time, so the factors are those of the
+    /// sequential loop, bit for bit; a batch's candidates after the factor is full are wasted work.
+    fn orthogonalise<const N: usize>(&mut self, count: usize, filter: f64, mut column: impl FnMut(usize, &mut [f64])) {
+        let dim = if N > 0 { N } else { self.dim };
+        self.u.resize(BATCH * dim, 0.0);
+        self.coeffs.resize(BATCH * dim, 0.0);
+        let mut norm0 = [0.0; BATCH];
+        let mut start = 0;
+        // As many orthonormal columns as rows ends the loop: what any further column has orthogonal to
+        // them is round-off, below the filter (the blocks have 12 rows, the columns of 16 steps are
+        // several times more).
+        while start < count && self.kept.len() < dim {
+            let batch = BATCH.min(count - start);
+            let before = self.kept.len();
+            let (us, cs) = (&mut self.u[..batch * dim], &mut self.coeffs[..batch * dim]);
+            for (b, u) in us.chunks_exact_mut(dim).enumerate() {
+                column(start + b, u);
+                norm0[b] = dot(u, u).sqrt();
             }
-            column(c, u);
-            let norm0 = dot(u, u).sqrt();
-            if norm0 == 0.0 || !norm0.is_finite() {
-                continue;
-            }
-            let (q, coeffs) = (&self.q[..m * dim], &mut self.rr[m * dim..(m + 1) * dim]);
-            for (qi, coeff) in q.chunks_exact(dim).zip(coeffs.iter_mut()) {
-                let d = dot(qi, u);
-                let a = -d;
-                for (uk, qk) in u.iter_mut().zip(qi) {
-                    *uk += a * qk;
+            for (i, qi) in self.q[..before * dim].chunks_exact(dim).enumerate() {
+                for (u, coeffs) in us.chunks_exact_mut(dim).zip(cs.chunks_exact_mut(dim)) {
+                    coeffs[i] = project_out(qi, u);
                 }
-                *coeff = d;
             }
-            let nu = dot(u, u).sqrt();
-            if nu < filter * norm0 {
-                continue;
+            for (b, (u, coeffs)) in us.chunks_exact_mut(dim).zip(cs.chunks_exact_mut(dim)).enumerate() {
+                let m = self.kept.len();
+                if m == dim {
+                    break;
+                }
+                if norm0[b] == 0.0 || !norm0[b].is_finite() {
+                    continue;
+                }
+                let (q, q_new) = self.q.split_at_mut(m * dim);
+                for (i, qi) in q.chunks_exact(dim).enumerate().skip(before) {
+                    coeffs[i] = project_out(qi, u);
+                }
+                let nu = dot(u, u).sqrt();
+                if nu < filter * norm0[b] {
+                    continue;
+                }
+                let r = &mut self.rr[m * dim..(m + 1) * dim];
+                r[..m].copy_from_slice(&coeffs[..m]);
+                r[m] = nu;
+                for (qk, uk) in q_new[..dim].iter_mut().zip(u.iter()) {
+                    *qk = uk / nu;
+                }
+                self.kept.push(start + b);
             }
-            coeffs[m] = nu;
-            for (qk, uk) in self.q[m * dim..(m + 1) * dim].iter_mut().zip(u.iter()) {
-                *qk = uk / nu;
-            }
-            self.kept.push(c);
+            start += batch;
         }
     }
 

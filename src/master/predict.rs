@@ -41,17 +41,22 @@ pub struct Extrapolator {
     scale: Vec<f64>,
     /// Past values, scaled, oldest first (at most `window + lags + 2`).
     past: VecDeque<Vec<f64>>,
-    /// Per step (oldest first): that step's share of the normal equations, group after group, each
-    /// as the lower triangle of AᵀA by rows (`lags·(lags + 1)/2` values) followed by Aᵀb (`lags`
-    /// values); see [`Extrapolator::share`].
-    contributions: VecDeque<Vec<f64>>,
+    /// The last `window` steps' shares of the normal equations in a ring of `window` slots (one
+    /// allocation, read in one sweep): a slot holds, group after group, the lower triangle of AᵀA by
+    /// rows (`lags·(lags + 1)/2` values) followed by Aᵀb (`lags` values); see
+    /// [`Extrapolator::share`].
+    contributions: Vec<f64>,
+    /// The slot of the oldest share.
+    oldest: usize,
+    /// Slots in use.
+    filled: usize,
 }
 
 impl Extrapolator {
     /// `groups`: component indices whose model coefficients are shared; `scale`: weight of each
     /// component in the fit (1 / its tolerance, say); `lags` = 0 is linear extrapolation alone.
     pub fn new(groups: Vec<Vec<usize>>, scale: Vec<f64>, lags: usize, window: usize) -> Self {
-        Self { lags, window: window.max(1), groups, scale, past: VecDeque::new(), contributions: VecDeque::new() }
+        Self { lags, window: window.max(1), groups, scale, past: VecDeque::new(), contributions: Vec::new(), oldest: 0, filled: 0 }
     }
 
     /// Values per group in a step's share of the normal equations: the lower triangle of AᵀA and Aᵀb.
@@ -67,7 +72,8 @@ impl Extrapolator {
     /// Forget the history (after a jump of the series: a step that did not converge, say).
     pub fn clear(&mut self) {
         self.past.clear();
-        self.contributions.clear();
+        self.oldest = 0;
+        self.filled = 0;
     }
 
     /// Append the values at the end of a step.
@@ -84,19 +90,31 @@ impl Extrapolator {
         let l = self.past.len();
         if l >= self.lags + 3 {
             let m = l - 1;
-            let p = &self.past;
             let (lags, share) = (self.lags, self.share());
-            let mut contrib = vec![0.0; share * self.groups.len()];
+            let size = share * self.groups.len();
+            self.contributions.resize(size * self.window, 0.0);
+            let slot = if self.filled < self.window {
+                self.filled += 1;
+                (self.oldest + self.filled - 1) % self.window
+            } else {
+                let s = self.oldest;
+                self.oldest = (self.oldest + 1) % self.window;
+                s
+            };
+            let contrib = &mut self.contributions[slot * size..(slot + 1) * size];
+            contrib.fill(0.0);
+            // The values the model reads, newest first: `p[k]` is the value `k` steps back.
+            let p: Vec<&[f64]> = (0..lags + 2).map(|k| self.past[m - k].as_slice()).collect();
             let mut a = vec![0.0; lags];
             for (g, part) in self.groups.iter().zip(contrib.chunks_exact_mut(share)) {
                 let (ata, atb) = part.split_at_mut(share - lags);
                 for &j in g {
-                    if (m - lags - 1..=m).any(|i| p[i][j] == 0.0) {
+                    if p.iter().any(|v| v[j] == 0.0) {
                         continue;
                     }
-                    let b = p[m][j] - 2.0 * p[m - 1][j] + p[m - 2][j];
+                    let b = p[0][j] - 2.0 * p[1][j] + p[2][j];
                     for (k, ak) in a.iter_mut().enumerate() {
-                        *ak = p[m - 1 - k][j] - p[m - 2 - k][j];
+                        *ak = p[1 + k][j] - p[2 + k][j];
                     }
                     for r in 0..lags {
                         atb[r] += a[r] * b;
@@ -106,10 +124,6 @@ impl Extrapolator {
                         }
                     }
                 }
-            }
-            self.contributions.push_back(contrib);
-            while self.contributions.len() > self.window {
-                self.contributions.pop_front();
             }
         }
     }
@@ -128,17 +142,20 @@ impl Extrapolator {
         // A component exactly zero a step ago has just appeared (a wheelset coming onto the structure):
         // it is held, not extrapolated from the jump.
         let mut pred: Vec<f64> = (0..last.len()).map(|j| if prev[j] == 0.0 { last[j] } else { 2.0 * last[j] - prev[j] }).collect();
-        if self.lags > 0 && self.contributions.len() == self.window && l >= self.lags + 2 {
+        if self.lags > 0 && self.filled == self.window && l >= self.lags + 2 {
             let (lags, share) = (self.lags, self.share());
-            let mut sum = vec![0.0; share];
-            for (gi, g) in self.groups.iter().enumerate() {
-                // The steps' shares summed oldest first (on the lower triangle only: AᵀA is symmetric).
-                sum.fill(0.0);
-                for c in &self.contributions {
-                    for (s, v) in sum.iter_mut().zip(&c[gi * share..(gi + 1) * share]) {
-                        *s += v;
-                    }
+            let size = share * self.groups.len();
+            // The steps' shares summed oldest first (on the lower triangle only: AᵀA is symmetric).
+            let mut total = vec![0.0; size];
+            for k in 0..self.filled {
+                let slot = (self.oldest + k) % self.window;
+                for (t, v) in total.iter_mut().zip(&self.contributions[slot * size..(slot + 1) * size]) {
+                    *t += v;
                 }
+            }
+            // The differences the correction reads, newest first.
+            let p: Vec<&[f64]> = (0..lags + 2).map(|k| self.past[l - 1 - k].as_slice()).collect();
+            for (g, sum) in self.groups.iter().zip(total.chunks_exact(share)) {
                 let mut ata = DMatrix::<f64>::zeros(lags, lags);
                 for r in 0..lags {
                     for c in 0..=r {
@@ -159,12 +176,12 @@ impl Extrapolator {
                     continue;
                 }
                 for &j in g {
-                    if (l - self.lags - 2..l).any(|i| self.past[i][j] == 0.0) {
+                    if p.iter().any(|v| v[j] == 0.0) {
                         continue;
                     }
                     let mut corr = 0.0;
-                    for k in 0..self.lags {
-                        corr += coef[k] * (self.past[l - 1 - k][j] - self.past[l - 2 - k][j]);
+                    for k in 0..lags {
+                        corr += coef[k] * (p[k][j] - p[k + 1][j]);
                     }
                     pred[j] += corr;
                 }
