@@ -976,6 +976,9 @@ fn interface_blocks(names: &[String]) -> Vec<Vec<usize>> {
 /// the vectors.
 #[inline]
 fn dot(a: &[f64], b: &[f64]) -> f64 {
+    if let (Ok(a), Ok(b)) = (<&[f64; 12]>::try_from(a), <&[f64; 12]>::try_from(b)) {
+        return dot12(a, b);
+    }
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let split = n - n % 8;
@@ -993,6 +996,27 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     for k in split..n {
         res += a[k] * b[k];
     }
+    res
+}
+
+/// [`dot`] of the wheelset blocks' 12 rows, written for the compiler to pair the products: the eight
+/// partial sums of nalgebra's loop hold one product each here (its `0 + p` only changes the sign of a
+/// zero, which the first addition to the `0` it starts the sum from removes again).
+#[inline]
+fn dot12(a: &[f64; 12], b: &[f64; 12]) -> f64 {
+    let mut p = [0.0f64; 12];
+    for k in 0..12 {
+        p[k] = a[k] * b[k];
+    }
+    let mut res = 0.0;
+    res += p[0] + p[4];
+    res += p[1] + p[5];
+    res += p[2] + p[6];
+    res += p[3] + p[7];
+    res += p[8];
+    res += p[9];
+    res += p[10];
+    res += p[11];
     res
 }
 
