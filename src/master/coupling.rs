@@ -705,6 +705,7 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
     /// Drops what the quasi-Newton methods carry over from past steps.
     fn forget(&mut self) {
         self.history.clear();
+        self.iqn.history_rows.clear();
         self.train_history.clear();
         self.jacobians.iter_mut().for_each(|j| *j = None);
     }
@@ -744,6 +745,7 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
         if self.opts.algorithm == Algorithm::IqnIls && self.opts.reuse_steps > 0 && !cols_v.is_empty() {
             self.history.insert(0, cols_v.into_iter().zip(cols_w).collect());
             self.history.truncate(self.opts.reuse_steps);
+            self.iqn.history_rows.clear();
         }
     }
 
@@ -876,12 +878,15 @@ impl<A: CouplingUnit + Send, B: CouplingUnit + Send> Coupler<A, B> {
         let mut out = x_out.to_vec();
         let all: Vec<Vec<usize>> = if self.blocks.len() > 1 { Vec::new() } else { vec![(0..n).collect()] };
         let blocks = if self.blocks.len() > 1 { &self.blocks } else { &all };
-        let IqnBuffers { rows, rc, alpha, qr } = &mut self.iqn;
+        let IqnBuffers { rows, rc, alpha, qr, history_rows } = &mut self.iqn;
+        if history_rows.is_empty() {
+            history_rows.extend((0..n).map(|j| self.history.iter().flatten().any(|(v, _)| v[j] != 0.0)));
+        }
         for block in blocks {
             // The least squares on the rows that are not zero in every column and in the residual (the
             // interface variables of absent wheelsets, say): the same solution, at a fraction of the cost.
             rows.clear();
-            rows.extend(block.iter().copied().filter(|&j| r[j] != 0.0 || vs.iter().any(|v| v[j] != 0.0)));
+            rows.extend(block.iter().copied().filter(|&j| r[j] != 0.0 || history_rows[j] || cols_v.iter().any(|v| v[j] != 0.0)));
             if rows.is_empty() {
                 continue;
             }
@@ -919,6 +924,9 @@ struct IqnBuffers {
     alpha: Vec<f64>,
     /// The factorisation of the block's secant columns.
     qr: FilteredQr,
+    /// Per interface variable, whether a secant column of past steps is not zero there (empty when
+    /// `Coupler::history` has changed since it was found).
+    history_rows: Vec<bool>,
 }
 
 /// `I − G_b·J_b` of [`Coupler::newton_update`] for one block: `J_b = W_b·R⁻¹·Qᵀ·D_b` from the filtered
