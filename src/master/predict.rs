@@ -32,13 +32,6 @@ pub fn group_by_key<'a>(names: &'a [String], key: impl Fn(&'a str) -> &'a str) -
     groups
 }
 
-/// The normal equations of one group contributed by one step.
-#[derive(Debug, Clone)]
-struct Contribution {
-    ata: DMatrix<f64>,
-    atb: DVector<f64>,
-}
-
 /// Online extrapolation of a vector series (see the module docs).
 #[derive(Debug, Clone)]
 pub struct Extrapolator {
@@ -48,15 +41,27 @@ pub struct Extrapolator {
     scale: Vec<f64>,
     /// Past values, scaled, oldest first (at most `window + lags + 2`).
     past: VecDeque<Vec<f64>>,
-    /// Per step (oldest first), per group: that step's share of the normal equations.
-    contributions: VecDeque<Vec<Contribution>>,
+    /// The last `window` steps' shares of the normal equations in a ring of `window` slots (one
+    /// allocation, read in one sweep): a slot holds, group after group, the lower triangle of AᵀA by
+    /// rows (`lags·(lags + 1)/2` values) followed by Aᵀb (`lags` values); see
+    /// [`Extrapolator::share`].
+    contributions: Vec<f64>,
+    /// The slot of the oldest share.
+    oldest: usize,
+    /// Slots in use.
+    filled: usize,
 }
 
 impl Extrapolator {
     /// `groups`: component indices whose model coefficients are shared; `scale`: weight of each
     /// component in the fit (1 / its tolerance, say); `lags` = 0 is linear extrapolation alone.
     pub fn new(groups: Vec<Vec<usize>>, scale: Vec<f64>, lags: usize, window: usize) -> Self {
-        Self { lags, window: window.max(1), groups, scale, past: VecDeque::new(), contributions: VecDeque::new() }
+        Self { lags, window: window.max(1), groups, scale, past: VecDeque::new(), contributions: Vec::new(), oldest: 0, filled: 0 }
+    }
+
+    /// Values per group in a step's share of the normal equations: the lower triangle of AᵀA and Aᵀb.
+    fn share(&self) -> usize {
+        self.lags * (self.lags + 1) / 2 + self.lags
     }
 
     /// Groups of components by the last `.`-separated part of their names (`uy`, `Fz`, …).
@@ -67,7 +72,8 @@ impl Extrapolator {
     /// Forget the history (after a jump of the series: a step that did not converge, say).
     pub fn clear(&mut self) {
         self.past.clear();
-        self.contributions.clear();
+        self.oldest = 0;
+        self.filled = 0;
     }
 
     /// Append the values at the end of a step.
@@ -84,40 +90,40 @@ impl Extrapolator {
         let l = self.past.len();
         if l >= self.lags + 3 {
             let m = l - 1;
-            let p = &self.past;
-            let contrib = self
-                .groups
-                .iter()
-                .map(|g| {
-                    let mut ata = DMatrix::zeros(self.lags, self.lags);
-                    let mut atb = DVector::zeros(self.lags);
-                    let mut a = vec![0.0; self.lags];
-                    for &j in g {
-                        if (m - self.lags - 1..=m).any(|i| p[i][j] == 0.0) {
-                            continue;
-                        }
-                        let b = p[m][j] - 2.0 * p[m - 1][j] + p[m - 2][j];
-                        for (k, ak) in a.iter_mut().enumerate() {
-                            *ak = p[m - 1 - k][j] - p[m - 2 - k][j];
-                        }
-                        for r in 0..self.lags {
-                            atb[r] += a[r] * b;
-                            for c in 0..=r {
-                                ata[(r, c)] += a[r] * a[c];
-                            }
+            let (lags, share) = (self.lags, self.share());
+            let size = share * self.groups.len();
+            self.contributions.resize(size * self.window, 0.0);
+            let slot = if self.filled < self.window {
+                self.filled += 1;
+                (self.oldest + self.filled - 1) % self.window
+            } else {
+                let s = self.oldest;
+                self.oldest = (self.oldest + 1) % self.window;
+                s
+            };
+            let contrib = &mut self.contributions[slot * size..(slot + 1) * size];
+            contrib.fill(0.0);
+            // The values the model reads, newest first: `p[k]` is the value `k` steps back.
+            let p: Vec<&[f64]> = (0..lags + 2).map(|k| self.past[m - k].as_slice()).collect();
+            let mut a = vec![0.0; lags];
+            for (g, part) in self.groups.iter().zip(contrib.chunks_exact_mut(share)) {
+                let (ata, atb) = part.split_at_mut(share - lags);
+                for &j in g {
+                    if p.iter().any(|v| v[j] == 0.0) {
+                        continue;
+                    }
+                    let b = p[0][j] - 2.0 * p[1][j] + p[2][j];
+                    for (k, ak) in a.iter_mut().enumerate() {
+                        *ak = p[1 + k][j] - p[2 + k][j];
+                    }
+                    for r in 0..lags {
+                        atb[r] += a[r] * b;
+                        let row = &mut ata[r * (r + 1) / 2..][..=r];
+                        for (c, e) in row.iter_mut().enumerate() {
+                            *e += a[r] * a[c];
                         }
                     }
-                    for r in 0..self.lags {
-                        for c in 0..r {
-                            ata[(c, r)] = ata[(r, c)];
-                        }
-                    }
-                    Contribution { ata, atb }
-                })
-                .collect();
-            self.contributions.push_back(contrib);
-            while self.contributions.len() > self.window {
-                self.contributions.pop_front();
+                }
             }
         }
     }
@@ -136,14 +142,29 @@ impl Extrapolator {
         // A component exactly zero a step ago has just appeared (a wheelset coming onto the structure):
         // it is held, not extrapolated from the jump.
         let mut pred: Vec<f64> = (0..last.len()).map(|j| if prev[j] == 0.0 { last[j] } else { 2.0 * last[j] - prev[j] }).collect();
-        if self.lags > 0 && self.contributions.len() == self.window && l >= self.lags + 2 {
-            for (gi, g) in self.groups.iter().enumerate() {
-                let mut ata = DMatrix::<f64>::zeros(self.lags, self.lags);
-                let mut atb = DVector::<f64>::zeros(self.lags);
-                for c in &self.contributions {
-                    ata += &c[gi].ata;
-                    atb += &c[gi].atb;
+        if self.lags > 0 && self.filled == self.window && l >= self.lags + 2 {
+            let (lags, share) = (self.lags, self.share());
+            let size = share * self.groups.len();
+            // The steps' shares summed oldest first (on the lower triangle only: AᵀA is symmetric).
+            let mut total = vec![0.0; size];
+            for k in 0..self.filled {
+                let slot = (self.oldest + k) % self.window;
+                for (t, v) in total.iter_mut().zip(&self.contributions[slot * size..(slot + 1) * size]) {
+                    *t += v;
                 }
+            }
+            // The differences the correction reads, newest first.
+            let p: Vec<&[f64]> = (0..lags + 2).map(|k| self.past[l - 1 - k].as_slice()).collect();
+            for (g, sum) in self.groups.iter().zip(total.chunks_exact(share)) {
+                let mut ata = DMatrix::<f64>::zeros(lags, lags);
+                for r in 0..lags {
+                    for c in 0..=r {
+                        let v = sum[r * (r + 1) / 2 + c];
+                        ata[(r, c)] = v;
+                        ata[(c, r)] = v;
+                    }
+                }
+                let atb = DVector::from_column_slice(&sum[share - lags..]);
                 // A small ridge keeps a group with (nearly) no motion solvable.
                 let ridge = 1e-9 * ata.trace() / self.lags as f64 + f64::MIN_POSITIVE;
                 for d in 0..self.lags {
@@ -155,12 +176,12 @@ impl Extrapolator {
                     continue;
                 }
                 for &j in g {
-                    if (l - self.lags - 2..l).any(|i| self.past[i][j] == 0.0) {
+                    if p.iter().any(|v| v[j] == 0.0) {
                         continue;
                     }
                     let mut corr = 0.0;
-                    for k in 0..self.lags {
-                        corr += coef[k] * (self.past[l - 1 - k][j] - self.past[l - 2 - k][j]);
+                    for k in 0..lags {
+                        corr += coef[k] * (p[k][j] - p[k + 1][j]);
                     }
                     pred[j] += corr;
                 }
