@@ -474,6 +474,29 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
+/// Two wheelset states hold the same values bit for bit.
+fn same_state(a: &WheelsetState, b: &WheelsetState) -> bool {
+    let values = |s: &WheelsetState| [s.speed, s.y, s.z, s.roll, s.yaw, s.vy, s.vz, s.roll_rate, s.yaw_rate, s.spin_perturbation];
+    same_bits(&values(a), &values(b))
+}
+
+/// Two rails' states hold the same values bit for bit.
+fn same_rails(a: &[RailInput; 2], b: &[RailInput; 2]) -> bool {
+    let values = |r: &[RailInput; 2]| r.map(|r| [r.dy, r.dz, r.droll, r.vy, r.vz, r.wroll]);
+    same_bits(values(a).as_flattened(), values(b).as_flattened())
+}
+
+/// Where a warm-started step starts ([`Attempts`]): the earlier attempt's end moved by the difference
+/// of the predictors, and that end's displacements, velocities and contact results with the rails it
+/// was reached on (the contact results are reused for a wheelset whose state and rails are unchanged).
+struct WarmStart {
+    end: FullCarSnapshot,
+    q: CarVector,
+    v: CarVector,
+    contact: [WheelsetForces; 4],
+    rails: [[RailInput; 2]; 4],
+}
+
 /// Everything a dynamic step of a car is a function of: step size and scheme, Newton settings, the
 /// state it starts from (q, v, a, g and the contact tangents) and what it is asked to reach (the
 /// rails at the end of the step and the loads other than contact); and which piece of the run it is
@@ -801,6 +824,32 @@ impl FullCarSystem {
         Ok(out)
     }
 
+    /// [`Self::contact_all`] at the start of a warm-started step: a wheelset whose state and rails
+    /// are bit for bit those of the earlier attempt's end (its rails unchanged, the start the same)
+    /// takes that end's contact results, which the contact law, a pure function of them, would
+    /// return again; the others are evaluated.
+    fn contact_known(
+        &self,
+        law: &dyn ContactLaw,
+        q: &CarVector,
+        v: &CarVector,
+        rails: &[[RailInput; 2]; 4],
+        warm: &WarmStart,
+        count: &mut usize,
+    ) -> Result<[WheelsetForces; 4], CarStepError> {
+        let mut out = [WheelsetForces::default(); 4];
+        for w in 0..4 {
+            let st = self.wheelset_state(q, v, w);
+            let known = self.wheelset_state(&warm.q, &warm.v, w);
+            out[w] = if same_state(&st, &known) && same_rails(&rails[w], &warm.rails[w]) {
+                warm.contact[w]
+            } else {
+                self.evaluate(law, &st, &rails[w], w, count)?
+            };
+        }
+        Ok(out)
+    }
+
     fn contact_vector(forces: &[WheelsetForces; 4]) -> CarVector {
         let mut f = CarVector::zeros();
         for (w, c) in forces.iter().enumerate() {
@@ -1073,9 +1122,9 @@ impl FullCarSystem {
         // error, and the last few are needed from any start.
         let guess = found.map(|(i, _)| {
             let a = self.attempts.get(i);
-            let mut g = a.end.clone();
-            g.q += key.predictor() - a.key.predictor();
-            g
+            let mut end = a.end.clone();
+            end.q += key.predictor() - a.key.predictor();
+            WarmStart { end, q: a.end.q, v: a.end.v, contact: a.end.contact, rails: a.key.rails }
         });
         let stalled = self.stalled_steps;
         let iterations = self.counters.iterations;
@@ -1107,7 +1156,7 @@ impl FullCarSystem {
         law: &dyn ContactLaw,
         rails: &[[RailInput; 2]; 4],
         loads: &CarLoads,
-        guess: Option<&FullCarSnapshot>,
+        guess: Option<&WarmStart>,
     ) -> Result<(), CarStepError> {
         let alpha = hht.alpha;
         let m = &self.matrices;
@@ -1117,13 +1166,13 @@ impl FullCarSystem {
         // Predictor: constant acceleration, or where an earlier attempt of this step from the same start
         // (other rail inputs) ended, with the tangents it ended with (see [`Attempts`]).
         let mut q = match guess {
-            Some(g) => g.q,
+            Some(g) => g.end.q,
             None => q0 + v0 * hht.h + acc0 * (0.5 * hht.h * hht.h),
         };
         let (start_tangent, start_lu) = match guess {
             Some(g) => {
                 self.counters.warm_starts += 1;
-                (g.tangent, g.factorised.clone())
+                (g.end.tangent, g.end.factorised.clone())
             }
             None => (self.tangent, self.factorised.take()),
         };
@@ -1138,7 +1187,10 @@ impl FullCarSystem {
             (acc, vel)
         };
         let (mut acc, mut vel) = kin(&q);
-        let mut forces = self.contact_all(law, &q, &vel, rails, &mut count)?;
+        let mut forces = match guess {
+            Some(g) => self.contact_known(law, &q, &vel, rails, g, &mut count)?,
+            None => self.contact_all(law, &q, &vel, rails, &mut count)?,
+        };
         // The tangents the previous step ended with (same h) start the iterations, with their
         // factorisation if it is at hand.
         let mut tangent = start_tangent.filter(|t| t.h == hht.h);
