@@ -227,13 +227,15 @@ fn a_repeated_step_through_the_kept_state_and_warm_start_agrees_with_the_decoded
     assert!(a_steps > 2 * 4, "the step is made in pieces: {a_steps} car steps for 2 cars");
     assert_eq!((a_steps, a_it, a_warm, a_rep), (per(&fc, 0).0, per(&fc, 0).1, 0, 0), "step A: from the predictor in both");
     // B: (almost) every piece starts from A's attempt of that piece, none fails, none is an exact
-    // repeat (the inputs differ), and they need at least 20 % fewer Newton iterations than from the
-    // predictor (measured: 495 against 634) and at least 40 % fewer contact evaluations (they start
-    // with the tangents made at A's end, so refresh them less; measured: 2980 against 6136).
+    // repeat (the inputs differ), and they need fewer Newton iterations than from the predictor
+    // (measured: 458 against 502; 495 against 634 before the tangents took Broyden's secant updates,
+    // which made the steps from the predictor converge faster as well) and at least 40 % fewer
+    // contact evaluations (they start with the tangents A's end left, made for the pieces' sizes, so
+    // refresh them less; measured: 2832 against 5548).
     assert!(10 * b_warm >= 9 * b_steps, "step B: {b_warm} of {b_steps} car steps warm-started");
     assert_eq!((b_fail, b_rep), (0, 0), "step B: warm starts failed / exact repeats");
     assert_eq!(b_warm_it, b_it, "step B: every iteration is a warm-started one's here");
-    assert!(5 * b_it <= 4 * fb_it, "step B: warm-started {b_it} Newton iterations against {fb_it} from the predictor");
+    assert!(b_it < fb_it, "step B: warm-started {b_it} Newton iterations against {fb_it} from the predictor");
     assert!(5 * b_ev <= 3 * fb_ev, "step B: warm-started {b_ev} contact evaluations against {fb_ev} from the predictor");
     // B again: every piece is answered with the attempt of B exactly: no iteration, no evaluation.
     assert_eq!((c_steps, c_rep, c_it, c_ev), (b_steps, b_steps, 0, 0), "step B again: exact repeats of every piece");

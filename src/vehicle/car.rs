@@ -9,8 +9,8 @@
 //! gyroscopic coupling `Iyy·(V/R0)` between roll and yaw rates is in the damping matrix. Loads:
 //! gravity, −m·a_g from the ground acceleration, wind on the car body, wheel–rail contact on the
 //! wheelsets. Integration is HHT-α with modified Newton iterations on the contact forces: the
-//! finite-difference contact tangents are part of the car's state, carried from step to step and
-//! refreshed when the iterations converge slowly with them.
+//! finite-difference contact tangents are part of the car's state, carried from step to step, updated
+//! by Broyden's secant at every iteration and refreshed when the iterations converge slowly with them.
 
 use super::aero::{CarAero, WindLoad};
 use super::contact_law::{ContactLaw, RailInput, WheelsetForces, WheelsetState};
@@ -472,6 +472,42 @@ const ATTEMPT_LIMIT: usize = 512;
 /// `a` and `b` hold the same values bit for bit.
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// Broyden's update of the wheelsets' contact tangents with the secant of a Newton iteration, from
+/// iterate `q0` (contact results `f0`) to `q1` (`f1`): each wheelset's block changes by a rank-one
+/// term so that it maps that wheelset's displacement to the change of its contact forces exactly,
+/// and by the least (in the Frobenius norm) that does. The longitudinal displacement enters only
+/// through the spin perturbation `v4 − v0/R0` (see [`FullCarSystem::contact_tangents`]), so the
+/// update acts on the five columns y, z, roll, spin, yaw with the spin displacement `s4 − s0/R0`, and
+/// the x column stays the spin column times `−1/R0`. A wheelset that moved by less than 1e-14 (m or
+/// rad) keeps its block (its force change is then mostly round-off). Returns whether any block
+/// changed.
+fn secant_update(t: &mut ContactTangents, r0: f64, q0: &CarVector, q1: &CarVector, f0: &[WheelsetForces; 4], f1: &[WheelsetForces; 4]) -> bool {
+    let mut changed = false;
+    for w in 0..4 {
+        let o = 6 * (3 + w);
+        let d: [f64; 6] = std::array::from_fn(|j| q1[o + j] - q0[o + j]);
+        // The displacement the five independent columns act on (index 0 unused).
+        let s = [0.0, d[1], d[2], d[3], d[4] - d[0] / r0, d[5]];
+        let ss: f64 = s.iter().map(|x| x * x).sum();
+        if !(d.iter().fold(0.0f64, |m, x| m.max(x.abs())) > 1e-14 && ss > 0.0) {
+            continue;
+        }
+        let (a, b) = (&f0[w], &f1[w]);
+        let y: [f64; 6] = std::array::from_fn(|k| if k < 3 { b.force[k] - a.force[k] } else { b.moment[k - 3] - a.moment[k - 3] });
+        let block = &mut t.blocks[w];
+        for (row, yk) in block.iter_mut().zip(y) {
+            let ts: f64 = (1..6).map(|j| row[j] * s[j]).sum();
+            let c = (yk - ts) / ss;
+            for j in 1..6 {
+                row[j] += c * s[j];
+            }
+            row[0] = -row[4] / r0;
+        }
+        changed = true;
+    }
+    changed
 }
 
 /// Two wheelset states hold the same values bit for bit.
@@ -1237,6 +1273,13 @@ impl FullCarSystem {
             // Backtracking on the residual norm (contact forces are only piecewise smooth: a full
             // step can jump between tread and flange branches and cycle).
             let (lambda, qt, at, vt, ft, rt) = self.backtrack(law, rails, &q, &dq, rnorm, &kin, &residual, &mut count)?;
+            // Broyden: the tangents learn the secant of this iteration (refactorised), so that kept
+            // tangents keep contracting the iterations fast along the run.
+            if let Some(t) = tangent.as_mut() {
+                if secant_update(t, self.def.wheelset.r0, &q, &qt, &forces, &ft) {
+                    lu = Some(Box::new(sm.factorise(&t.blocks)));
+                }
+            }
             (q, acc, vel, forces, r) = (qt, at, vt, ft, rt);
             rnorm = r.norm();
             let imax = dq.iamax();
