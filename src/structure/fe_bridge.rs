@@ -118,6 +118,9 @@ pub struct InfluenceCache {
     /// [`FeBridge::end_force_rail_response`]: the rail motion's response to each unit load component
     /// of the wheelsets at the positions of the step it was formed for.
     condensed: Option<Condensed>,
+    /// [`FeBridge::load_responses`]: the columns' entries at the rail equations read, kept from call
+    /// to call (the wheels move on to other rail nodes a few at a time).
+    rail: RailGather,
     /// Columns solved on the step that needed them since the bridge was built (a cost counter).
     solved: u64,
     /// The equations whose column was ever solved, to count those solved again after being dropped.
@@ -153,6 +156,75 @@ struct Gathered {
     m: Vec<f64>,
 }
 
+/// The read weights of the rail outputs by entry of a gathered row ([`InfluenceCache::gather`]), slot
+/// after slot: slot `s` has `at[start[s]..start[s + 1]]`, its weights with a nonzero one in order.
+#[derive(Debug)]
+struct ReadAt {
+    start: Vec<usize>,
+    at: Vec<(usize, [f64; 3])>,
+}
+
+/// Places for equations that keep theirs while they stay (rows or entries of [`RailGather`]).
+#[derive(Debug, Default)]
+struct Slots {
+    /// The equations placed and their places, by equation.
+    held: Vec<(usize, usize)>,
+    /// The equation at each place, if any.
+    slots: Vec<Option<usize>>,
+}
+
+impl Slots {
+    /// Place the equations `eqs` (in order, each once), those placed already where they are, the others
+    /// in free places (new ones at the end); the others dropped. Returns the newly placed `(place,
+    /// equation)` pairs, by place for entries and the new equations in order for rows
+    /// (`binary_search` on the equation then finds them).
+    fn place(&mut self, eqs: &[usize]) -> Vec<(usize, usize)> {
+        let mut kept = Vec::with_capacity(eqs.len());
+        let mut added = Vec::new();
+        let mut k = 0;
+        for &e in eqs {
+            while k < self.held.len() && self.held[k].0 < e {
+                self.slots[self.held[k].1] = None;
+                k += 1;
+            }
+            if k < self.held.len() && self.held[k].0 == e {
+                kept.push(self.held[k]);
+                k += 1;
+            } else {
+                added.push(e);
+            }
+        }
+        for &(_, p) in &self.held[k..] {
+            self.slots[p] = None;
+        }
+        let mut free = (0..self.slots.len()).filter(|&p| self.slots[p].is_none()).collect::<Vec<_>>().into_iter();
+        let mut new = Vec::with_capacity(added.len());
+        for e in added {
+            let p = free.next().unwrap_or_else(|| {
+                self.slots.push(None);
+                self.slots.len() - 1
+            });
+            self.slots[p] = Some(e);
+            new.push((p, e));
+            kept.push((e, p));
+        }
+        kept.sort_unstable();
+        self.held = kept;
+        new
+    }
+}
+
+/// Entries of the solved columns at the rail equations read, for [`FeBridge::load_responses`]: the
+/// column of the loaded equation at row `r` at the read equation at entry `p` is `m[r·width + p]` (rows
+/// and entries by [`Slots`]; free ones hold stale values, read but unused).
+#[derive(Debug, Default)]
+struct RailGather {
+    rows: Slots,
+    cols: Slots,
+    width: usize,
+    m: Vec<f64>,
+}
+
 impl InfluenceCache {
     /// Count a call for the step `key`: a new call unless the previous one was for the same step.
     fn count_step(&mut self, key: &[f64]) {
@@ -168,6 +240,7 @@ impl InfluenceCache {
         if self.h != h {
             self.columns.clear();
             self.gathered = None;
+            self.rail = RailGather::default();
             self.h = h;
         }
     }
@@ -183,25 +256,50 @@ impl InfluenceCache {
     }
 
     /// The solved columns of the equations `loaded` (in order, each once) at the equations the weights
-    /// `reads` read: the gathered matrix (`nr` entries per loaded equation, the read equations in
-    /// order, each once), `nr`, and the read weights by gathered index. The columns must be solved.
-    fn gather(&self, loaded: &[usize], reads: &[Vec<(usize, [f64; 3])>]) -> (Vec<f64>, usize, Vec<Vec<(usize, [f64; 3])>>) {
-        let mut read: Vec<usize> = reads.iter().flatten().map(|&(j, _)| j).collect();
+    /// `reads` read with a nonzero weight, in `rail` (the entries it held for the loaded and read
+    /// equations of the previous call kept in place, the others read from the columns): the row of
+    /// each loaded equation there and the read weights by entry of a row. The columns must be solved.
+    fn gather(&mut self, loaded: &[usize], reads: &[Vec<(usize, [f64; 3])>]) -> (Vec<usize>, ReadAt) {
+        // A read weight of zero for all three outputs (the axial dof) adds exact zeros to a finite sum.
+        let nonzero = |c: &[f64; 3]| c.iter().any(|&v| v != 0.0);
+        let mut read: Vec<usize> = reads.iter().flatten().filter(|(_, c)| nonzero(c)).map(|&(j, _)| j).collect();
         read.sort_unstable();
         read.dedup();
-        let nr = read.len();
-        let mut g = vec![0.0; loaded.len() * nr];
-        for (row, i) in g.chunks_mut(nr.max(1)).zip(loaded) {
-            let col = &self.columns[i].1;
-            for (x, &j) in row.iter_mut().zip(&read) {
-                *x = col[j];
+        let g = &mut self.rail;
+        let (mut new_cols, mut new_rows) = (g.cols.place(&read), g.rows.place(loaded));
+        if g.cols.slots.len() > g.width {
+            // More equations read than a row has room for: all gathered again, with room to spare.
+            g.width = g.cols.slots.len() + 16;
+            g.m.clear();
+            g.rows = Slots::default();
+            new_rows = g.rows.place(loaded);
+            new_cols.clear();
+        }
+        g.m.resize(g.rows.slots.len() * g.width, 0.0);
+        let width = g.width;
+        // New rows in full, new entries of the others.
+        let cols: Vec<(usize, usize)> = g.cols.held.iter().map(|&(j, p)| (p, j)).collect();
+        for &(i, r) in &g.rows.held {
+            let fresh = new_rows.binary_search_by_key(&i, |&(_, e)| e).is_ok();
+            if !fresh && new_cols.is_empty() {
+                continue;
+            }
+            let col = &self.columns[&i].1;
+            let row = &mut g.m[r * width..(r + 1) * width];
+            for &(p, j) in if fresh { &cols } else { &new_cols } {
+                row[p] = col[j];
             }
         }
-        let read_at = reads
-            .iter()
-            .map(|rw| rw.iter().map(|&(j, c)| (read.binary_search(&j).expect("every equation read is listed"), c)).collect())
-            .collect();
-        (g, nr, read_at)
+        let col_of = |j: usize| g.cols.held[g.cols.held.binary_search_by_key(&j, |&(e, _)| e).expect("every equation read is placed")].1;
+        let mut start = Vec::with_capacity(reads.len() + 1);
+        let mut at = Vec::with_capacity(read.len());
+        start.push(0);
+        for rw in reads {
+            at.extend(rw.iter().filter(|(_, c)| nonzero(c)).map(|&(j, c)| (col_of(j), c)));
+            start.push(at.len());
+        }
+        let rows = g.rows.held.iter().map(|&(_, r)| r).collect();
+        (rows, ReadAt { start, at })
     }
 
     /// Make sure the columns of the equations `eqs` are solved (for the step length the cache holds),
@@ -1085,7 +1183,9 @@ impl FeBridge {
                 && c.key.iter().zip(&key).enumerate().all(|(i, (a, b))| a.to_bits() == b.to_bits() || (i > n_start && (a - b).abs() <= POSITION_MATCH))
         });
         if !same {
-            let m = self.condensed_rails(h, seed, cache)?;
+            // The storage of the response it replaces is reused (as that of the gather).
+            let storage = cache.condensed.take().map(|c| c.m).unwrap_or_default();
+            let m = self.condensed_rails(h, seed, cache, storage)?;
             cache.condensed = Some(Condensed { key, rows: 12 * seed.len(), m });
         }
         let c = cache.condensed.as_ref().expect("formed above");
@@ -1107,10 +1207,14 @@ impl FeBridge {
 
     /// The condensed rail response of [`Condensed`] for the wheelsets of `seed` at their positions
     /// (their forces unused), from the cached columns.
-    fn condensed_rails(&mut self, h: f64, seed: &[WheelsetLoad], cache: &mut InfluenceCache) -> Result<Vec<f64>, StructureError> {
+    /// `storage`: a vector whose allocation the result may reuse.
+    fn condensed_rails(&mut self, h: f64, seed: &[WheelsetLoad], cache: &mut InfluenceCache, storage: Vec<f64>) -> Result<Vec<f64>, StructureError> {
         let eqs = self.layout.seed_load_equations(seed);
         if eqs.is_empty() {
-            return Ok(vec![0.0; 8 * seed.len() * 12 * seed.len()]);
+            let mut out = storage;
+            out.clear();
+            out.resize(8 * seed.len() * 12 * seed.len(), 0.0);
+            return Ok(out);
         }
         cache.ensure(&mut self.core, &self.layout.asm, eqs.iter().copied())?;
         let positions: Vec<f64> = seed.iter().map(|l| l.x).collect();
@@ -1127,37 +1231,55 @@ impl FeBridge {
                 self.layout.rail_load_weights(side, x, comp)
             })
             .collect();
-        Ok(self.load_responses(h, &positions, &load_w, &eqs, cache))
+        Ok(self.load_responses(h, &positions, &load_w, &eqs, cache, storage))
     }
 
     /// The rail motion `[uy, uz, rx, vy, vz, wx]` at the positions `read` (left then right rail at
     /// each) caused by each unit load component of `load_w` (its weights by equation) at the end of a
     /// step of length `h`, from the cached columns of `loaded` (every equation of `load_w`, in order,
     /// each once): `12·read.len()` values per component, one component after the other, zero for a
-    /// component without weights (a wheel off the rails).
-    fn load_responses(&self, h: f64, read: &[f64], load_w: &[Vec<(usize, f64)>], loaded: &[usize], cache: &InfluenceCache) -> Vec<f64> {
+    /// component without weights (a wheel off the rails); in `storage`'s allocation.
+    fn load_responses(&self, h: f64, read: &[f64], load_w: &[Vec<(usize, f64)>], loaded: &[usize], cache: &mut InfluenceCache, storage: Vec<f64>) -> Vec<f64> {
         let read_w: Vec<Vec<(usize, [f64; 3])>> =
             read.iter().flat_map(|&x| Side::BOTH.map(|side| self.layout.rail_read_weights(side, x))).collect();
         let rows = 6 * read_w.len();
-        // The columns' entries at the equations read, gathered once (each column is read at a few
-        // scattered entries, many times).
-        let (g, nr, read_at) = cache.gather(loaded, &read_w);
+        // The columns' entries at the equations read, gathered (each column is read at a few scattered
+        // entries, many times) and kept for the next call.
+        let (row_at, read_at) = cache.gather(loaded, &read_w);
+        let g = &cache.rail;
+        let nr = g.width;
         let (fu, fv) = self.core.integ.response_factors(h);
-        let mut out = vec![0.0; rows * load_w.len()];
-        let mut a = vec![0.0; nr];
-        for (c, lw) in load_w.iter().enumerate() {
-            if lw.is_empty() {
+        let mut out = storage;
+        out.clear();
+        out.resize(rows * load_w.len(), 0.0);
+        // K_eff⁻¹·(each load) at the equations read, for the components of a group at once (the rail
+        // outputs of the group's components then share their loads of the read weights).
+        let mut a = vec![0.0; GROUP * nr.max(1)];
+        for (group, lws) in load_w.chunks(GROUP).enumerate() {
+            if lws.iter().all(|lw| lw.is_empty()) {
                 continue;
             }
-            // K_eff⁻¹·(this load) at the equations read.
-            a.iter_mut().for_each(|x| *x = 0.0);
-            for &(i, w) in lw {
-                let e = loaded.binary_search(&i).expect("every equation loaded is listed");
-                for (x, gv) in a.iter_mut().zip(&g[e * nr..(e + 1) * nr]) {
-                    *x += w * gv;
+            for (q, aq) in a.chunks_exact_mut(nr.max(1)).enumerate() {
+                let Some((&(i0, w0), rest)) = lws.get(q).and_then(|lw| lw.split_first()) else {
+                    aq.fill(0.0);
+                    continue;
+                };
+                let row = |i: usize| {
+                    let r = row_at[loaded.binary_search(&i).expect("every equation loaded is listed")];
+                    &g.m[r * nr..(r + 1) * nr]
+                };
+                // The sum from zero, in the order of the weights.
+                for (x, gv) in aq.iter_mut().zip(row(i0)) {
+                    *x = 0.0 + w0 * gv;
+                }
+                for &(i, w) in rest {
+                    for (x, gv) in aq.iter_mut().zip(row(i)) {
+                        *x += w * gv;
+                    }
                 }
             }
-            rail_outputs(&read_at, &a, fu, fv, &mut out[c * rows..(c + 1) * rows]);
+            let written: Vec<bool> = lws.iter().map(|lw| !lw.is_empty()).collect();
+            rail_outputs(&read_at, &a, nr, (fu, fv), &written, &mut out[GROUP * group * rows..]);
         }
         out
     }
@@ -1240,7 +1362,7 @@ impl FeBridge {
         if self.options.prefetch {
             cache.ahead(&mut self.core, &self.layout, h, read)?;
         }
-        let responses = self.load_responses(h, read, &load_w, &loaded, cache);
+        let responses = self.load_responses(h, read, &load_w, &loaded, cache, Vec::new());
         let rows = 12 * read.len();
         let out = (0..load_w.len()).map(|c| responses[c * rows..(c + 1) * rows].to_vec()).collect();
         Ok(Some(out))
@@ -1248,20 +1370,34 @@ impl FeBridge {
 
 }
 
-/// The rail motion `[uy, uz, rx, vy, vz, wx]` per read slot into `out` (6 per slot) from the end-of-step
-/// acceleration change `a` at the gathered read equations (`read_at`: weights by gathered index) and
-/// the response factors `Δu = fu·Δa`, `Δv = fv·Δa`.
-fn rail_outputs(read_at: &[Vec<(usize, [f64; 3])>], a: &[f64], fu: f64, fv: f64, out: &mut [f64]) {
-    for (slot, rw) in read_at.iter().enumerate() {
-        let mut d = [0.0; 3];
-        for &(j, c) in rw {
+/// Load components whose rail outputs [`rail_outputs`] forms together.
+const GROUP: usize = 4;
+
+/// The rail motion `[uy, uz, rx, vy, vz, wx]` per read slot (6 per slot) of [`GROUP`] load components
+/// from their end-of-step acceleration changes `a` at the gathered read equations (`nr` entries per
+/// component, `read_at`: weights by gathered index) and the response factors `(fu, fv)` (`Δu = fu·Δa`,
+/// `Δv = fv·Δa`): into `out`, one component after the other, for the components `written` marks.
+fn rail_outputs(read_at: &ReadAt, a: &[f64], nr: usize, (fu, fv): (f64, f64), written: &[bool], out: &mut [f64]) {
+    let rows = 6 * (read_at.start.len() - 1);
+    let lanes: Vec<&[f64]> = a.chunks_exact(nr.max(1)).collect();
+    let [a0, a1, a2, a3] = lanes[..] else { unreachable!("a holds GROUP components") };
+    for (slot, w) in read_at.start.windows(2).enumerate() {
+        // Each component's sum in the order of the weights, as for one component alone.
+        let mut d = [[0.0; GROUP]; 3];
+        for &(j, c) in &read_at.at[w[0]..w[1]] {
+            let v = [a0[j], a1[j], a2[j], a3[j]];
             for m in 0..3 {
-                d[m] += c[m] * a[j];
+                for q in 0..GROUP {
+                    d[m][q] += c[m] * v[q];
+                }
             }
         }
-        for m in 0..3 {
-            out[6 * slot + m] = fu * d[m];
-            out[6 * slot + 3 + m] = fv * d[m];
+        for (q, _) in written.iter().enumerate().filter(|(_, &w)| w) {
+            let o = &mut out[q * rows + 6 * slot..q * rows + 6 * slot + 6];
+            for m in 0..3 {
+                o[m] = fu * d[m][q];
+                o[3 + m] = fv * d[m][q];
+            }
         }
     }
 }
