@@ -197,19 +197,31 @@ impl Slots {
         for &(_, p) in &self.held[k..] {
             self.slots[p] = None;
         }
-        let mut free = (0..self.slots.len()).filter(|&p| self.slots[p].is_none()).collect::<Vec<_>>().into_iter();
         let mut new = Vec::with_capacity(added.len());
+        let mut free = 0;
         for e in added {
-            let p = free.next().unwrap_or_else(|| {
+            while free < self.slots.len() && self.slots[free].is_some() {
+                free += 1;
+            }
+            if free == self.slots.len() {
                 self.slots.push(None);
-                self.slots.len() - 1
-            });
-            self.slots[p] = Some(e);
-            new.push((p, e));
-            kept.push((e, p));
+            }
+            self.slots[free] = Some(e);
+            new.push((free, e));
         }
-        kept.sort_unstable();
-        self.held = kept;
+        // Both by equation: merged.
+        let mut held = Vec::with_capacity(kept.len() + new.len());
+        let (mut k, mut n) = (0, 0);
+        while k < kept.len() || n < new.len() {
+            if n == new.len() || (k < kept.len() && kept[k].0 < new[n].1) {
+                held.push(kept[k]);
+                k += 1;
+            } else {
+                held.push((new[n].1, new[n].0));
+                n += 1;
+            }
+        }
+        self.held = held;
         new
     }
 }
