@@ -1263,12 +1263,15 @@ impl FeBridge {
         let (fu, fv) = self.core.integ.response_factors(h);
         let mut out = storage;
         out.clear();
-        out.resize(rows * load_w.len(), 0.0);
+        out.reserve(rows * load_w.len());
+        // A group's rail outputs, appended to `out` (so that it is written once).
+        let mut outputs = vec![0.0; GROUP * rows];
         // K_eff⁻¹·(each load) at the equations read, for the components of a group at once (the rail
         // outputs of the group's components then share their loads of the read weights).
         let mut a = vec![0.0; GROUP * nr.max(1)];
-        for (group, lws) in load_w.chunks(GROUP).enumerate() {
+        for lws in load_w.chunks(GROUP) {
             if lws.iter().all(|lw| lw.is_empty()) {
+                out.resize(out.len() + lws.len() * rows, 0.0);
                 continue;
             }
             for (q, aq) in a.chunks_exact_mut(nr.max(1)).enumerate() {
@@ -1291,7 +1294,13 @@ impl FeBridge {
                 }
             }
             let written: Vec<bool> = lws.iter().map(|lw| !lw.is_empty()).collect();
-            rail_outputs(&read_at, &a, nr, (fu, fv), &written, &mut out[GROUP * group * rows..]);
+            rail_outputs(&read_at, &a, nr, (fu, fv), &written, &mut outputs);
+            for (q, &w) in written.iter().enumerate() {
+                match w {
+                    true => out.extend_from_slice(&outputs[q * rows..(q + 1) * rows]),
+                    false => out.resize(out.len() + rows, 0.0),
+                }
+            }
         }
         out
     }
