@@ -53,10 +53,13 @@ pub struct HhtIntegrator {
     /// influence columns ahead of need (`structure::prefetch`).
     factor: Option<(f64, std::sync::Arc<SpdFactor>)>,
     factorisations: usize,
+    /// `C` and `K` on their merged pattern, made with the factor (see [`PairedRows`]).
+    paired: Option<std::sync::Arc<PairedRows>>,
     rhs: Vec<f64>,
     ut: Vec<f64>,
     vt: Vec<f64>,
     tmp: Vec<f64>,
+    tmp2: Vec<f64>,
 }
 
 impl HhtIntegrator {
@@ -72,10 +75,12 @@ impl HhtIntegrator {
             solver,
             factor: None,
             factorisations: 0,
+            paired: None,
             rhs: vec![0.0; n],
             ut: vec![0.0; n],
             vt: vec![0.0; n],
             tmp: vec![0.0; n],
+            tmp2: vec![0.0; n],
         }
     }
 
@@ -104,6 +109,9 @@ impl HhtIntegrator {
         let eff = CsrMatrix::linear_combination(1.0, &sys.m, 1.0, &kc);
         self.factor = Some((h, std::sync::Arc::new(SpdFactor::factor(self.solver, &eff)?)));
         self.factorisations += 1;
+        if self.paired.as_ref().is_none_or(|p| !p.is_of(sys)) {
+            self.paired = Some(std::sync::Arc::new(PairedRows::new(&sys.c, &sys.k)));
+        }
         Ok(())
     }
 
@@ -171,11 +179,16 @@ impl HhtIntegrator {
             self.rhs[i] = (1.0 + alpha) * f_n1[i] - alpha * f_n[i];
             self.tmp[i] = (1.0 + alpha) * self.vt[i] - alpha * v[i];
         }
-        sub_mul(&sys.c, &self.tmp, &mut self.rhs);
         for i in 0..n {
-            self.tmp[i] = (1.0 + alpha) * self.ut[i] - alpha * u[i];
+            self.tmp2[i] = (1.0 + alpha) * self.ut[i] - alpha * u[i];
         }
-        sub_mul(&sys.k, &self.tmp, &mut self.rhs);
+        match self.paired.as_ref().filter(|p| p.is_of(sys)) {
+            Some(p) => p.sub_mul(&self.tmp, &self.tmp2, &mut self.rhs),
+            None => {
+                sub_mul(&sys.c, &self.tmp, &mut self.rhs);
+                sub_mul(&sys.k, &self.tmp2, &mut self.rhs);
+            }
+        }
         let (_, f) = self.factor.as_ref().expect("factorised above");
         f.solve_in_place(&mut self.rhs);
         for i in 0..n {
@@ -184,6 +197,77 @@ impl HhtIntegrator {
             v[i] = self.vt[i] + gamma * h * a[i];
         }
         Ok(())
+    }
+}
+
+/// Two matrices of one order on the union of their patterns, row by row, one value of each per
+/// entry (0 where a matrix has none): `y −= C·x_c + K·x_k` in one pass over one index array instead
+/// of two, with the two rows' sums as independent chains. Each sum takes its matrix's entries in
+/// column order, as [`sub_mul`] does, and an added zero leaves a sum unchanged, so `y` comes out bit
+/// for bit as from `sub_mul(C, x_c, y)` then `sub_mul(K, x_k, y)`.
+#[derive(Debug)]
+struct PairedRows {
+    /// Stored entries of `C` and `K`: which matrices these rows were made from.
+    nnz: (usize, usize),
+    row_ptr: Vec<usize>,
+    cols: Vec<u32>,
+    c: Vec<f64>,
+    k: Vec<f64>,
+}
+
+impl PairedRows {
+    fn new(c: &CsrMatrix, k: &CsrMatrix) -> Self {
+        let n = c.order();
+        let mut out = PairedRows { nnz: (c.nnz(), k.nnz()), row_ptr: vec![0], cols: Vec::new(), c: Vec::new(), k: Vec::new() };
+        for i in 0..n {
+            let (mut rc, mut rk) = (c.row(i).peekable(), k.row(i).peekable());
+            loop {
+                let (j, vc, vk) = match (rc.peek().copied(), rk.peek().copied()) {
+                    (None, None) => break,
+                    (Some((jc, vc)), Some((jk, vk))) if jc == jk => {
+                        rc.next();
+                        rk.next();
+                        (jc, vc, vk)
+                    }
+                    (Some((jc, vc)), Some((jk, _))) if jc < jk => {
+                        rc.next();
+                        (jc, vc, 0.0)
+                    }
+                    (Some((jc, vc)), None) => {
+                        rc.next();
+                        (jc, vc, 0.0)
+                    }
+                    (_, Some((jk, vk))) => {
+                        rk.next();
+                        (jk, 0.0, vk)
+                    }
+                };
+                out.cols.push(j as u32);
+                out.c.push(vc);
+                out.k.push(vk);
+            }
+            out.row_ptr.push(out.cols.len());
+        }
+        out
+    }
+
+    /// Whether these are the rows of `sys`'s `C` and `K` (by order and stored entries: the system of
+    /// an integrator does not change).
+    fn is_of(&self, sys: &LinearDynamics) -> bool {
+        self.row_ptr.len() == sys.k.order() + 1 && self.nnz == (sys.c.nnz(), sys.k.nnz())
+    }
+
+    fn sub_mul(&self, xc: &[f64], xk: &[f64], y: &mut [f64]) {
+        for (i, yi) in y.iter_mut().enumerate() {
+            let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
+            let (mut sc, mut sk) = (0.0, 0.0);
+            for ((&j, &c), &k) in self.cols[s..e].iter().zip(&self.c[s..e]).zip(&self.k[s..e]) {
+                sc += c * xc[j as usize];
+                sk += k * xk[j as usize];
+            }
+            *yi -= sc;
+            *yi -= sk;
+        }
     }
 }
 
@@ -211,6 +295,36 @@ pub fn rayleigh_coefficients(omega1: f64, zeta1: f64, omega2: f64, zeta2: f64) -
 mod tests {
     use super::*;
     use crate::fem::sparse::Triplets;
+
+    #[test]
+    fn paired_rows_give_the_two_products_bit_for_bit() {
+        // Two different patterns (C misses some of K's entries and has some K lacks) and values of
+        // mixed signs and sizes, so that the order of the additions shows in the last bits.
+        let n = 57;
+        let (mut c, mut k) = (Triplets::new(n), Triplets::new(n));
+        for i in 0..n {
+            for d in [0usize, 1, 3, 8, 20] {
+                let j = (i + d) % n;
+                let v = ((i * 31 + d * 17) as f64).sin() * 10f64.powi((i % 5) as i32 - 2);
+                if d != 3 {
+                    k.add(i, j, v);
+                }
+                if d != 8 {
+                    c.add(i, j, 0.7 * v + 1e-3 * d as f64);
+                }
+            }
+        }
+        let (c, k) = (c.to_csr(), k.to_csr());
+        let xc: Vec<f64> = (0..n).map(|i| (0.3 * i as f64).cos() * 1e3).collect();
+        let xk: Vec<f64> = (0..n).map(|i| (0.7 * i as f64).sin() - 0.2).collect();
+        let y0: Vec<f64> = (0..n).map(|i| (i as f64 - 20.0) * 0.37).collect();
+        let mut two = y0.clone();
+        sub_mul(&c, &xc, &mut two);
+        sub_mul(&k, &xk, &mut two);
+        let mut one = y0;
+        PairedRows::new(&c, &k).sub_mul(&xc, &xk, &mut one);
+        assert!(one.iter().zip(&two).all(|(a, b)| a.to_bits() == b.to_bits()), "{one:?} against {two:?}");
+    }
 
     fn one_dof(m: f64, c: f64, k: f64) -> LinearDynamics {
         let mk = |v: f64| {
