@@ -37,11 +37,11 @@ for kind in monolithic $algorithms; do
   run "old $kind" "$old" "$kind"
   run "new $kind" "$new" "$kind"
 done
-# The new code's IQN-ILS co-simulation without the overlapped first evaluation (the units called one
-# after the other, as the old code does), with the train unit's cars on two threads (beside the
-# overlapped bridge, and without the overlap), and the monolithic reference on two threads.
-run "new iqn-ils, overlap off" "$new" iqn-ils --overlap off
-run "new iqn-ils, threads 2" "$new" iqn-ils --threads 2
-run "new iqn-ils, threads 2, overlap off" "$new" iqn-ils --threads 2 --overlap off
-run "new monolithic, threads 2" "$new" monolithic --threads 2
+# The new code's defaults are the train's cars on one thread per core and the units called one after
+# the other; also the new code on one thread (as the old code), and with the overlapped first
+# evaluation of each step (the bridge's costly part beside the train's first iteration).
+run "new iqn-ils, threads 1" "$new" iqn-ils --threads 1
+run "new iqn-ils, overlap on" "$new" iqn-ils --overlap on
+run "new iqn-ils, threads 1, overlap on" "$new" iqn-ils --threads 1 --overlap on
+run "new monolithic, threads 1" "$new" monolithic --threads 1
 rm -rf "$out"

@@ -155,7 +155,12 @@ pub struct CouplingOptions {
     /// answers the first iteration's forces as a repetition of that step from the same state; for a
     /// linear second unit (the bridge) that answer is exact, so the iterates are those of the serial
     /// scheme up to round-off. Two different units are then called at the same time from two
-    /// threads (each instance by one thread at a time). Default true.
+    /// threads (each instance by one thread at a time). Default false: on the 2-core development
+    /// machine the overlapped first evaluation is slower on the Alverca crossings (4-car train
+    /// 4.74 / 5.45 s against 4.26 / 4.18 s one after the other, 2-car 3.35 / 3.47 s against
+    /// 3.17 / 3.14 s; with the train's cars on two threads 3.89 / 3.91 against 3.85 / 3.87 s and
+    /// 3.40 / 3.47 against 2.97 / 3.00 s): the train's first iteration hides less of the bridge's work
+    /// than the two threads' contention for the cores and caches costs.
     pub overlap: bool,
 }
 
@@ -173,7 +178,7 @@ impl Default for CouplingOptions {
             predictor_lags: 16,
             predictor_window: 40,
             block_by_wheelset: true,
-            overlap: true,
+            overlap: false,
         }
     }
 }

@@ -71,23 +71,26 @@ pub struct CosimArgs {
     pub no_blocks: bool,
     /// Implicit algorithms: make the bridge's save and first step of each step on a second thread
     /// while the train makes its first iteration (`on`), or call the units one after the other only
-    /// (`off`; the results agree within the coupling tolerance).
-    #[arg(long, value_enum, default_value_t = Overlap::On)]
+    /// (`off`, the default: faster on the Alverca crossings on two cores; the results agree within
+    /// the coupling tolerance).
+    #[arg(long, value_enum, default_value_t = Overlap::Off)]
     pub overlap: Overlap,
     /// Go on with a warning when a step does not converge, instead of stopping.
     #[arg(long)]
     pub continue_on_divergence: bool,
     #[command(flatten)]
-    pub output: OutputArgs,    /// Threads the train steps its cars on (the train unit's `threads`: 0 = one per core); by default
-    /// the unit's own (1). Results do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
+    pub output: OutputArgs,
+    /// Threads the train steps its cars on (the train unit's `threads`): 0, the default, one per
+    /// core; 1 steps them on the calling thread alone (the unit's own default, for a master that
+    /// runs many units side by side). Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
 }
 
-/// The `--set` list with the train's `threads` added when `--threads` was given.
-pub fn with_threads(mut set: Vec<(String, String)>, threads: Option<usize>) -> Vec<(String, String)> {
-    if let Some(n) = threads {
-        set.push(("threads".to_string(), n.to_string()));
+/// The `--set` list with the train's `threads` (`--threads`) added, unless `--set` gives it.
+pub fn with_threads(mut set: Vec<(String, String)>, threads: usize) -> Vec<(String, String)> {
+    if !set.iter().any(|(k, _)| k == "threads" || k == "train.threads") {
+        set.push(("threads".to_string(), threads.to_string()));
     }
     set
 }

@@ -47,10 +47,11 @@ pub struct MonolithicArgs {
     #[command(flatten)]
     pub predictor: crate::cosim::PredictorArgs,
     #[command(flatten)]
-    pub output: crate::cosim::OutputArgs,    /// Threads the train steps its cars on (the train unit's `threads`: 0 = one per core); by default
-    /// the unit's own (1). Results do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
+    pub output: crate::cosim::OutputArgs,
+    /// Threads the train steps its cars on (the train's `threads`): 0, the default, one per core; 1
+    /// the calling thread alone. Results do not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
 }
 
 /// Run the command.
