@@ -2,7 +2,8 @@
 //! sub-step to the next.
 //!
 //! A sub-step's cars go into one queue. The calling thread and the lanes (threads started with the
-//! train, blocking between sub-steps) take cars from it one at a time until it is empty, and the caller
+//! train, polling for [`POLL`] and then blocking between sub-steps) take cars from it one at a time
+//! until it is empty, and the caller
 //! waits only for the cars a lane has taken. So a lane that wakes late, or gets no core because another
 //! thread holds it (the bridge's step beside the train, `CouplingOptions::overlap`), costs nothing: the
 //! caller steps the cars the lane has not reached. The cars travel by value (a boxed car is moved, not
@@ -14,7 +15,8 @@
 use super::super::car::{CarLoads, CarStepError, FullCarSystem, NewtonSettings};
 use super::super::contact_law::{ContactLaw, RailInput};
 use super::super::integrator::Hht;
-use std::sync::mpsc::{self, Sender};
+use std::sync::mpsc::{self, Receiver, Sender, TryRecvError};
+use std::time::{Duration, Instant};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 /// One car in a sub-step's queue: its index in the train, the car, its rails and loads.
@@ -74,6 +76,30 @@ fn drain(work: &Work) {
     }
 }
 
+/// How long a lane polls for the next sub-step before it blocks, and how long the caller polls for the
+/// cars the lanes took before it blocks. A blocked thread wakes tens of µs late on a virtual machine,
+/// about as long as a car's step (about 50 µs on the 4-car Alverca crossing), so the lane used to take
+/// its car late and the caller to learn late that it was done. 150 µs spans most gaps between two
+/// train steps of a co-simulation (the bridge's and the master's share of an iteration) and leaves
+/// the core to the bridge's background column solver in the longer ones. Four alternated pairs on the
+/// 4-car Alverca co-simulation: 3.51–3.88 s against 3.98–4.35 s without polling (2-car: 2.67 against
+/// 3.13–3.17 s); 500 µs and 2 ms take that core from the column solver (the bridge 0.1–0.35 s slower).
+const POLL: Duration = Duration::from_micros(150);
+
+/// The next sub-step's work for a lane: polled for [`POLL`], then waited for; `None` when the train
+/// is gone.
+fn next_work(rx: &Receiver<Arc<Work>>) -> Option<Arc<Work>> {
+    let start = Instant::now();
+    loop {
+        match rx.try_recv() {
+            Ok(w) => return Some(w),
+            Err(TryRecvError::Disconnected) => return None,
+            Err(TryRecvError::Empty) if start.elapsed() < POLL => std::hint::spin_loop(),
+            Err(TryRecvError::Empty) => return rx.recv().ok(),
+        }
+    }
+}
+
 struct Lane {
     to: Option<Sender<Arc<Work>>>,
     handle: Option<std::thread::JoinHandle<()>>,
@@ -99,7 +125,7 @@ impl Lanes {
             let handle = std::thread::Builder::new()
                 .name(format!("railbridge-cars-{}", k + 1))
                 .spawn(move || {
-                    while let Ok(work) = rx.recv() {
+                    while let Some(work) = next_work(&rx) {
                         drain(&work);
                     }
                 })
@@ -122,7 +148,13 @@ impl Lanes {
             }
         }
         drain(&work);
+        let start = Instant::now();
         let mut q = lock(&work.state);
+        while q.out > 0 && start.elapsed() < POLL {
+            drop(q);
+            std::hint::spin_loop();
+            q = lock(&work.state);
+        }
         while q.out > 0 {
             q = work.back.wait(q).unwrap_or_else(|p| p.into_inner());
         }
