@@ -109,9 +109,7 @@ impl HhtIntegrator {
         let eff = CsrMatrix::linear_combination(1.0, &sys.m, 1.0, &kc);
         self.factor = Some((h, std::sync::Arc::new(SpdFactor::factor(self.solver, &eff)?)));
         self.factorisations += 1;
-        if self.paired.as_ref().is_none_or(|p| !p.is_of(sys)) {
-            self.paired = Some(std::sync::Arc::new(PairedRows::new(&sys.c, &sys.k)));
-        }
+        self.paired = Some(std::sync::Arc::new(PairedRows::new(&sys.c, &sys.k)));
         Ok(())
     }
 
@@ -135,19 +133,6 @@ impl HhtIntegrator {
         self.ensure_factor(sys, h)?;
         let (_, f) = self.factor.as_ref().expect("factorised above");
         Ok((std::sync::Arc::clone(f), 1.0 + self.params.alpha))
-    }
-
-    /// [`HhtIntegrator::end_load_response`] for `k` load changes stored one after the other in `df`
-    /// (column-major), solved together.
-    pub fn end_load_responses(&mut self, sys: &LinearDynamics, h: f64, df: &mut [f64], k: usize) -> Result<(f64, f64), FemError> {
-        self.ensure_factor(sys, h)?;
-        let HhtParameters { alpha, beta, gamma } = self.params;
-        let (_, f) = self.factor.as_ref().expect("factorised above");
-        f.solve_many_in_place(df, k);
-        for x in df.iter_mut() {
-            *x *= 1.0 + alpha;
-        }
-        Ok((beta * h * h, gamma * h))
     }
 
     /// The factors `(β·h², γ·h)` of [`HhtIntegrator::end_load_response`].
@@ -182,13 +167,7 @@ impl HhtIntegrator {
         for i in 0..n {
             self.tmp2[i] = (1.0 + alpha) * self.ut[i] - alpha * u[i];
         }
-        match self.paired.as_ref().filter(|p| p.is_of(sys)) {
-            Some(p) => p.sub_mul(&self.tmp, &self.tmp2, &mut self.rhs),
-            None => {
-                sub_mul(&sys.c, &self.tmp, &mut self.rhs);
-                sub_mul(&sys.k, &self.tmp2, &mut self.rhs);
-            }
-        }
+        self.paired.as_ref().expect("made with the factor").sub_mul(&self.tmp, &self.tmp2, &mut self.rhs);
         let (_, f) = self.factor.as_ref().expect("factorised above");
         f.solve_in_place(&mut self.rhs);
         for i in 0..n {
@@ -207,8 +186,6 @@ impl HhtIntegrator {
 /// for bit as from `sub_mul(C, x_c, y)` then `sub_mul(K, x_k, y)`.
 #[derive(Debug)]
 struct PairedRows {
-    /// Stored entries of `C` and `K`: which matrices these rows were made from.
-    nnz: (usize, usize),
     row_ptr: Vec<usize>,
     cols: Vec<u32>,
     c: Vec<f64>,
@@ -218,7 +195,7 @@ struct PairedRows {
 impl PairedRows {
     fn new(c: &CsrMatrix, k: &CsrMatrix) -> Self {
         let n = c.order();
-        let mut out = PairedRows { nnz: (c.nnz(), k.nnz()), row_ptr: vec![0], cols: Vec::new(), c: Vec::new(), k: Vec::new() };
+        let mut out = PairedRows { row_ptr: vec![0], cols: Vec::new(), c: Vec::new(), k: Vec::new() };
         for i in 0..n {
             let (mut rc, mut rk) = (c.row(i).peekable(), k.row(i).peekable());
             loop {
@@ -251,12 +228,6 @@ impl PairedRows {
         out
     }
 
-    /// Whether these are the rows of `sys`'s `C` and `K` (by order and stored entries: the system of
-    /// an integrator does not change).
-    fn is_of(&self, sys: &LinearDynamics) -> bool {
-        self.row_ptr.len() == sys.k.order() + 1 && self.nnz == (sys.c.nnz(), sys.k.nnz())
-    }
-
     fn sub_mul(&self, xc: &[f64], xk: &[f64], y: &mut [f64]) {
         for (i, yi) in y.iter_mut().enumerate() {
             let (s, e) = (self.row_ptr[i], self.row_ptr[i + 1]);
@@ -271,7 +242,8 @@ impl PairedRows {
     }
 }
 
-/// `y −= A·x`.
+/// `y −= A·x` (the two passes [`PairedRows::sub_mul`] makes in one).
+#[cfg(test)]
 fn sub_mul(a: &CsrMatrix, x: &[f64], y: &mut [f64]) {
     for (i, yi) in y.iter_mut().enumerate() {
         let mut s = 0.0;

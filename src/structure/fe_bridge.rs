@@ -32,7 +32,7 @@ use crate::fem::model::{Assembled, BeamElement, FeModel, PointMass, SpringDamper
 use crate::fem::newmark::{rayleigh_coefficients, HhtIntegrator, HhtParameters, LinearDynamics};
 use crate::fem::solver::{SolverKind, SpdFactor};
 use crate::fem::sparse::CsrMatrix;
-use super::prefetch::Prefetcher;
+use super::prefetch::{unit_responses, Prefetcher};
 
 /// Options of the solution that are not part of the bridge's physics.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -317,7 +317,7 @@ impl InfluenceCache {
     /// Make sure the columns of the equations `eqs` are solved (for the step length the cache holds),
     /// marking them used by the current call; drops the columns unused for [`INFLUENCE_KEEP`] calls.
     fn ensure(&mut self, core: &mut SteppingCore, asm: &Assembled, eqs: impl Iterator<Item = usize>) -> Result<(), StructureError> {
-        let (now, h, neq) = (self.calls, self.h, core.u.len());
+        let (now, h) = (self.calls, self.h);
         let mut missing: Vec<usize> = Vec::new();
         for i in eqs {
             match self.columns.get_mut(&i) {
@@ -340,17 +340,13 @@ impl InfluenceCache {
         if !missing.is_empty() {
             // Solved together: the factor is read once for all the new columns (a wheelset entering
             // a rail element needs those of both its nodes on both rails at once).
-            let mut block = vec![0.0; neq * missing.len()];
-            for (c, &i) in missing.iter().enumerate() {
-                block[c * neq + i] = 1.0;
-            }
-            core.integ.end_load_responses(&core.sys, h, &mut block, missing.len()).map_err(|source| singular(asm, source))?;
+            // (The background solver's computation: its columns and these are the same bits.)
+            let (factor, scale) = core.integ.shared_factor(&core.sys, h).map_err(|source| singular(asm, source))?;
+            let cols = unit_responses(&factor, scale, &missing);
             self.solved += missing.len() as u64;
-            for &i in &missing {
+            for (i, col) in missing.into_iter().zip(cols) {
                 self.solved_again += u64::from(!self.ever.insert(i));
-            }
-            for (c, &i) in missing.iter().enumerate() {
-                self.columns.insert(i, (now, block[c * neq..(c + 1) * neq].to_vec()));
+                self.columns.insert(i, (now, col));
             }
         }
         if now % 100 == 0 {

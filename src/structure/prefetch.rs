@@ -120,9 +120,7 @@ impl Prefetcher {
         }
         out
     }
-}
 
-impl Prefetcher {
     /// Block until every queued column is solved (or the worker has ended).
     pub(crate) fn wait_idle(&self) {
         let mut s = self.shared.lock();
@@ -187,8 +185,8 @@ fn work(shared: &Shared) {
 const BATCH: usize = 4;
 
 /// The columns `scale·A⁻¹·e_i` of the factorised matrix `A` for each `i` of `eqs`, solved together
-/// (each bit for bit as alone, see [`SpdFactor::solve_many_in_place`]): the computation of
-/// [`crate::fem::newmark::HhtIntegrator::end_load_responses`] for unit loads.
+/// (each bit for bit as alone, see [`SpdFactor::solve_many_in_place`]): the computation of every
+/// influence column, on this thread and on the step that needs one ([`super::InfluenceCache`]).
 pub(crate) fn unit_responses(factor: &SpdFactor, scale: f64, eqs: &[usize]) -> Vec<Vec<f64>> {
     let n = factor.order();
     let mut block = vec![0.0; n * eqs.len()];
