@@ -1289,14 +1289,9 @@ impl FeBridge {
                     }
                 }
             }
-            let written: Vec<bool> = lws.iter().map(|lw| !lw.is_empty()).collect();
-            rail_outputs(&read_at, &a, nr, (fu, fv), &written, &mut outputs);
-            for (q, &w) in written.iter().enumerate() {
-                match w {
-                    true => out.extend_from_slice(&outputs[q * rows..(q + 1) * rows]),
-                    false => out.resize(out.len() + rows, 0.0),
-                }
-            }
+            // (A component without weights has `a` = +0, so its outputs are +0, as zeros written.)
+            rail_outputs(&read_at, &a, nr, (fu, fv), &mut outputs);
+            out.extend_from_slice(&outputs[..lws.len() * rows]);
         }
         out
     }
@@ -1393,8 +1388,8 @@ const GROUP: usize = 4;
 /// The rail motion `[uy, uz, rx, vy, vz, wx]` per read slot (6 per slot) of [`GROUP`] load components
 /// from their end-of-step acceleration changes `a` at the gathered read equations (`nr` entries per
 /// component, `read_at`: weights by gathered index) and the response factors `(fu, fv)` (`Δu = fu·Δa`,
-/// `Δv = fv·Δa`): into `out`, one component after the other, for the components `written` marks.
-fn rail_outputs(read_at: &ReadAt, a: &[f64], nr: usize, (fu, fv): (f64, f64), written: &[bool], out: &mut [f64]) {
+/// `Δv = fv·Δa`): into `out`, one component after the other.
+fn rail_outputs(read_at: &ReadAt, a: &[f64], nr: usize, (fu, fv): (f64, f64), out: &mut [f64]) {
     let rows = 6 * (read_at.start.len() - 1);
     let lanes: Vec<&[f64]> = a.chunks_exact(nr.max(1)).collect();
     let [a0, a1, a2, a3] = lanes[..] else { unreachable!("a holds GROUP components") };
@@ -1409,7 +1404,7 @@ fn rail_outputs(read_at: &ReadAt, a: &[f64], nr: usize, (fu, fv): (f64, f64), wr
                 }
             }
         }
-        for (q, _) in written.iter().enumerate().filter(|(_, &w)| w) {
+        for q in 0..GROUP {
             let o = &mut out[q * rows + 6 * slot..q * rows + 6 * slot + 6];
             for m in 0..3 {
                 o[m] = fu * d[m][q];
