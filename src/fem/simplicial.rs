@@ -44,8 +44,8 @@ fn index_u32(v: usize) -> Option<u32> {
 }
 
 impl SimplicialLlt {
-    /// Factorise `a` (symmetric; only its lower triangle is read). `Ok(None)` when the factor does
-    /// not fit 32-bit indices.
+    /// Factorise `a` (symmetric; its upper triangle is read, by rows, as the lower one by columns).
+    /// `Ok(None)` when the factor does not fit 32-bit indices.
     pub fn factor(a: &CsrMatrix) -> Result<Option<Self>, FemError> {
         let n = a.order();
         let not_pd = || FemError::NotPositiveDefinite { equation: 0, pivot: f64::NAN };
@@ -89,15 +89,9 @@ impl SimplicialLlt {
         let SymbolicCholeskyRaw::Simplicial(simp) = symbolic.raw() else {
             return Ok(None);
         };
-        let perm: Vec<u32> = match symbolic.perm() {
-            Some(p) => match p.arrays().0.iter().map(|&i| index_u32(i)).collect::<Option<Vec<u32>>>() {
-                Some(v) => v,
-                None => return Ok(None),
-            },
-            None => match (0..n).map(index_u32).collect::<Option<Vec<u32>>>() {
-                Some(v) => v,
-                None => return Ok(None),
-            },
+        let fwd: Vec<usize> = symbolic.perm().map_or_else(|| (0..n).collect(), |p| p.arrays().0.to_vec());
+        let Some(perm) = fwd.into_iter().map(index_u32).collect::<Option<Vec<u32>>>() else {
+            return Ok(None);
         };
         let (lc, lr) = (simp.col_ptr(), simp.row_idx());
         if index_u32(lr.len()).is_none() {
@@ -144,12 +138,7 @@ impl SimplicialLlt {
     pub fn solve_in_place(&self, x: &mut [f64]) {
         let n = self.order();
         assert_eq!(x.len(), n, "right-hand side of {} values for a matrix of order {n}", x.len());
-        let mut y: Vec<f64> = self.perm.iter().map(|&p| x[p as usize]).collect();
-        self.forward(&mut y);
-        self.backward(&mut y);
-        for (i, &p) in self.perm.iter().enumerate() {
-            x[p as usize] = y[i];
-        }
+        self.solve_group::<1>(&mut [x]);
     }
 
     /// Solve for the `k` right-hand sides stored one after the other in `x`, four at a time
@@ -161,59 +150,30 @@ impl SimplicialLlt {
             return;
         }
         assert_eq!(x.len(), n * k, "{} values for {k} right-hand sides of order {n}", x.len());
-        let mut y = vec![[0.0f64; 4]; n];
         let mut cols = x.chunks_exact_mut(n);
-        let mut group: Vec<&mut [f64]> = Vec::with_capacity(4);
         loop {
-            group.clear();
-            group.extend(cols.by_ref().take(4));
-            if group.len() < 4 {
-                group.iter_mut().for_each(|c| self.solve_in_place(c));
-                return;
-            }
-            for (i, &p) in self.perm.iter().enumerate() {
-                y[i] = std::array::from_fn(|c| group[c][p as usize]);
-            }
-            self.forward4(&mut y);
-            self.backward4(&mut y);
-            for (i, &p) in self.perm.iter().enumerate() {
-                for c in 0..4 {
-                    group[c][p as usize] = y[i][c];
-                }
+            let mut group: Vec<&mut [f64]> = cols.by_ref().take(4).collect();
+            match group.len() {
+                4 => self.solve_group::<4>(&mut group),
+                _ => return group.iter_mut().for_each(|c| self.solve_in_place(c)),
             }
         }
     }
 
-    fn forward(&self, y: &mut [f64]) {
-        for j in 0..self.order() {
-            let yj = y[j] * self.diag_recip[j];
-            y[j] = yj;
-            let (s, e) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
-            for (&i, &l) in self.row[s..e].iter().zip(&self.val[s..e]) {
-                y[i as usize] -= l * yj;
+    /// Solve for the `W` columns of `cols` at once, the `W` values of an equation side by side.
+    fn solve_group<const W: usize>(&self, cols: &mut [&mut [f64]]) {
+        let mut y: Vec<[f64; W]> = self.perm.iter().map(|&p| std::array::from_fn(|c| cols[c][p as usize])).collect();
+        self.forward(&mut y);
+        self.backward(&mut y);
+        for (yi, &p) in y.iter().zip(&self.perm) {
+            for c in 0..W {
+                cols[c][p as usize] = yi[c];
             }
         }
     }
 
-    fn backward(&self, y: &mut [f64]) {
-        for j in (0..self.order()).rev() {
-            let (s, e) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
-            let (rows, vals) = (&self.row[s..e], &self.val[s..e]);
-            let mut acc = [0.0f64; 4];
-            let quads = rows.len() / 4 * 4;
-            for (r4, v4) in rows[..quads].chunks_exact(4).zip(vals[..quads].chunks_exact(4)) {
-                for q in 0..4 {
-                    acc[q] += v4[q] * y[r4[q] as usize];
-                }
-            }
-            for (&i, &l) in rows[quads..].iter().zip(&vals[quads..]) {
-                acc[0] += l * y[i as usize];
-            }
-            y[j] = (y[j] - ((acc[0] + acc[1]) + (acc[2] + acc[3]))) * self.diag_recip[j];
-        }
-    }
-
-    fn forward4(&self, y: &mut [[f64; 4]]) {
+    /// `L·y = b` column by column: `y_j ← y_j / L_jj`, then `y_i ← y_i − L_ij·y_j` below it.
+    fn forward<const W: usize>(&self, y: &mut [[f64; W]]) {
         for j in 0..self.order() {
             let d = self.diag_recip[j];
             let yj = y[j].map(|v| v * d);
@@ -221,36 +181,37 @@ impl SimplicialLlt {
             let (s, e) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
             for (&i, &l) in self.row[s..e].iter().zip(&self.val[s..e]) {
                 let yi = &mut y[i as usize];
-                for c in 0..4 {
+                for c in 0..W {
                     yi[c] -= l * yj[c];
                 }
             }
         }
     }
 
-    fn backward4(&self, y: &mut [[f64; 4]]) {
+    /// `Lᵀ·x = y` column by column from the last, each column's sum in four partial sums (entry `p`
+    /// into sum `p mod 4` up to the last multiple of four, the rest into the first).
+    fn backward<const W: usize>(&self, y: &mut [[f64; W]]) {
         for j in (0..self.order()).rev() {
             let (s, e) = (self.col_ptr[j] as usize, self.col_ptr[j + 1] as usize);
             let (rows, vals) = (&self.row[s..e], &self.val[s..e]);
-            // The four partial sums of `backward` for each of the four right-hand sides.
-            let mut acc = [[0.0f64; 4]; 4];
+            let mut acc = [[0.0f64; W]; 4];
             let quads = rows.len() / 4 * 4;
             for (r4, v4) in rows[..quads].chunks_exact(4).zip(vals[..quads].chunks_exact(4)) {
                 for q in 0..4 {
                     let yi = y[r4[q] as usize];
-                    for c in 0..4 {
+                    for c in 0..W {
                         acc[q][c] += v4[q] * yi[c];
                     }
                 }
             }
             for (&i, &l) in rows[quads..].iter().zip(&vals[quads..]) {
                 let yi = y[i as usize];
-                for c in 0..4 {
+                for c in 0..W {
                     acc[0][c] += l * yi[c];
                 }
             }
             let d = self.diag_recip[j];
-            for c in 0..4 {
+            for c in 0..W {
                 y[j][c] = (y[j][c] - ((acc[0][c] + acc[1][c]) + (acc[2][c] + acc[3][c]))) * d;
             }
         }
