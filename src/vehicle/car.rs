@@ -523,13 +523,12 @@ fn same_rails(a: &[RailInput; 2], b: &[RailInput; 2]) -> bool {
 }
 
 /// Where a warm-started step starts ([`Attempts`]): the earlier attempt's end moved by the difference
-/// of the predictors, and that end's displacements, velocities and contact results with the rails it
-/// was reached on (the contact results are reused for a wheelset whose state and rails are unchanged).
+/// of the predictors (`end`; its velocities and contact results are the earlier end's), the earlier
+/// end's displacements, and the rails it was reached on (the contact results are reused for a
+/// wheelset whose state and rails are unchanged).
 struct WarmStart {
     end: FullCarSnapshot,
-    q: CarVector,
-    v: CarVector,
-    contact: [WheelsetForces; 4],
+    q_reached: CarVector,
     rails: [[RailInput; 2]; 4],
 }
 
@@ -876,9 +875,9 @@ impl FullCarSystem {
         let mut out = [WheelsetForces::default(); 4];
         for w in 0..4 {
             let st = self.wheelset_state(q, v, w);
-            let known = self.wheelset_state(&warm.q, &warm.v, w);
+            let known = self.wheelset_state(&warm.q_reached, &warm.end.v, w);
             out[w] = if same_state(&st, &known) && same_rails(&rails[w], &warm.rails[w]) {
-                warm.contact[w]
+                warm.end.contact[w]
             } else {
                 self.evaluate(law, &st, &rails[w], w, count)?
             };
@@ -1160,7 +1159,7 @@ impl FullCarSystem {
             let a = self.attempts.get(i);
             let mut end = a.end.clone();
             end.q += key.predictor() - a.key.predictor();
-            WarmStart { end, q: a.end.q, v: a.end.v, contact: a.end.contact, rails: a.key.rails }
+            WarmStart { end, q_reached: a.end.q, rails: a.key.rails }
         });
         let stalled = self.stalled_steps;
         let iterations = self.counters.iterations;
