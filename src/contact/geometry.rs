@@ -634,6 +634,9 @@ impl WheelRailGeometry {
         for (((nb, dth), (iw, im)), next) in nbs.into_iter().zip(turns).zip(iws).zip([false, true]) {
             // The interval's moment about this node (`im` is about its left node).
             let m_here = if next { im } else { -(h * iw - im) };
+            // The node's part of the interval's weights: `share` of a whole interval (as of its
+            // area), all of an end piece; zero off the walk (`iw` is zero there).
+            let mut frac = 1.0;
             if nb > 0.0 {
                 // Whole interval overlapping: half the trapezoid, and the interval's parabola correction
                 // h³·B/6 in proportion to the overlaps, with the node's own B (so that the share is
@@ -643,6 +646,7 @@ impl WheelRailGeometry {
                 // The node's part is `share` of the interval's integral, and so of its first moment
                 // h²(o_i + 2 o_j)/6 + B·h⁴/12.
                 let share = co / (co + nb);
+                frac = share;
                 let cap = (co + nb) * inv_h2;
                 let b = if b_local < cap { b_local } else { cap };
                 let h2 = h * h;
@@ -670,8 +674,6 @@ impl WheelRailGeometry {
                     turn += t * t * (co * SIXTH + t * t * b_local * TWELFTH) * dth;
                 }
             }
-            // (The weights: `share` of a whole interval, all of an end piece; zero off the walk.)
-            let frac = if nb > 0.0 { co / (co + nb) } else { 1.0 };
             wgt += frac * iw;
             wmom += frac * m_here;
             // (Off the rail beyond: the rail ends, so does the overlap.)

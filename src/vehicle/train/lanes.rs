@@ -3,12 +3,12 @@
 //!
 //! A sub-step's cars go into one queue. The calling thread and the lanes (threads started with the
 //! train, polling for [`POLL`] and then blocking between sub-steps) take cars from it one at a time
-//! until it is empty, and the caller
-//! waits only for the cars a lane has taken. So a lane that wakes late, or gets no core because another
-//! thread holds it (the bridge's step beside the train, `CouplingOptions::overlap`), costs nothing: the
-//! caller steps the cars the lane has not reached. The cars travel by value (a boxed car is moved, not
-//! copied): safe Rust, and each car is stepped exactly as the serial loop steps it, so the results do
-//! not depend on the number of threads or on which thread took which car.
+//! until it is empty, and the caller waits only for the cars a lane has taken. So a lane that wakes
+//! late, or gets no core because another thread holds it (the bridge's step beside the train,
+//! `CouplingOptions::overlap`), costs nothing: the caller steps the cars the lane has not reached. The
+//! cars travel by value (a boxed car is moved, not copied): safe Rust, and each car is stepped exactly
+//! as the serial loop steps it, so the results do not depend on the number of threads or on which
+//! thread took which car.
 //!
 //! [`TrainSettings::threads`]: super::TrainSettings::threads
 
