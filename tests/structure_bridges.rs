@@ -79,15 +79,43 @@ fn bad_files_are_reported_with_file_key_and_problem() {
             "[0.0, inf, inf, inf, 0.0, 0.0]",
             "[0.0, inf, inf, 0.0, 0.0, 0.0]",
         );
-    let def = BridgeDefinition::from_toml_str(&t, "simple_span.toml").unwrap();
-    match FeBridge::new(&def, 1, SolveOptions::default()) {
-        Ok(_) => panic!("a torsion mechanism was accepted"),
-        Err(e) => {
-            let msg = e.to_string();
-            eprintln!("mechanism: {msg}");
-            assert!(msg.contains("singular") && msg.contains(" rx"), "{msg}");
+    // Refused at construction both when the damping needs the modes (no `frequencies`: fitted at
+    // the first two modes) and when they are left for the first read (the file's frequencies).
+    let fitted = t.replace("frequencies = [6.25690, 25.02776]", "");
+    assert_ne!(fitted, t);
+    for t in [&t, &fitted] {
+        let def = BridgeDefinition::from_toml_str(t, "simple_span.toml").unwrap();
+        match FeBridge::new(&def, 1, SolveOptions::default()) {
+            Ok(_) => panic!("a torsion mechanism was accepted"),
+            Err(e) => {
+                let msg = e.to_string();
+                eprintln!("mechanism: {msg}");
+                assert!(msg.contains("singular") && msg.contains(" rx"), "{msg}");
+            }
         }
     }
+}
+
+/// Alverca gives its damping frequencies, so its modes are computed on the first read; they are the
+/// modes computed at construction when the damping is fitted at the first two modes instead (the
+/// same K and M, so the same Lanczos iteration, bit for bit).
+#[test]
+fn modes_read_later_are_the_modes_computed_at_construction() {
+    let t = text("alverca");
+    let fitted = t.replacen("frequencies = [1.5, 20.0]", "", 1);
+    assert_ne!(fitted, t);
+    let later = FeBridge::new(&definition("alverca"), 1, SolveOptions::default()).unwrap();
+    let def = BridgeDefinition::from_toml_str(&fitted, "alverca.toml").unwrap();
+    let built = FeBridge::new(&def, 1, SolveOptions::default()).unwrap();
+    let (a, b) = (later.modes().unwrap(), built.modes().unwrap());
+    assert_eq!(a.omega2, b.omega2);
+    assert_eq!(a.shapes, b.shapes);
+    assert_eq!(a.omega2.len(), 12, "the file's modes = 12");
+    // the fitted Rayleigh damping used the same first two modes
+    let (a0, a1) = built.rayleigh_coefficients();
+    let (w1, w2) = (a.omega2[0].sqrt(), a.omega2[1].sqrt());
+    let zeta = |w: f64| 0.5 * (a0 / w + a1 * w);
+    assert!((zeta(w1) - def.damping.zeta).abs() < 1e-12 && (zeta(w2) - def.damping.zeta).abs() < 1e-12);
 }
 
 fn centred_load(x: f64, p: f64) -> WheelsetLoad {
@@ -119,7 +147,7 @@ fn simple_span_file_reproduces_the_unit_v1_span() {
     let mut def = definition("simple_span");
     let b = FeBridge::new(&def, 1, SolveOptions::default()).unwrap();
     let v1 = SimpleSpanBridge::new(&SimpleSpanParams::default(), 1).unwrap();
-    let (f_file, f_v1) = (b.frequencies(6), v1.frequencies(6));
+    let (f_file, f_v1) = (b.frequencies(6).unwrap(), v1.frequencies(6).unwrap());
     for i in 0..6 {
         assert!(
             (f_file[i] - f_v1[i]).abs() < 1e-9 * f_v1[i],

@@ -33,7 +33,7 @@ fn first_three_vertical_frequencies_match_the_euler_bernoulli_beam() {
         assert!(err.abs() < 0.005, "mode {}: {fj} vs {exact}", j + 1);
     }
     // the vertical frequencies are among the frequencies of the whole model
-    let all = b.frequencies(60);
+    let all = b.frequencies(60).unwrap();
     for fj in f {
         assert!(
             all.iter().any(|&g| (g - fj).abs() < 1e-9 * fj),

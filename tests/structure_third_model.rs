@@ -98,9 +98,9 @@ impl StructuralModel for SpringDeck {
         }
     }
 
-    fn frequencies(&self, n: usize) -> Vec<f64> {
+    fn frequencies(&self, n: usize) -> Result<Vec<f64>, StructureError> {
         let f = (self.stiffness / self.mass).sqrt() / (2.0 * std::f64::consts::PI);
-        [f].into_iter().take(n).collect()
+        Ok([f].into_iter().take(n).collect())
     }
 
     fn save_state(&self) -> StructureState {

@@ -319,8 +319,6 @@ pub struct BridgeModel {
     span: Option<Structure>,
     /// The parameters the structure was built from.
     built_from: Option<BridgeParams>,
-    /// The lowest [`MODES`] frequencies of the built structure (Hz), 0 where it has fewer.
-    freqs: [f64; MODES],
     /// Running maximum |midspan az| of the v1 span (the FE bridge tracks its own over the deck).
     max_az_v1: f64,
     /// `initialize` has run: inputs set now are end-of-step values.
@@ -480,7 +478,6 @@ impl BridgeModel {
             inputs: BridgeInputs { loads: vec![WheelsetLoad::default(); WHEELSETS], ground: GroundAcceleration::default(), wind: [0.0; SPANS] },
             span: None,
             built_from: None,
-            freqs: [0.0; MODES],
             max_az_v1: 0.0,
             initialized: false,
             static_due: false,
@@ -714,9 +711,6 @@ impl BridgeModel {
             }
             None => None,
         };
-        if let Some(s) = &span {
-            self.freqs = lowest(s.frequencies(MODES));
-        }
         self.built_from = span.as_ref().map(|_| params.clone());
         self.params = params;
         self.inputs = inputs;
@@ -783,7 +777,6 @@ impl BridgeModel {
             let mut s = self.build_from(&self.params)?;
             s.set_current_wind(&self.inputs.wind);
             s.set_current_inputs(&self.inputs.loads, self.inputs.ground);
-            self.freqs = lowest(s.frequencies(MODES));
             self.span = Some(s);
             self.built_from = Some(self.params.clone());
             self.static_due = !self.initialized;
@@ -896,14 +889,6 @@ fn rail_field(r: &mut RailLoad, q: usize) -> &mut f64 {
     }
 }
 
-fn lowest(freqs: Vec<f64>) -> [f64; MODES] {
-    let mut out = [0.0; MODES];
-    for (slot, x) in out.iter_mut().zip(freqs) {
-        *slot = x;
-    }
-    out
-}
-
 /// The parts of a state payload about a repeated step: a pending step only on a built, initialized
 /// structure, of a positive finite length and finite inputs of the unit's sizes; answered outputs
 /// finite and one per rail output.
@@ -988,8 +973,9 @@ impl FmuModel for BridgeModel {
                 f(s.max_deck_acceleration().unwrap_or(v1))
             }
             v if (vr_mode(1)..=vr_mode(MODES)).contains(&v) => {
-                self.built()?;
-                f(self.freqs[(v - vr_mode(1)) as usize])
+                // Computed on the first read (a bridge file's modes are left until then).
+                let freqs = self.built()?.frequencies(MODES).map_err(Self::structure_error)?;
+                f(freqs.get((v - vr_mode(1)) as usize).copied().unwrap_or(0.0))
             }
             v if span_mid_of(v).is_some() => {
                 let (j, q) = span_mid_of(v).expect("checked");
@@ -1197,7 +1183,7 @@ mod tests {
         m.set(VR_FILE, &Value::String("simple_span".into())).unwrap();
         m.initialize(0.0).unwrap();
         let direct = crate::structure::FeBridge::from_file("simple_span", Some(&res), WHEELSETS, SolveOptions::default()).unwrap();
-        let f = direct.frequencies(MODES);
+        let f = direct.frequencies(MODES).unwrap();
         for i in 1..=MODES {
             assert_eq!(m.get(vr_mode(i)).unwrap(), Value::Float64(f[i - 1]), "mode {i}");
         }

@@ -348,7 +348,7 @@ impl BridgeDefinition {
                 return Err(f.error("damping.frequencies", "0 < f1 < f2, finite (Hz)", format!("[{f1}, {f2}]")).into());
             }
         }
-        f.count("modes", self.modes, 1, MAX_MODES, "the modes are computed at initialization on the full model")?;
+        f.count("modes", self.modes, 1, MAX_MODES, "the modes are computed on the full model")?;
         // Sizes derived from lengths: checked before the model (and its matrices) is allocated.
         let key = if self.track.is_some() { "track.sleeper_spacing" } else { "deck.element_length" };
         f.derived_size(

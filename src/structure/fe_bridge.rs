@@ -454,7 +454,10 @@ pub struct FeBridge {
     core: SteppingCore,
     options: SolveOptions,
     model: FeModel,
-    modes: Modes,
+    /// The lowest modes: computed at construction when the damping or the modal order needs them,
+    /// otherwise on the first call of [`FeBridge::modes`] (a crossing that never reads them skips
+    /// the Lanczos iteration).
+    modes: std::sync::OnceLock<Modes>,
     rayleigh: (f64, f64),
     deck_node_set: Vec<usize>,
     /// Solved columns of [`FeBridge::end_load_influence`] for [`StructuralModel::end_step_response`].
@@ -479,7 +482,7 @@ struct Solution {
     modal: Option<ModalBasis>,
     mass_factor: SpdFactor,
     solver: SolverKind,
-    modes: Modes,
+    modes: std::sync::OnceLock<Modes>,
     rayleigh: (f64, f64),
 }
 
@@ -869,11 +872,9 @@ fn add_sleepers(def: &BridgeDefinition, t: &super::bridge_file::Track, model: &m
     }
 }
 
-/// The lowest modes (as many as the file asks, at least 2 and at least the modal order) and the
-/// Rayleigh coefficients fitted at the file's two frequencies or at the first two modes.
-fn modes_and_damping(def: &BridgeDefinition, options: &SolveOptions, asm: &Assembled) -> Result<(Modes, (f64, f64)), StructureError> {
-    let n = asm.order();
-    let n_wanted = match options.modal_modes {
+/// How many modes to compute: as many as the file asks, at least 2 and at least the modal order.
+fn modes_wanted(def: &BridgeDefinition, options: &SolveOptions, n: usize) -> Result<usize, StructureError> {
+    match options.modal_modes {
         Some(nm) => {
             if nm == 0 || nm > n {
                 return Err(StructureError::InvalidParameter {
@@ -882,18 +883,39 @@ fn modes_and_damping(def: &BridgeDefinition, options: &SolveOptions, asm: &Assem
                     expected: "between 1 and the number of free dofs",
                 });
             }
-            def.modes.max(nm).max(2)
+            Ok(def.modes.max(nm).max(2))
         }
-        None => def.modes.max(2),
-    };
-    let modes = lanczos_modes(&asm.k, &asm.m, n_wanted, 0.0, options.solver).map_err(|e| singular(asm, e))?;
+        None => Ok(def.modes.max(2)),
+    }
+}
+
+/// The lowest modes of the full model, by Lanczos on `K` (shift 0).
+fn lowest_modes(def: &BridgeDefinition, options: &SolveOptions, asm: &Assembled) -> Result<Modes, StructureError> {
+    let n_wanted = modes_wanted(def, options, asm.order())?;
+    lanczos_modes(&asm.k, &asm.m, n_wanted, 0.0, options.solver).map_err(|e| singular(asm, e))
+}
+
+/// The lowest modes and the Rayleigh coefficients fitted at the file's two frequencies or at the
+/// first two modes. The modes are computed here only when the damping or the modal reduction needs
+/// them; otherwise `K` is factorised once, so that a singular structure (a mechanism) is refused at
+/// construction all the same, and the modes are left for the first [`FeBridge::modes`].
+fn modes_and_damping(def: &BridgeDefinition, options: &SolveOptions, asm: &Assembled) -> Result<(std::sync::OnceLock<Modes>, (f64, f64)), StructureError> {
+    let modes = std::sync::OnceLock::new();
+    let needs_modes = options.modal_modes.is_some() || (def.damping.zeta > 0.0 && def.damping.frequencies.is_none());
+    if needs_modes {
+        let _ = modes.set(lowest_modes(def, options, asm)?);
+    } else {
+        modes_wanted(def, options, asm.order())?;
+        SpdFactor::factor(options.solver, &asm.k).map_err(|e| singular(asm, e))?;
+    }
     let rayleigh = if def.damping.zeta > 0.0 {
-        let (w1, w2) = match def.damping.frequencies {
-            Some([f1, f2]) => (
+        let (w1, w2) = match (def.damping.frequencies, modes.get()) {
+            (Some([f1, f2]), _) => (
                 2.0 * std::f64::consts::PI * f1,
                 2.0 * std::f64::consts::PI * f2,
             ),
-            None => (modes.omega2[0].sqrt(), modes.omega2[1].sqrt()),
+            (None, Some(m)) => (m.omega2[0].sqrt(), m.omega2[1].sqrt()),
+            (None, None) => unreachable!("computed above when the damping needs them"),
         };
         rayleigh_coefficients(w1, def.damping.zeta, w2, def.damping.zeta)
     } else {
@@ -914,7 +936,8 @@ fn solution(def: &BridgeDefinition, options: &SolveOptions, asm: &Assembled) -> 
         let sys = LinearDynamics { m: asm.m.clone(), c, k: asm.k.clone() };
         return Ok(Solution { sys, modal: None, mass_factor, solver: options.solver, modes, rayleigh });
     };
-    let shapes = &modes.shapes[..nm];
+    let modes_now = modes.get().ok_or_else(|| StructureError::Model { problem: "internal: the modal reduction's modes were not computed".into() })?;
+    let shapes = &modes_now.shapes[..nm];
     let mut rows = vec![0.0; n * nm];
     for (j, phi) in shapes.iter().enumerate() {
         for i in 0..n {
@@ -927,7 +950,7 @@ fn solution(def: &BridgeDefinition, options: &SolveOptions, asm: &Assembled) -> 
     let mut ct = crate::fem::sparse::Triplets::new(nm);
     for j in 0..nm {
         mt.add(j, j, 1.0);
-        kt.add(j, j, modes.omega2[j]);
+        kt.add(j, j, modes_now.omega2[j]);
         let cphi = c.mul_vec(&shapes[j]);
         for (i, phi_i) in shapes.iter().enumerate() {
             ct.add(i, j, dot(phi_i, &cphi));
@@ -1047,9 +1070,14 @@ impl FeBridge {
         self.rayleigh
     }
 
-    /// The lowest modes computed at construction.
-    pub fn modes(&self) -> &Modes {
-        &self.modes
+    /// The lowest modes (as many as the file's `modes`, at least 2 and at least the modal order),
+    /// computed on the first call unless the construction needed them.
+    pub fn modes(&self) -> Result<&Modes, StructureError> {
+        if let Some(m) = self.modes.get() {
+            return Ok(m);
+        }
+        let m = lowest_modes(&self.layout.def, &self.options, &self.layout.asm)?;
+        Ok(self.modes.get_or_init(|| m))
     }
 
     /// Static displacements (free dofs) `K⁻¹·f` under the given wheel loads, a constant ground
@@ -1801,8 +1829,8 @@ impl StructuralModel for FeBridge {
     }
 
     /// At most the `modes` of the file.
-    fn frequencies(&self, n: usize) -> Vec<f64> {
-        self.modes.frequencies_hz().into_iter().take(n).collect()
+    fn frequencies(&self, n: usize) -> Result<Vec<f64>, StructureError> {
+        Ok(self.modes()?.frequencies_hz().into_iter().take(n).collect())
     }
 
     /// Over the deck nodes, relative to the ground (compare with the EN 1990 Annex A2 limit of

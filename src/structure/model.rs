@@ -234,8 +234,9 @@ pub trait StructuralModel: std::fmt::Debug + Send {
     /// Deck response at midspan of span `j` (0-based); zeros for `j` out of range.
     fn span_midspan(&self, j: usize) -> MidspanResponse;
 
-    /// Natural frequencies (Hz), lowest first, at most `n`.
-    fn frequencies(&self, n: usize) -> Vec<f64>;
+    /// Natural frequencies (Hz), lowest first, at most `n`. A model may compute them on the first
+    /// call; the error is that computation's.
+    fn frequencies(&self, n: usize) -> Result<Vec<f64>, StructureError>;
 
     /// Running maximum |vertical deck acceleration| since `t = 0`, m/s²; `None` when the model does
     /// not track it (the default).

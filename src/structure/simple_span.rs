@@ -430,8 +430,8 @@ impl StructuralModel for SimpleSpanBridge {
     }
 
     /// All mode families of the FE model; at most the number of free dofs.
-    fn frequencies(&self, n: usize) -> Vec<f64> {
-        self.freqs.iter().take(n).copied().collect()
+    fn frequencies(&self, n: usize) -> Result<Vec<f64>, StructureError> {
+        Ok(self.freqs.iter().take(n).copied().collect())
     }
 
     fn held_positions(&self) -> Vec<f64> {
