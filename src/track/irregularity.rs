@@ -110,8 +110,28 @@ pub struct Irregularity {
     pub half_distance: f64,
 }
 
+/// The twiddle factors `(sin, cos)` of every stage of a radix-2 FFT of length `n`, stage by stage
+/// (lengths 2, 4, …, n), sign +1 for the inverse transform. Made once and shared by every transform
+/// of that length.
+fn twiddles(n: usize, sign: f64) -> Vec<Vec<(f64, f64)>> {
+    let mut stages = Vec::new();
+    let mut len = 2;
+    while len <= n {
+        let ang = sign * 2.0 * PI / len as f64;
+        stages.push((0..len / 2).map(|k| (ang * k as f64).sin_cos()).collect());
+        len <<= 1;
+    }
+    stages
+}
+
 /// In-place radix-2 FFT of (re, im), sign +1 for the inverse (unnormalised) transform.
+#[cfg(test)]
 fn fft(re: &mut [f64], im: &mut [f64], sign: f64) {
+    fft_with(re, im, &twiddles(re.len(), sign));
+}
+
+/// In-place radix-2 FFT of (re, im) with the stages' twiddle factors of [`twiddles`].
+fn fft_with(re: &mut [f64], im: &mut [f64], stages: &[Vec<(f64, f64)>]) {
     let n = re.len();
     let mut j = 0;
     for i in 1..n {
@@ -126,14 +146,11 @@ fn fft(re: &mut [f64], im: &mut [f64], sign: f64) {
             im.swap(i, j);
         }
     }
-    let mut len = 2;
-    while len <= n {
-        let ang = sign * 2.0 * PI / len as f64;
-        // The stage's twiddle factors once, not once per butterfly (the same values: bit-identical).
-        let twiddles: Vec<(f64, f64)> = (0..len / 2).map(|k| (ang * k as f64).sin_cos()).collect();
-        for start in (0..n).step_by(len) {
+    for twiddles in stages {
+        let half = twiddles.len();
+        for start in (0..n).step_by(2 * half) {
             for (k, &(s, c)) in twiddles.iter().enumerate() {
-                let (a, b) = (start + k, start + k + len / 2);
+                let (a, b) = (start + k, start + k + half);
                 let tr = re[b] * c - im[b] * s;
                 let ti = re[b] * s + im[b] * c;
                 re[b] = re[a] - tr;
@@ -142,7 +159,6 @@ fn fft(re: &mut [f64], im: &mut [f64], sign: f64) {
                 im[a] += ti;
             }
         }
-        len <<= 1;
     }
 }
 
@@ -194,20 +210,36 @@ impl Irregularity {
         }
         let dx = period / n as f64;
         let mut rng = SplitMix64::new(s.seed);
+        // One-sided spectra A_c[m], drawn component after component as always.
+        let mut spectra: [Vec<(f64, f64)>; 4] = Default::default();
+        for (c, spec) in spectra.iter_mut().enumerate() {
+            *spec = (0..nf)
+                .map(|i| {
+                    let w = (m0 + i) as f64 * dw;
+                    let amp = (2.0 * s.psd.component(c, w) * dw).sqrt();
+                    let phase = 2.0 * PI * rng.next_f64();
+                    (amp * phase.cos(), amp * phase.sin())
+                })
+                .collect();
+        }
+        // x_c(j) = Re Σ_m A_c[m]·e^{2πi·m·j/n} is the inverse transform of the Hermitian spectrum
+        // A_c[m]/2 at m and conj(A_c[m])/2 at n − m (m < n/2 by the choice of n), which is real.
+        // Two real results come out of one complex transform: H_c + i·H_d gives x_c + i·x_d.
+        let stages = twiddles(n, 1.0);
         let mut values: [Vec<f64>; 4] = Default::default();
-        for (c, out) in values.iter_mut().enumerate() {
-            let mut re = vec![0.0; n];
-            let mut im = vec![0.0; n];
-            for i in 0..nf {
+        for pair in [0, 2] {
+            let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);
+            for (i, (&(ar, ai), &(br, bi))) in spectra[pair].iter().zip(&spectra[pair + 1]).enumerate() {
                 let m = m0 + i;
-                let w = m as f64 * dw;
-                let amp = (2.0 * s.psd.component(c, w) * dw).sqrt();
-                let phase = 2.0 * PI * rng.next_f64();
-                re[m] = amp * phase.cos();
-                im[m] = amp * phase.sin();
+                // H_c + i·H_d at m and at n − m
+                re[m] = 0.5 * (ar - bi);
+                im[m] = 0.5 * (ai + br);
+                re[n - m] = 0.5 * (ar + bi);
+                im[n - m] = 0.5 * (br - ai);
             }
-            fft(&mut re, &mut im, 1.0);
-            *out = re;
+            fft_with(&mut re, &mut im, &stages);
+            values[pair] = re;
+            values[pair + 1] = im;
         }
         let mut irr = Self {
             profile: Profile::Periodic { dx, values },
@@ -413,6 +445,31 @@ mod tests {
         let back = "x,vertical,alignment,cross_level,gauge\n0,0,0,0,0\n0,0,0,0,0\n";
         let m = Irregularity::parse_csv(back, Path::new("b.csv"), 0.75).unwrap_err().to_string();
         assert!(m.contains("line 3") && m.contains("increase"), "{m}");
+    }
+
+    #[test]
+    fn each_component_is_its_sum_of_cosines_at_the_grid_points() {
+        // Two components come out of one complex transform; each must still be its own sum of
+        // harmonics (the draws in the order component after component, harmonic after harmonic).
+        let s = IrregularitySettings { frequencies: 7, wavelength_min: 3.0, wavelength_max: 25.0, ..Default::default() };
+        let irr = Irregularity::synthesize(&s).unwrap();
+        let (dw, m0, nf) = synthesis_frequencies(&s);
+        let mut rng = SplitMix64::new(s.seed);
+        for c in 0..4 {
+            let harmonics: Vec<(f64, f64, f64)> = (0..nf)
+                .map(|i| {
+                    let w = (m0 + i) as f64 * dw;
+                    (w, (2.0 * s.psd.component(c, w) * dw).sqrt(), 2.0 * PI * rng.next_f64())
+                })
+                .collect();
+            let total: f64 = harmonics.iter().map(|h| h.1).sum();
+            let (values, dx) = irr.samples(c).unwrap();
+            for j in [0usize, 1, 17, 300, values.len() - 1] {
+                let x = j as f64 * dx;
+                let exact: f64 = harmonics.iter().map(|&(w, a, p)| a * (w * x + p).cos()).sum();
+                assert!((values[j] - exact).abs() < 1e-12 * total, "component {c} at {j}: {} vs {exact}", values[j]);
+            }
+        }
     }
 
     #[test]
