@@ -99,12 +99,16 @@ fn pack(root: &Path, lib: &Path, unit: &railbridge::fmi::Unit) -> Result<PathBuf
     entries.push((format!("resources/{TOKEN_FILE}"), format!("{}\n", unit.instantiation_token).into_bytes()));
     let file = fs::File::create(&fmu).with_context(|| format!("creating {}", fmu.display()))?;
     let mut zip = zip::ZipWriter::new(file);
-    let opts = zip::write::SimpleFileOptions::default()
+    let deflated = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Deflated)
         .unix_permissions(0o644);
+    // The shared library is stored as it is: inflating its 7.8 MB took 25-30 ms of every load, more
+    // than a tenth of a crossing's start-up; the archive is 5.5 MB larger for it.
+    let stored = deflated.compression_method(zip::CompressionMethod::Stored);
     for (name, bytes) in &entries {
         // Relative, forward slashes only (FMI 3.0 §2.5: the archive is a ZIP with '/' separators).
         assert!(!name.starts_with('/') && !name.contains('\\') && !name.contains(".."), "bad archive path {name}");
+        let opts = if name.starts_with("binaries/") { stored } else { deflated };
         zip.start_file(name.as_str(), opts)?;
         zip.write_all(bytes)?;
     }

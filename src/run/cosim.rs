@@ -104,7 +104,14 @@ impl CoSimulation {
     /// Load both units, connect them (from `connections`, or by identical names) and enter their
     /// initialization for a run from `start` to `stop`.
     pub fn new(train: &Path, bridge: &Path, connections: Option<&Path>, coupling: CouplingOptions, log: &LogSink, start: f64, stop: f64) -> Result<Self, RunError> {
-        let mut units = [FmuUnit::load("train", train, log)?, FmuUnit::load("bridge", bridge, log)?];
+        // The two archives are unpacked and loaded side by side (one unit's load does not touch the other's).
+        let (train, bridge) = std::thread::scope(|s| {
+            let bridge = s.spawn(|| FmuUnit::load("bridge", bridge, log));
+            let train = FmuUnit::load("train", train, log);
+            (train, bridge.join())
+        });
+        let bridge = bridge.map_err(|_| RunError::Setup("loading the bridge unit panicked".into()))?;
+        let mut units = [train?, bridge?];
         let conns = match connections {
             Some(p) => read_connections(p, ["train", "bridge"])?,
             None => connections_by_name(&units),

@@ -12,6 +12,7 @@
 use super::prng::SplitMix64;
 use super::psd::GermanPsd;
 use std::f64::consts::PI;
+use rustfft::num_complex::Complex64;
 use std::path::{Path, PathBuf};
 
 /// An irregularity file could not be read, or the settings are invalid.
@@ -110,58 +111,6 @@ pub struct Irregularity {
     pub half_distance: f64,
 }
 
-/// The twiddle factors `(sin, cos)` of every stage of a radix-2 FFT of length `n`, stage by stage
-/// (lengths 2, 4, …, n), sign +1 for the inverse transform. Made once and shared by every transform
-/// of that length.
-fn twiddles(n: usize, sign: f64) -> Vec<Vec<(f64, f64)>> {
-    let mut stages = Vec::new();
-    let mut len = 2;
-    while len <= n {
-        let ang = sign * 2.0 * PI / len as f64;
-        stages.push((0..len / 2).map(|k| (ang * k as f64).sin_cos()).collect());
-        len <<= 1;
-    }
-    stages
-}
-
-/// In-place radix-2 FFT of (re, im), sign +1 for the inverse (unnormalised) transform.
-#[cfg(test)]
-fn fft(re: &mut [f64], im: &mut [f64], sign: f64) {
-    fft_with(re, im, &twiddles(re.len(), sign));
-}
-
-/// In-place radix-2 FFT of (re, im) with the stages' twiddle factors of [`twiddles`].
-fn fft_with(re: &mut [f64], im: &mut [f64], stages: &[Vec<(f64, f64)>]) {
-    let n = re.len();
-    let mut j = 0;
-    for i in 1..n {
-        let mut bit = n >> 1;
-        while j & bit != 0 {
-            j ^= bit;
-            bit >>= 1;
-        }
-        j |= bit;
-        if i < j {
-            re.swap(i, j);
-            im.swap(i, j);
-        }
-    }
-    for twiddles in stages {
-        let half = twiddles.len();
-        for start in (0..n).step_by(2 * half) {
-            for (k, &(s, c)) in twiddles.iter().enumerate() {
-                let (a, b) = (start + k, start + k + half);
-                let tr = re[b] * c - im[b] * s;
-                let ti = re[b] * s + im[b] * c;
-                re[b] = re[a] - tr;
-                im[b] = im[a] - ti;
-                re[a] += tr;
-                im[a] += ti;
-            }
-        }
-    }
-}
-
 /// The harmonic numbers and spacing used by the synthesis: (ΔΩ in rad/m, first harmonic m0, count).
 pub fn synthesis_frequencies(s: &IrregularitySettings) -> (f64, usize, usize) {
     let (w_lo, w_hi) = (2.0 * PI / s.wavelength_max, 2.0 * PI / s.wavelength_min);
@@ -225,21 +174,21 @@ impl Irregularity {
         // x_c(j) = Re Σ_m A_c[m]·e^{2πi·m·j/n} is the inverse transform of the Hermitian spectrum
         // A_c[m]/2 at m and conj(A_c[m])/2 at n − m (m < n/2 by the choice of n), which is real.
         // Two real results come out of one complex transform: H_c + i·H_d gives x_c + i·x_d.
-        let stages = twiddles(n, 1.0);
+        let fft = rustfft::FftPlanner::<f64>::new().plan_fft_inverse(n);
         let mut values: [Vec<f64>; 4] = Default::default();
+        let mut z = vec![Complex64::new(0.0, 0.0); n];
+        let mut scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
         for pair in [0, 2] {
-            let (mut re, mut im) = (vec![0.0; n], vec![0.0; n]);
+            z.iter_mut().for_each(|x| *x = Complex64::new(0.0, 0.0));
             for (i, (&(ar, ai), &(br, bi))) in spectra[pair].iter().zip(&spectra[pair + 1]).enumerate() {
                 let m = m0 + i;
                 // H_c + i·H_d at m and at n − m
-                re[m] = 0.5 * (ar - bi);
-                im[m] = 0.5 * (ai + br);
-                re[n - m] = 0.5 * (ar + bi);
-                im[n - m] = 0.5 * (br - ai);
+                z[m] = Complex64::new(0.5 * (ar - bi), 0.5 * (ai + br));
+                z[n - m] = Complex64::new(0.5 * (ar + bi), 0.5 * (br - ai));
             }
-            fft_with(&mut re, &mut im, &stages);
-            values[pair] = re;
-            values[pair + 1] = im;
+            fft.process_with_scratch(&mut z, &mut scratch);
+            values[pair] = z.iter().map(|x| x.re).collect();
+            values[pair + 1] = z.iter().map(|x| x.im).collect();
         }
         let mut irr = Self {
             profile: Profile::Periodic { dx, values },
@@ -410,24 +359,6 @@ impl Irregularity {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn fft_matches_direct_sum() {
-        let n = 64;
-        let mut re: Vec<f64> = (0..n).map(|i| ((i * 7 + 3) % 11) as f64 - 5.0).collect();
-        let mut im: Vec<f64> = (0..n).map(|i| ((i * 5 + 1) % 7) as f64 - 3.0).collect();
-        let (r0, i0) = (re.clone(), im.clone());
-        fft(&mut re, &mut im, 1.0);
-        for k in [0usize, 1, 5, 31, 63] {
-            let (mut sr, mut si) = (0.0, 0.0);
-            for j in 0..n {
-                let a = 2.0 * PI * (j * k) as f64 / n as f64;
-                sr += r0[j] * a.cos() - i0[j] * a.sin();
-                si += r0[j] * a.sin() + i0[j] * a.cos();
-            }
-            assert!((sr - re[k]).abs() < 1e-9 && (si - im[k]).abs() < 1e-9);
-        }
-    }
 
     #[test]
     fn csv_interpolates_and_reports_lines() {
