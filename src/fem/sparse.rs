@@ -39,24 +39,40 @@ impl Triplets {
 
     /// Compress into CSR, summing duplicates; entries are sorted by column within each row.
     pub fn to_csr(&self) -> CsrMatrix {
-        let mut sorted = self.entries.clone();
-        sorted.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
-        let mut row_ptr = vec![0usize; self.n + 1];
-        let mut cols = Vec::with_capacity(sorted.len());
-        let mut vals: Vec<f64> = Vec::with_capacity(sorted.len());
-        let mut last: Option<(usize, usize)> = None;
-        for &(r, c, v) in &sorted {
-            if last == Some((r, c)) {
-                *vals.last_mut().expect("a previous entry exists") += v;
-            } else {
-                cols.push(c);
-                vals.push(v);
-                row_ptr[r + 1] += 1;
-                last = Some((r, c));
-            }
+        // A stable sort by (row, column), so duplicates add up in the order they were added: a
+        // counting sort by row (stable by construction), then a stable sort by column inside each
+        // row. The same order as one stable sort of all entries by (row, column), in linear time for
+        // the rows instead of n·log n over the whole list.
+        let mut start = vec![0usize; self.n + 1];
+        for &(r, _, _) in &self.entries {
+            start[r + 1] += 1;
         }
         for i in 0..self.n {
-            row_ptr[i + 1] += row_ptr[i];
+            start[i + 1] += start[i];
+        }
+        let mut next = start.clone();
+        let mut by_row = vec![(0usize, 0.0f64); self.entries.len()];
+        for &(r, c, v) in &self.entries {
+            by_row[next[r]] = (c, v);
+            next[r] += 1;
+        }
+        let mut row_ptr = vec![0usize; self.n + 1];
+        let mut cols = Vec::with_capacity(by_row.len());
+        let mut vals: Vec<f64> = Vec::with_capacity(by_row.len());
+        for r in 0..self.n {
+            let row = &mut by_row[start[r]..start[r + 1]];
+            row.sort_by_key(|e| e.0);
+            let mut last = None;
+            for &(c, v) in row.iter() {
+                if last == Some(c) {
+                    *vals.last_mut().expect("a previous entry exists") += v;
+                } else {
+                    cols.push(c);
+                    vals.push(v);
+                    last = Some(c);
+                }
+            }
+            row_ptr[r + 1] = cols.len();
         }
         CsrMatrix {
             n: self.n,
@@ -200,5 +216,36 @@ mod tests {
             assert_eq!(y[i], d[i]);
         }
         assert_eq!(a.half_bandwidth(), 2);
+    }
+
+    /// Duplicates add up in the order they were added, as after one stable sort of all entries by
+    /// (row, column): the reference below, on a pattern with many duplicates in mixed order and values
+    /// of very different magnitudes (so that another summation order changes the bits).
+    #[test]
+    fn duplicates_add_up_in_insertion_order() {
+        let n = 37;
+        let mut t = Triplets::new(n);
+        let mut state = 12345u64;
+        for _ in 0..5000 {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            let (r, c) = ((state >> 33) as usize % n, (state >> 17) as usize % 5);
+            let c = (r + c * 7) % n;
+            let v = ((state >> 40) as f64 - 8.0e6) * 10f64.powi((state % 23) as i32 - 11);
+            t.add(r, c, v);
+        }
+        let a = t.to_csr();
+        let mut sorted = t.entries.clone();
+        sorted.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+        let mut expected: Vec<(usize, usize, f64)> = Vec::new();
+        for (r, c, v) in sorted {
+            match expected.last_mut() {
+                Some(last) if (last.0, last.1) == (r, c) => last.2 += v,
+                _ => expected.push((r, c, v)),
+            }
+        }
+        assert_eq!(a.nnz(), expected.len());
+        for (r, c, v) in expected {
+            assert_eq!(a.get(r, c).to_bits(), v.to_bits(), "({r}, {c})");
+        }
     }
 }
