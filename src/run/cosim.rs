@@ -3,8 +3,8 @@
 
 use super::driver::{drive, CoupledSystem, DriveConfig, Progress, RunError, RunSummary, StepReport};
 use super::record::Recorded;
-use crate::master::coupling::{Coupler, CouplingOptions, TimeSplit};
-use crate::master::initialize::static_start;
+use crate::master::coupling::{Coupler, CouplingOptions, CouplingUnit, TimeSplit, UnitError};
+use crate::master::initialize::{static_start, StaticStartError};
 use crate::master::loader::LogSink;
 use crate::master::system::{connect, connections_by_name, read_connections, Connection, FmuUnit, SetupError};
 use std::path::{Path, PathBuf};
@@ -199,6 +199,17 @@ impl CoupledSystem for CoSimulation {
             return Err(RunError::Setup("the co-simulation was started twice".into()));
         };
         // The coupled static start: the train standing on the flexible track (see `master::initialize`).
+        // Each unit builds its model on its first output read (the train its cars, contact tables and
+        // track; the bridge its FE model and factors): those reads run side by side, and the static
+        // start then finds both built. An error is the one the static start's first iteration gives.
+        let (mut f, mut x) = (vec![0.0; self.n_f], vec![0.0; self.names_x.len()]);
+        let (built_train, built_bridge) = std::thread::scope(|s| {
+            let b = s.spawn(|| bridge.get_outputs(&mut x));
+            (train.get_outputs(&mut f), b.join())
+        });
+        let first = |unit: &str, cause: UnitError| RunError::Setup(StaticStartError::Unit { unit: unit.into(), iteration: 1, cause }.to_string());
+        built_train.map_err(|e| first(train.name(), e))?;
+        built_bridge.map_err(|_| RunError::Setup("building the bridge unit's model panicked".into()))?.map_err(|e| first(bridge.name(), e))?;
         static_start(&mut train, &mut bridge, self.n_f, &self.names_x, &self.coupling).map_err(|e| RunError::Setup(e.to_string()))?;
         for u in [&mut train, &mut bridge] {
             u.instance.exit_initialization()?;
