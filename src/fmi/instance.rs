@@ -86,12 +86,47 @@ scalar!(u32, UInt32);
 scalar!(i64, Int64);
 scalar!(bool, Boolean);
 
+/// Value reference → position in the description's variable list: a table indexed by the value
+/// reference where the references are dense (the project's units number theirs from 0 to about 2 000),
+/// otherwise a hash map. Every get and set looks each of its value references up.
+enum VrIndex {
+    Dense(Vec<u32>),
+    Sparse(HashMap<u32, usize>),
+}
+
+impl VrIndex {
+    /// Not in the table.
+    const NONE: u32 = u32::MAX;
+
+    fn new(vars: &[crate::fmi::model::Variable]) -> Self {
+        let max = vars.iter().map(|v| v.vr as usize).max().unwrap_or(0);
+        if max < 4 * vars.len() + 1024 && vars.len() < Self::NONE as usize {
+            let mut table = vec![Self::NONE; max + 1];
+            // A repeated value reference names its last variable, as in the hash map.
+            for (i, v) in vars.iter().enumerate() {
+                table[v.vr as usize] = i as u32;
+            }
+            VrIndex::Dense(table)
+        } else {
+            VrIndex::Sparse(vars.iter().enumerate().map(|(i, v)| (v.vr, i)).collect())
+        }
+    }
+
+    #[inline]
+    fn get(&self, vr: u32) -> Option<usize> {
+        match self {
+            VrIndex::Dense(t) => t.get(vr as usize).filter(|&&i| i != Self::NONE).map(|&i| i as usize),
+            VrIndex::Sparse(m) => m.get(&vr).copied(),
+        }
+    }
+}
+
 /// An FMU instance.
 pub struct Instance {
     name: String,
     unit: &'static Unit,
     desc: ModelDescription,
-    index: HashMap<u32, usize>,
+    index: VrIndex,
     model: Box<dyn FmuModel>,
     state: MachineState,
     time: f64,
@@ -175,7 +210,7 @@ impl Instance {
             Err(p) => return fail(&mut logger, format!("instance {name:?}: the model panicked while being created: {}", panic_text(&*p))),
         };
         let desc = (unit.description)();
-        let index = desc.variables.iter().enumerate().map(|(i, v)| (v.vr, i)).collect();
+        let index = VrIndex::new(&desc.variables);
         let mut inst = Box::new(Instance {
             name,
             unit,
@@ -352,7 +387,7 @@ impl Instance {
     }
 
     fn lookup(&self, vr: u32, ty: VarType) -> Result<&Variable, String> {
-        let Some(&i) = self.index.get(&vr) else {
+        let Some(i) = self.index.get(vr) else {
             return Err(format!(
                 "unknown value reference {vr}: unit {} has no variable with vr {vr}",
                 self.desc.model_identifier
@@ -370,7 +405,7 @@ impl Instance {
         if n_values != vrs.len() {
             let which = vrs
                 .first()
-                .and_then(|vr| self.index.get(vr).map(|&i| format!(" for vr {vr} ({})", self.desc.variables[i].name)))
+                .and_then(|&vr| self.index.get(vr).map(|i| format!(" for vr {vr} ({})", self.desc.variables[i].name)))
                 .unwrap_or_default();
             return Err(format!("expected nValues = {} but was {n_values}{which}", vrs.len()));
         }
@@ -457,7 +492,7 @@ impl Instance {
         }
         for (&vr, value) in vrs.iter().zip(&values) {
             if let Err(e) = self.model.set(vr, value) {
-                return Err(format!("{}: {e}", self.desc.variables[self.index[&vr]].label()));
+                return Err(format!("{}: {e}", self.desc.variables[self.index.get(vr).expect("looked up above")].label()));
             }
         }
         Ok(fmi3Status::fmi3OK)
