@@ -135,6 +135,14 @@ impl FmuModel for Osc {
         w.bytes(self.label.as_bytes());
         w.buf
     }
+    fn save_state_tagged(&self, tag: u64) -> Vec<u8> {
+        TAGS.with(|t| t.borrow_mut().push(("save", Some(tag))));
+        self.save_state()
+    }
+    fn restore_state_tagged(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
+        TAGS.with(|t| t.borrow_mut().push(("restore", tag)));
+        self.restore_state(bytes)
+    }
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
         let e = |e: railbridge::fmi::StateError| ModelError::new(e.to_string());
         let mut r = ByteReader::new(bytes);
@@ -153,6 +161,11 @@ impl FmuModel for Osc {
         self.label = label;
         Ok(())
     }
+}
+
+thread_local! {
+    /// The identities the layer handed to the model on this thread: ("save" | "restore", tag).
+    static TAGS: std::cell::RefCell<Vec<(&'static str, Option<u64>)>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 fn create(_: Option<&Path>) -> Result<Box<dyn FmuModel>, ModelError> {
@@ -412,7 +425,7 @@ fn fmu_state_round_trip_is_bit_identical_also_serialized() {
     flipped[40] ^= 0x10;
     assert!(j.deserialize_fmu_state(&flipped).is_err());
     // A state whose model payload is wrong for the model (right envelope) is refused too.
-    let bad = Snapshot { model: vec![1, 2, 3], ..saved.clone() }.serialize();
+    let bad = saved.with_model(vec![1, 2, 3]).serialize();
     let e = j.deserialize_fmu_state(&bad).unwrap_err();
     assert!(e.contains("the model refused"), "{e}");
     // Restoring out of the Error state.
@@ -475,4 +488,28 @@ fn two_instances_on_two_threads_match_one_alone() {
     for t in threads {
         assert_eq!(t.join().unwrap(), reference);
     }
+}
+
+/// A state the layer made is restored with the identity the model saved it under; a clone keeps it;
+/// the same state with its bytes replaced, or serialized and read back, has none (so a model that
+/// trusts the identity never takes other bytes for the state it saved). Every save gets a new one.
+#[test]
+fn a_restore_carries_the_identity_of_the_state_it_was_saved_as() {
+    let log: Log = Default::default();
+    let mut i = new_instance(&log);
+    init(&mut i, None);
+    TAGS.with(|t| t.borrow_mut().clear());
+    let saved = i.get_fmu_state().unwrap();
+    let again = i.get_fmu_state().unwrap();
+    let seen = TAGS.with(|t| t.borrow().clone());
+    let (Some(a), Some(b)) = (seen[0].1, seen[1].1) else { panic!("saves without identity: {seen:?}") };
+    assert_ne!(a, b, "two saves, two identities");
+    let same_bytes = saved.with_model(saved.model().to_vec());
+    let read_back = i.deserialize_fmu_state(&saved.serialize()).unwrap();
+    assert_eq!((&same_bytes, &read_back), (&saved, &saved), "equal content");
+    for s in [&saved, &saved.clone(), &same_bytes, &read_back, &again] {
+        assert_eq!(i.guarded("fmi3SetFMUState", |i| i.set_fmu_state(s)), fmi3OK);
+    }
+    let restores: Vec<Option<u64>> = TAGS.with(|t| t.borrow().iter().filter(|e| e.0 == "restore").map(|e| e.1).collect());
+    assert_eq!(restores, vec![Some(a), Some(a), None, None, Some(b)]);
 }

@@ -549,14 +549,9 @@ impl Instance {
             MachineState::StepMode,
             MachineState::Terminated,
         ])?;
-        Ok(Snapshot {
-            token: self.unit.instantiation_token.to_string(),
-            machine: self.state,
-            time: self.time,
-            start_time: self.start_time,
-            stop_time: self.stop_time,
-            model: self.model.save_state(),
-        })
+        let tag = Snapshot::next_tag();
+        let model = self.model.save_state_tagged(tag);
+        Ok(Snapshot::tagged(self.unit.instantiation_token.to_string(), self.state, self.time, self.start_time, self.stop_time, model, tag))
     }
 
     /// `fmi3SetFMUState`: restores the model, the times and the state-machine state (also out of Error).
@@ -567,7 +562,7 @@ impl Instance {
                 self.unit.instantiation_token, s.token
             ));
         }
-        self.model.restore_state(&s.model).map_err(|e| format!("the model refused the FMU state: {e}"))?;
+        self.model.restore_state_tagged(s.model(), s.tag()).map_err(|e| format!("the model refused the FMU state: {e}"))?;
         self.state = s.machine;
         self.time = s.time;
         self.start_time = s.start_time;
@@ -581,7 +576,7 @@ impl Instance {
     pub fn deserialize_fmu_state(&mut self, bytes: &[u8]) -> Result<Snapshot, String> {
         let s = Snapshot::deserialize(bytes, self.unit.instantiation_token).map_err(|e| e.to_string())?;
         let mut scratch = (self.unit.create)(self.resources.as_deref()).map_err(|e| e.to_string())?;
-        scratch.restore_state(&s.model).map_err(|e| format!("the model refused the serialized state: {e}"))?;
+        scratch.restore_state(s.model()).map_err(|e| format!("the model refused the serialized state: {e}"))?;
         Ok(s)
     }
 

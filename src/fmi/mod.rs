@@ -19,7 +19,7 @@ pub use model::{
     Causality, DefaultExperiment, FmuModel, ModelDescription, ModelError, Unit, UnitDefinition, Value, VarType,
     Variability, Variable,
 };
-pub use state::{ByteReader, ByteWriter, MachineState, Snapshot, StateError};
+pub use state::{ByteReader, ByteWriter, MachineState, Snapshot, StateError, StateKey};
 
 /// Registers the units the shared library serves: `register_units!(path::TO_UNITS)` at the crate root
 /// defines `crate::registered_units()`, which the exports use to pick a unit by instantiationToken.

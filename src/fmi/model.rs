@@ -428,6 +428,20 @@ pub trait FmuModel: Send {
     fn save_state(&self) -> Vec<u8>;
     /// Restore what [`FmuModel::save_state`] wrote. Bytes of the wrong length or content give an error.
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError>;
+    /// `fmi3GetFMUState`: [`FmuModel::save_state`] for the state of identity `tag` (unique in the
+    /// process, never reused; see [`crate::fmi::Snapshot`]). A model that keeps what it saved can
+    /// file it under the tag. The default saves as `save_state`.
+    fn save_state_tagged(&self, tag: u64) -> Vec<u8> {
+        let _ = tag;
+        self.save_state()
+    }
+    /// `fmi3SetFMUState`: [`FmuModel::restore_state`], with the state's identity when it has one. A
+    /// tag is only ever given with the very bytes [`FmuModel::save_state_tagged`] returned for it, by
+    /// this model or another instance of its unit. The default restores as `restore_state`.
+    fn restore_state_tagged(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
+        let _ = tag;
+        self.restore_state(bytes)
+    }
     /// `fmi3GetDirectionalDerivative`: `sensitivity[i]` = Σ_j ∂unknowns[i]/∂knowns[j]·seed[j]. The layer
     /// has checked that the unknowns are outputs, the knowns inputs, and the lengths. Only units whose
     /// description declares dependencies are asked ([`ModelDescription::provides_directional_derivatives`]);

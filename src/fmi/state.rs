@@ -80,7 +80,14 @@ impl fmt::Display for MachineState {
 }
 
 /// A saved FMU state: the layer's part (state machine, times) and the model's bytes.
-#[derive(Debug, Clone, PartialEq)]
+///
+/// A state made by `fmi3GetFMUState` carries an identity, unique in the process and never reused,
+/// that it passed to the model when the model wrote its bytes ([`crate::fmi::FmuModel::save_state_tagged`]);
+/// a clone keeps it (the same bytes). The bytes cannot be changed in place: a state with other bytes
+/// ([`Snapshot::with_model`]), a deserialized one or one made by [`Snapshot::new`] has no identity. So
+/// a model told the identity on a restore knows that the bytes are those it wrote for it, without
+/// comparing them. Equality compares the content only.
+#[derive(Debug, Clone)]
 pub struct Snapshot {
     /// Token of the unit that saved it.
     pub token: String,
@@ -93,7 +100,44 @@ pub struct Snapshot {
     /// Stop time, s, if defined.
     pub stop_time: Option<f64>,
     /// The model's own bytes.
-    pub model: Vec<u8>,
+    model: Vec<u8>,
+    /// The identity given by [`Snapshot::next_tag`], if the layer made it.
+    tag: Option<u64>,
+}
+
+impl PartialEq for Snapshot {
+    fn eq(&self, o: &Self) -> bool {
+        (&self.token, self.machine, self.time, self.start_time, self.stop_time, &self.model) == (&o.token, o.machine, o.time, o.start_time, o.stop_time, &o.model)
+    }
+}
+
+/// The identities handed out so far ([`Snapshot::next_tag`]).
+static TAGS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+
+/// How a model that keeps the state it saved knows a restore of it: by the identity of the layer's
+/// state it was saved for (no copy of the bytes is needed: the layer hands that identity only with
+/// those bytes, see [`Snapshot`]), or, for a save through the model's own calls, by its bytes.
+#[derive(Debug, Clone)]
+pub enum StateKey {
+    /// Saved for the layer's state of this identity ([`crate::fmi::FmuModel::save_state_tagged`]).
+    Tag(u64),
+    /// Saved as these bytes.
+    Bytes(Vec<u8>),
+}
+
+impl StateKey {
+    /// The key of a save with the identity `tag` (if any) that wrote `bytes`.
+    pub fn new(tag: Option<u64>, bytes: &[u8]) -> Self {
+        tag.map_or_else(|| StateKey::Bytes(bytes.to_vec()), StateKey::Tag)
+    }
+
+    /// A restore of `bytes` with the identity `tag` is of the state saved under this key.
+    pub fn matches(&self, bytes: &[u8], tag: Option<u64>) -> bool {
+        match self {
+            StateKey::Tag(t) => tag == Some(*t),
+            StateKey::Bytes(b) => b == bytes,
+        }
+    }
 }
 
 /// Why a serialized state was refused.
@@ -168,6 +212,36 @@ pub fn checksum(bytes: &[u8]) -> u64 {
 }
 
 impl Snapshot {
+    /// A state without identity.
+    pub fn new(token: String, machine: MachineState, time: f64, start_time: f64, stop_time: Option<f64>, model: Vec<u8>) -> Self {
+        Snapshot { token, machine, time, start_time, stop_time, model, tag: None }
+    }
+
+    /// A new identity, never given before in this process.
+    pub(crate) fn next_tag() -> u64 {
+        TAGS.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1
+    }
+
+    /// A state with the identity `tag` that the model's bytes `model` were written for.
+    pub(crate) fn tagged(token: String, machine: MachineState, time: f64, start_time: f64, stop_time: Option<f64>, model: Vec<u8>, tag: u64) -> Self {
+        Snapshot { token, machine, time, start_time, stop_time, model, tag: Some(tag) }
+    }
+
+    /// The same state with other model bytes (and so without identity).
+    pub fn with_model(&self, model: Vec<u8>) -> Self {
+        Snapshot { model, tag: None, ..self.clone() }
+    }
+
+    /// The model's own bytes.
+    pub fn model(&self) -> &[u8] {
+        &self.model
+    }
+
+    /// The identity, if the layer made this state (see the type's notes).
+    pub(crate) fn tag(&self) -> Option<u64> {
+        self.tag
+    }
+
     /// Length of [`Snapshot::serialize`]'s output, without serializing.
     pub fn serialized_len(&self) -> usize {
         8 + 4 + 4 + self.token.len() + 1 + 3 * 8 + 1 + 8 + self.model.len() + 8
@@ -241,7 +315,7 @@ impl Snapshot {
         if !time.is_finite() || !start_time.is_finite() || !stop.is_finite() {
             return Err(StateError::Field { field: "time", detail: format!("{time}, {start_time}, {stop}") });
         }
-        Ok(Snapshot { token: token.to_string(), machine, time, start_time, stop_time, model })
+        Ok(Snapshot::new(token.to_string(), machine, time, start_time, stop_time, model))
     }
 }
 
@@ -360,14 +434,7 @@ mod tests {
     use super::*;
 
     fn sample() -> Snapshot {
-        Snapshot {
-            token: "{tok}".into(),
-            machine: MachineState::StepMode,
-            time: 0.25,
-            start_time: 0.0,
-            stop_time: Some(2.0),
-            model: (0..40u8).collect(),
-        }
+        Snapshot::new("{tok}".into(), MachineState::StepMode, 0.25, 0.0, Some(2.0), (0..40u8).collect())
     }
 
     #[test]
@@ -394,6 +461,19 @@ mod tests {
         let mut longer = b.clone();
         longer.push(0);
         assert!(Snapshot::deserialize(&longer, "{tok}").is_err());
+    }
+
+    #[test]
+    fn identity_stays_with_its_bytes() {
+        let (a, b) = (Snapshot::next_tag(), Snapshot::next_tag());
+        assert_ne!(a, b);
+        let s = Snapshot::tagged("{tok}".into(), MachineState::StepMode, 0.25, 0.0, None, vec![1, 2], a);
+        assert_eq!(s.clone().tag(), Some(a), "a clone holds the same bytes");
+        let other = s.with_model(vec![1, 3]);
+        assert_eq!((other.tag(), other.model()), (None, &[1u8, 3][..]));
+        let back = Snapshot::deserialize(&s.serialize(), "{tok}").unwrap();
+        assert_eq!(back.tag(), None);
+        assert_eq!(back, s, "equal content, whatever the identity");
     }
 
     #[test]

@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use super::layout::{self, WheelsetVar};
 use super::table::{self, float, int, string, Param};
 use crate::interface::{names, GroundAcceleration, RailLoad, RailMotion, Side, WheelsetLoad};
-use crate::fmi::{DefaultExperiment, FmuModel, ModelDescription, ModelError, Unit, UnitDefinition, Value, Variable};
+use crate::fmi::{DefaultExperiment, FmuModel, ModelDescription, ModelError, StateKey, Unit, UnitDefinition, Value, Variable};
 use crate::structure::model::rail_motion_vector;
 use crate::structure::{SimpleSpanParams, SolveOptions, StructuralModel, StructureError, StructureState};
 
@@ -341,8 +341,9 @@ pub struct BridgeModel {
     /// The structure gives a rail response cheaper than a step ([`StructuralModel::end_force_rail_response`]);
     /// `None` until asked.
     cheap_response: Option<bool>,
-    /// The state last saved, decoded, with its bytes: restoring the same bytes again (what an
-    /// iterating master does before every repetition of a step) needs neither decoding nor checks.
+    /// The state last saved, decoded, with its key (the FMI layer's identity of the state, or its
+    /// bytes: [`StateKey`]): restoring that state again (what an iterating master does before every
+    /// repetition of a step) needs neither decoding nor checks.
     memo: RefCell<Option<Memo>>,
     /// The unit's state but for its inputs is the memo's (saved or restored, not changed since).
     at_memo: Cell<bool>,
@@ -432,7 +433,7 @@ struct RepeatBase {
 #[derive(Debug)]
 struct Memo {
     id: u64,
-    bytes: Vec<u8>,
+    key: StateKey,
     params: BridgeParams,
     inputs: BridgeInputs,
     state: BridgeUnitState<StructureState>,
@@ -641,20 +642,20 @@ impl BridgeModel {
         Ok(true)
     }
 
-    /// fmi3SetFMUState of the state last saved (the same bytes): its content is taken from the memo,
+    /// fmi3SetFMUState of the state last saved (its identity, or the same bytes): its content is taken from the memo,
     /// and the structure's state is copied only when it moved since. `Ok(false)` for other bytes.
-    fn restore_memo(&mut self, bytes: &[u8]) -> Result<bool, ModelError> {
+    fn restore_memo(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<bool, ModelError> {
         if !self.repeat_fast {
             return Ok(false);
         }
         let Some(m) = self.memo.get_mut().take() else { return Ok(false) };
-        let result = self.restore_from(&m, bytes);
+        let result = self.restore_from(&m, bytes, tag);
         *self.memo.get_mut() = Some(m);
         result
     }
 
-    fn restore_from(&mut self, m: &Memo, bytes: &[u8]) -> Result<bool, ModelError> {
-        if m.bytes != bytes || self.stale() || self.built_from.as_ref() != Some(&m.params) {
+    fn restore_from(&mut self, m: &Memo, bytes: &[u8], tag: Option<u64>) -> Result<bool, ModelError> {
+        if !m.key.matches(bytes, tag) || self.stale() || self.built_from.as_ref() != Some(&m.params) {
             return Ok(false);
         }
         let st = &m.state;
@@ -831,6 +832,47 @@ impl BridgeModel {
     /// The span moved (or was rebuilt, restored, or got new current inputs): forget cached motions.
     fn moved(&mut self) {
         self.motion_cache.iter_mut().for_each(|m| *m = None);
+    }
+
+    /// fmi3GetFMUState (`tag` the layer's identity of the state) or a save through the model's own
+    /// calls (`None`).
+    fn save_keyed(&self, tag: Option<u64>) -> Vec<u8> {
+        self.saves.set(self.saves.get() + 1);
+        let settable = table::settable_values(table(), &PARAMS, &self.params, &self.inputs, input_slot);
+        // The structure's own state only when it is current (a stale one is rebuilt on demand anyway).
+        let structure = match (&self.span, self.stale()) {
+            (Some(s), false) => Some(s.save_state()),
+            _ => None,
+        };
+        let current = structure.is_some();
+        let state = BridgeUnitState {
+            settable,
+            max_az_v1: self.max_az_v1,
+            initialized: self.initialized,
+            static_due: self.static_due,
+            structure,
+            pending: self.pending.clone(),
+            answered: self.answered.clone(),
+        };
+        let bytes = table::encode(&state);
+        // Kept for the restores to come (an iterating master restores this state before every
+        // repetition of the step).
+        let mut memo = self.memo.borrow_mut();
+        let id = memo.as_ref().map_or(1, |m| m.id + 1);
+        let current = current && self.repeat_fast;
+        *memo = current.then(|| Memo { id, key: StateKey::new(tag, &bytes), params: self.params.clone(), inputs: self.inputs.clone(), state, pending_base: self.pending_base });
+        self.at_memo.set(current);
+        self.core_is_memo.set(current);
+        bytes
+    }
+
+    /// fmi3SetFMUState (`tag` the state's identity, if it has one) or a restore through the model's own calls.
+    fn restore_keyed(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
+        self.counters.restores += 1;
+        if self.restore_memo(bytes, tag)? {
+            return Ok(());
+        }
+        self.restore_decoded(bytes)
     }
 }
 
@@ -1046,41 +1088,19 @@ impl FmuModel for BridgeModel {
     }
 
     fn save_state(&self) -> Vec<u8> {
-        self.saves.set(self.saves.get() + 1);
-        let settable = table::settable_values(table(), &PARAMS, &self.params, &self.inputs, input_slot);
-        // The structure's own state only when it is current (a stale one is rebuilt on demand anyway).
-        let structure = match (&self.span, self.stale()) {
-            (Some(s), false) => Some(s.save_state()),
-            _ => None,
-        };
-        let current = structure.is_some();
-        let state = BridgeUnitState {
-            settable,
-            max_az_v1: self.max_az_v1,
-            initialized: self.initialized,
-            static_due: self.static_due,
-            structure,
-            pending: self.pending.clone(),
-            answered: self.answered.clone(),
-        };
-        let bytes = table::encode(&state);
-        // Kept for the restores to come (an iterating master restores this state before every
-        // repetition of the step).
-        let mut memo = self.memo.borrow_mut();
-        let id = memo.as_ref().map_or(1, |m| m.id + 1);
-        let current = current && self.repeat_fast;
-        *memo = current.then(|| Memo { id, bytes: bytes.clone(), params: self.params.clone(), inputs: self.inputs.clone(), state, pending_base: self.pending_base });
-        self.at_memo.set(current);
-        self.core_is_memo.set(current);
-        bytes
+        self.save_keyed(None)
+    }
+
+    fn save_state_tagged(&self, tag: u64) -> Vec<u8> {
+        self.save_keyed(Some(tag))
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
-        self.counters.restores += 1;
-        if self.restore_memo(bytes)? {
-            return Ok(());
-        }
-        self.restore_decoded(bytes)
+        self.restore_keyed(bytes, None)
+    }
+
+    fn restore_state_tagged(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
+        self.restore_keyed(bytes, tag)
     }
 
     /// The derivative of the outputs of the last step with respect to the end-of-step inputs it took

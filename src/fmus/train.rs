@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use super::layout::{self, WheelsetVar};
 use super::table::{self, float, int, string, Param};
 use crate::interface::{names, RailMotion, Side};
-use crate::fmi::{DefaultExperiment, FmuModel, ModelDescription, ModelError, Unit, UnitDefinition, Value, Variable};
+use crate::fmi::{DefaultExperiment, FmuModel, ModelDescription, ModelError, StateKey, Unit, UnitDefinition, Value, Variable};
 use crate::track::{GermanPsd, Irregularity, IrregularitySettings};
 use crate::vehicle::aero::{resolve_aero_table, AeroTable, CarAero};
 use crate::vehicle::definition::{resolve_train_file, Car, TrainDefinition};
@@ -451,13 +451,14 @@ pub fn repeat_reuse_from_env() -> Result<bool, ModelError> {
 }
 
 /// The FMU state this unit saved last, with what its bytes decode to: a master that repeats a
-/// communication step restores the state it has just taken, over and over; when the bytes to restore
-/// are exactly these and the model is the one they were taken of (same parameters and start time, not
+/// communication step restores the state it has just taken, over and over; when the state to restore
+/// is this one (the FMI layer's identity of it, or, for a save through the model's own calls, its
+/// bytes: [`StateKey`]) and the model is the one it was taken of (same parameters and start time, not
 /// waiting for a rebuild), the unit puts the model's in-process snapshot back (bit for bit what the
-/// checked restore gives, without decoding and re-evaluating the contact). Any other bytes take the
+/// checked restore gives, without decoding and re-evaluating the contact). Any other state takes the
 /// checked path.
 struct KeptState {
-    bytes: Vec<u8>,
+    key: StateKey,
     generation: u64,
     params: TrainUnitParams,
     start_time: f64,
@@ -621,9 +622,9 @@ impl TrainUnit {
         Ok(self.model.as_ref().expect("built above"))
     }
 
-    /// Restore the state kept at the last save if `bytes` are its bytes and the model is the one it was
-    /// taken of; `false` (nothing changed) otherwise.
-    fn restore_kept(&mut self, bytes: &[u8]) -> bool {
+    /// Restore the state kept at the last save if `bytes` (with the identity `tag`) are its state and
+    /// the model is the one it was taken of; `false` (nothing changed) otherwise.
+    fn restore_kept(&mut self, bytes: &[u8], tag: Option<u64>) -> bool {
         if !self.reuse {
             return false;
         }
@@ -634,7 +635,7 @@ impl TrainUnit {
             || k.generation != self.generation
             || k.params != self.params
             || k.start_time.to_bits() != self.start_time.to_bits()
-            || k.bytes != bytes
+            || !k.key.matches(bytes, tag)
         {
             return false;
         }
@@ -805,6 +806,26 @@ impl FmuModel for TrainUnit {
     }
 
     fn save_state(&self) -> Vec<u8> {
+        self.save_keyed(None)
+    }
+
+    fn save_state_tagged(&self, tag: u64) -> Vec<u8> {
+        self.save_keyed(Some(tag))
+    }
+
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        self.restore_keyed(bytes, None)
+    }
+
+    fn restore_state_tagged(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
+        self.restore_keyed(bytes, tag)
+    }
+}
+
+impl TrainUnit {
+    /// fmi3GetFMUState (`tag` the layer's identity of the state) or a save through the model's own
+    /// calls (`None`).
+    fn save_keyed(&self, tag: Option<u64>) -> Vec<u8> {
         let settable = table::settable_values(table(), &PARAMS, &self.params, &self.inputs, input_slot);
         let model = match (&self.model, self.stale || self.resettle) {
             (Some(m), false) => Some(m.save_state()),
@@ -813,7 +834,7 @@ impl FmuModel for TrainUnit {
         let bytes = table::encode(&TrainUnitState { settable, initialized: self.initialized, start_time: self.start_time, model });
         let kept = match (&self.model, self.stale || self.resettle || !self.reuse) {
             (Some(m), false) => Some(KeptState {
-                bytes: bytes.clone(),
+                key: StateKey::new(tag, &bytes),
                 generation: self.generation,
                 params: self.params.clone(),
                 start_time: self.start_time,
@@ -827,8 +848,9 @@ impl FmuModel for TrainUnit {
         bytes
     }
 
-    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
-        if self.restore_kept(bytes) {
+    /// fmi3SetFMUState (`tag` the state's identity, if it has one) or a restore through the model's own calls.
+    fn restore_keyed(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
+        if self.restore_kept(bytes, tag) {
             return Ok(());
         }
         let st: TrainUnitState = table::decode("train", bytes)?;
