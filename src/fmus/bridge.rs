@@ -661,7 +661,9 @@ impl BridgeModel {
         let st = &m.state;
         if !self.core_is_memo.get() {
             let (span, structure) = (self.span.as_mut().expect("not stale"), st.structure.as_ref().expect("a memo has a structure"));
-            span.restore_state(structure).map_err(Self::structure_error)?;
+            // The memo's structure state is this structure's own save (the memo is kept only while the
+            // structure it was saved from is current).
+            span.restore_own_state(structure).map_err(Self::structure_error)?;
         }
         self.inputs.clone_from(&m.inputs);
         self.max_az_v1 = st.max_az_v1;

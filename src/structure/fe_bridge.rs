@@ -1858,6 +1858,11 @@ impl StructuralModel for FeBridge {
         self.core.restore_state(state)
     }
 
+    fn restore_own_state(&mut self, state: &StructureState) -> Result<(), StructureError> {
+        self.core.restore_own_state(state);
+        Ok(())
+    }
+
     /// Full-order single-step bridges, for wheel forces alone, from the solved columns of their
     /// factorised effective matrix (kept between calls as for [`StructuralModel::end_step_response`]);
     /// otherwise by a step from rest.

@@ -257,6 +257,14 @@ pub trait StructuralModel: std::fmt::Debug + Send {
     /// of another shape or with a non-finite value, naming the entry.
     fn restore_state(&mut self, state: &StructureState) -> Result<(), StructureError>;
 
+    /// Back to a state that this very model's [`save_state`](Self::save_state) returned, unchanged
+    /// since (a state the caller kept in memory, as the bridge unit's memo of the state it saved):
+    /// a model may skip the checks of [`restore_state`](Self::restore_state), which the state passed
+    /// when it was made. The default restores with them.
+    fn restore_own_state(&mut self, state: &StructureState) -> Result<(), StructureError> {
+        self.restore_state(state)
+    }
+
     /// The rail motion at `t + h` read at the wheelset `positions` (slots beyond them are absent), as
     /// an affine function of unit end-of-step load components, for the monolithic reference's exact
     /// condensation. The model's state is unchanged. The default probes whole steps (a step under

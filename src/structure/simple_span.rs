@@ -446,6 +446,11 @@ impl StructuralModel for SimpleSpanBridge {
     fn restore_state(&mut self, state: &StructureState) -> Result<(), StructureError> {
         self.core.restore_state(state)
     }
+
+    fn restore_own_state(&mut self, state: &StructureState) -> Result<(), StructureError> {
+        self.core.restore_own_state(state);
+        Ok(())
+    }
 }
 
 #[cfg(test)]

@@ -269,6 +269,13 @@ impl SteppingCore {
     /// Back to a saved state, after checking its every length and value.
     pub(crate) fn restore_state(&mut self, s: &StructureState) -> Result<(), StructureError> {
         s.check(self.n_wheelsets, self.wind.len(), self.u.len(), self.max_deck_az.is_some())?;
+        self.restore_own_state(s);
+        Ok(())
+    }
+
+    /// See [`super::StructuralModel::restore_own_state`]: a state this core saved (its shapes are
+    /// this core's; a state of another shape is a caller's bug, and the copy panics on it).
+    pub(crate) fn restore_own_state(&mut self, s: &StructureState) {
         self.time = s.time;
         self.ground = s.ground;
         self.loads.copy_from_slice(&s.loads);
@@ -278,7 +285,6 @@ impl SteppingCore {
         self.v.copy_from_slice(&s.v);
         self.a.copy_from_slice(&s.a);
         self.max_deck_az = s.max_deck_az;
-        Ok(())
     }
 }
 
