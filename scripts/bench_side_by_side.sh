@@ -7,6 +7,8 @@
 # `cargo build --release && cargo run --release -p fmu-build` in it). TRAIN: a name in resources/trains
 # (default shinkansen_4car) or a train file. ALGORITHMS: space-separated (default "iqn-ils iqn-imvj
 # aitken relaxation gauss-seidel"; relaxation runs with ω = 0.5, the best constant factor).
+# PAIRS=N (environment): then N more pairs of the default IQN-ILS run, old and new alternated, with
+# their factors and the median (the machine's speed drifts between runs; pairs are what to quote).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 old=$(cd "$1" && pwd)
@@ -44,4 +46,21 @@ run "new iqn-ils, threads 1" "$new" iqn-ils --threads 1
 run "new iqn-ils, overlap on" "$new" iqn-ils --overlap on
 run "new iqn-ils, threads 1, overlap on" "$new" iqn-ils --threads 1 --overlap on
 run "new monolithic, threads 1" "$new" monolithic --threads 1
+pairs=${PAIRS:-0}
+if (( pairs > 0 )); then
+  factors=()
+  for ((i = 1; i <= pairs; i++)); do
+    times=()
+    for dir in "$old" "$new"; do
+      t0=$(date +%s.%N)
+      "$dir/target/release/railbridge" cosim --train "$dir/dist/train.fmu" --bridge "$dir/dist/bridge.fmu" "${common[@]}" >/dev/null 2>&1 || true
+      t1=$(date +%s.%N)
+      times+=("$(echo "$t1 - $t0" | bc)")
+    done
+    f=$(echo "scale=4; ${times[0]} / ${times[1]}" | bc)
+    factors+=("$f")
+    printf 'pair %2d: old %6.2f s, new %5.2f s, factor %.2f\n' "$i" "${times[0]}" "${times[1]}" "$f"
+  done
+  printf '%s\n' "${factors[@]}" | sort -n | awk '{v[NR] = $1} END {m = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2; printf "median factor of %d pairs: %.2f (%.2f to %.2f)\n", NR, m, v[1], v[NR]}'
+fi
 rm -rf "$out"
