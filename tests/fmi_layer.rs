@@ -135,11 +135,13 @@ impl FmuModel for Osc {
         w.bytes(self.label.as_bytes());
         w.buf
     }
-    fn save_state_tagged(&self, tag: u64) -> Vec<u8> {
-        TAGS.with(|t| t.borrow_mut().push(("save", Some(tag))));
+    // The layer's calls, recorded; `save_state` and `restore_state` below (the model's own calls, as
+    // the layer's check of a serialized state on a scratch model) are not.
+    fn save_state_keyed(&self, tag: Option<u64>) -> Vec<u8> {
+        TAGS.with(|t| t.borrow_mut().push(("save", tag)));
         self.save_state()
     }
-    fn restore_state_tagged(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
+    fn restore_state_keyed(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
         TAGS.with(|t| t.borrow_mut().push(("restore", tag)));
         self.restore_state(bytes)
     }

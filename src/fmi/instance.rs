@@ -550,7 +550,7 @@ impl Instance {
             MachineState::Terminated,
         ])?;
         let tag = Snapshot::next_tag();
-        let model = self.model.save_state_tagged(tag);
+        let model = self.model.save_state_keyed(Some(tag));
         Ok(Snapshot::tagged(self.unit.instantiation_token.to_string(), self.state, self.time, self.start_time, self.stop_time, model, tag))
     }
 
@@ -562,7 +562,7 @@ impl Instance {
                 self.unit.instantiation_token, s.token
             ));
         }
-        self.model.restore_state_tagged(s.model(), s.tag()).map_err(|e| format!("the model refused the FMU state: {e}"))?;
+        self.model.restore_state_keyed(s.model(), s.tag()).map_err(|e| format!("the model refused the FMU state: {e}"))?;
         self.state = s.machine;
         self.time = s.time;
         self.start_time = s.start_time;

@@ -424,23 +424,23 @@ pub trait FmuModel: Send {
     /// Advance from `t` by `h > 0` (s).
     fn do_step(&mut self, t: f64, h: f64) -> Result<(), ModelError>;
     /// Everything that evolves or was set (parameters, inputs, internal state) as bytes; restoring them
-    /// and repeating a step with the same inputs gives bit-identical outputs.
-    fn save_state(&self) -> Vec<u8>;
-    /// Restore what [`FmuModel::save_state`] wrote. Bytes of the wrong length or content give an error.
-    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError>;
-    /// `fmi3GetFMUState`: [`FmuModel::save_state`] for the state of identity `tag` (unique in the
-    /// process, never reused; see [`crate::fmi::Snapshot`]). A model that keeps what it saved can
-    /// file it under the tag. The default saves as `save_state`.
-    fn save_state_tagged(&self, tag: u64) -> Vec<u8> {
-        let _ = tag;
-        self.save_state()
+    /// and repeating a step with the same inputs gives bit-identical outputs. `tag` is the identity of
+    /// the layer's state the bytes are saved for (`fmi3GetFMUState`: unique in the process, never
+    /// reused, see [`crate::fmi::Snapshot`]), `None` for a save through the model's own calls: a model
+    /// that keeps what it saved can file it under the tag.
+    fn save_state_keyed(&self, tag: Option<u64>) -> Vec<u8>;
+    /// Restore what [`FmuModel::save_state_keyed`] wrote. Bytes of the wrong length or content give an
+    /// error. `tag` is the state's identity when it has one (`fmi3SetFMUState` of a state the layer
+    /// made, or of its clone): it is only ever given with the very bytes `save_state_keyed` returned
+    /// for it, by this model or another instance of its unit.
+    fn restore_state_keyed(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError>;
+    /// [`FmuModel::save_state_keyed`] without identity.
+    fn save_state(&self) -> Vec<u8> {
+        self.save_state_keyed(None)
     }
-    /// `fmi3SetFMUState`: [`FmuModel::restore_state`], with the state's identity when it has one. A
-    /// tag is only ever given with the very bytes [`FmuModel::save_state_tagged`] returned for it, by
-    /// this model or another instance of its unit. The default restores as `restore_state`.
-    fn restore_state_tagged(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
-        let _ = tag;
-        self.restore_state(bytes)
+    /// [`FmuModel::restore_state_keyed`] without identity.
+    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
+        self.restore_state_keyed(bytes, None)
     }
     /// `fmi3GetDirectionalDerivative`: `sensitivity[i]` = Σ_j ∂unknowns[i]/∂knowns[j]·seed[j]. The layer
     /// has checked that the unknowns are outputs, the knowns inputs, and the lengths. Only units whose

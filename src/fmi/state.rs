@@ -82,7 +82,7 @@ impl fmt::Display for MachineState {
 /// A saved FMU state: the layer's part (state machine, times) and the model's bytes.
 ///
 /// A state made by `fmi3GetFMUState` carries an identity, unique in the process and never reused,
-/// that it passed to the model when the model wrote its bytes ([`crate::fmi::FmuModel::save_state_tagged`]);
+/// that it passed to the model when the model wrote its bytes ([`crate::fmi::FmuModel::save_state_keyed`]);
 /// a clone keeps it (the same bytes). The bytes cannot be changed in place: a state with other bytes
 /// ([`Snapshot::with_model`]), a deserialized one or one made by [`Snapshot::new`] has no identity. So
 /// a model told the identity on a restore knows that the bytes are those it wrote for it, without
@@ -119,7 +119,7 @@ static TAGS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0)
 /// those bytes, see [`Snapshot`]), or, for a save through the model's own calls, by its bytes.
 #[derive(Debug, Clone)]
 pub enum StateKey {
-    /// Saved for the layer's state of this identity ([`crate::fmi::FmuModel::save_state_tagged`]).
+    /// Saved for the layer's state of this identity ([`crate::fmi::FmuModel::save_state_keyed`]).
     Tag(u64),
     /// Saved as these bytes.
     Bytes(Vec<u8>),

@@ -835,47 +835,6 @@ impl BridgeModel {
     fn moved(&mut self) {
         self.motion_cache.iter_mut().for_each(|m| *m = None);
     }
-
-    /// fmi3GetFMUState (`tag` the layer's identity of the state) or a save through the model's own
-    /// calls (`None`).
-    fn save_keyed(&self, tag: Option<u64>) -> Vec<u8> {
-        self.saves.set(self.saves.get() + 1);
-        let settable = table::settable_values(table(), &PARAMS, &self.params, &self.inputs, input_slot);
-        // The structure's own state only when it is current (a stale one is rebuilt on demand anyway).
-        let structure = match (&self.span, self.stale()) {
-            (Some(s), false) => Some(s.save_state()),
-            _ => None,
-        };
-        let current = structure.is_some();
-        let state = BridgeUnitState {
-            settable,
-            max_az_v1: self.max_az_v1,
-            initialized: self.initialized,
-            static_due: self.static_due,
-            structure,
-            pending: self.pending.clone(),
-            answered: self.answered.clone(),
-        };
-        let bytes = table::encode(&state);
-        // Kept for the restores to come (an iterating master restores this state before every
-        // repetition of the step).
-        let mut memo = self.memo.borrow_mut();
-        let id = memo.as_ref().map_or(1, |m| m.id + 1);
-        let current = current && self.repeat_fast;
-        *memo = current.then(|| Memo { id, key: StateKey::new(tag, &bytes), params: self.params.clone(), inputs: self.inputs.clone(), state, pending_base: self.pending_base });
-        self.at_memo.set(current);
-        self.core_is_memo.set(current);
-        bytes
-    }
-
-    /// fmi3SetFMUState (`tag` the state's identity, if it has one) or a restore through the model's own calls.
-    fn restore_keyed(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
-        self.counters.restores += 1;
-        if self.restore_memo(bytes, tag)? {
-            return Ok(());
-        }
-        self.restore_decoded(bytes)
-    }
 }
 
 impl Drop for BridgeModel {
@@ -1089,20 +1048,42 @@ impl FmuModel for BridgeModel {
         Ok(())
     }
 
-    fn save_state(&self) -> Vec<u8> {
-        self.save_keyed(None)
+    fn save_state_keyed(&self, tag: Option<u64>) -> Vec<u8> {
+        self.saves.set(self.saves.get() + 1);
+        let settable = table::settable_values(table(), &PARAMS, &self.params, &self.inputs, input_slot);
+        // The structure's own state only when it is current (a stale one is rebuilt on demand anyway).
+        let structure = match (&self.span, self.stale()) {
+            (Some(s), false) => Some(s.save_state()),
+            _ => None,
+        };
+        let current = structure.is_some();
+        let state = BridgeUnitState {
+            settable,
+            max_az_v1: self.max_az_v1,
+            initialized: self.initialized,
+            static_due: self.static_due,
+            structure,
+            pending: self.pending.clone(),
+            answered: self.answered.clone(),
+        };
+        let bytes = table::encode(&state);
+        // Kept for the restores to come (an iterating master restores this state before every
+        // repetition of the step).
+        let mut memo = self.memo.borrow_mut();
+        let id = memo.as_ref().map_or(1, |m| m.id + 1);
+        let current = current && self.repeat_fast;
+        *memo = current.then(|| Memo { id, key: StateKey::new(tag, &bytes), params: self.params.clone(), inputs: self.inputs.clone(), state, pending_base: self.pending_base });
+        self.at_memo.set(current);
+        self.core_is_memo.set(current);
+        bytes
     }
 
-    fn save_state_tagged(&self, tag: u64) -> Vec<u8> {
-        self.save_keyed(Some(tag))
-    }
-
-    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
-        self.restore_keyed(bytes, None)
-    }
-
-    fn restore_state_tagged(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
-        self.restore_keyed(bytes, tag)
+    fn restore_state_keyed(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
+        self.counters.restores += 1;
+        if self.restore_memo(bytes, tag)? {
+            return Ok(());
+        }
+        self.restore_decoded(bytes)
     }
 
     /// The derivative of the outputs of the last step with respect to the end-of-step inputs it took

@@ -805,27 +805,7 @@ impl FmuModel for TrainUnit {
         model.step(h, inputs).map_err(|e| ModelError::new(e.to_string()))
     }
 
-    fn save_state(&self) -> Vec<u8> {
-        self.save_keyed(None)
-    }
-
-    fn save_state_tagged(&self, tag: u64) -> Vec<u8> {
-        self.save_keyed(Some(tag))
-    }
-
-    fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
-        self.restore_keyed(bytes, None)
-    }
-
-    fn restore_state_tagged(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
-        self.restore_keyed(bytes, tag)
-    }
-}
-
-impl TrainUnit {
-    /// fmi3GetFMUState (`tag` the layer's identity of the state) or a save through the model's own
-    /// calls (`None`).
-    fn save_keyed(&self, tag: Option<u64>) -> Vec<u8> {
+    fn save_state_keyed(&self, tag: Option<u64>) -> Vec<u8> {
         let settable = table::settable_values(table(), &PARAMS, &self.params, &self.inputs, input_slot);
         let model = match (&self.model, self.stale || self.resettle) {
             (Some(m), false) => Some(m.save_state()),
@@ -848,8 +828,7 @@ impl TrainUnit {
         bytes
     }
 
-    /// fmi3SetFMUState (`tag` the state's identity, if it has one) or a restore through the model's own calls.
-    fn restore_keyed(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
+    fn restore_state_keyed(&mut self, bytes: &[u8], tag: Option<u64>) -> Result<(), ModelError> {
         if self.restore_kept(bytes, tag) {
             return Ok(());
         }

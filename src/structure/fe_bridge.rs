@@ -905,17 +905,15 @@ fn modes_and_damping(def: &BridgeDefinition, options: &SolveOptions, asm: &Assem
     if needs_modes {
         let _ = modes.set(lowest_modes(def, options, asm)?);
     } else {
-        modes_wanted(def, options, asm.order())?;
         SpdFactor::factor(options.solver, &asm.k).map_err(|e| singular(asm, e))?;
     }
     let rayleigh = if def.damping.zeta > 0.0 {
-        let (w1, w2) = match (def.damping.frequencies, modes.get()) {
-            (Some([f1, f2]), _) => (
-                2.0 * std::f64::consts::PI * f1,
-                2.0 * std::f64::consts::PI * f2,
-            ),
-            (None, Some(m)) => (m.omega2[0].sqrt(), m.omega2[1].sqrt()),
-            (None, None) => unreachable!("computed above when the damping needs them"),
+        let (w1, w2) = match def.damping.frequencies {
+            Some([f1, f2]) => (2.0 * std::f64::consts::PI * f1, 2.0 * std::f64::consts::PI * f2),
+            None => {
+                let m = modes.get().expect("computed above: the damping needs them");
+                (m.omega2[0].sqrt(), m.omega2[1].sqrt())
+            }
         };
         rayleigh_coefficients(w1, def.damping.zeta, w2, def.damping.zeta)
     } else {
@@ -1859,8 +1857,7 @@ impl StructuralModel for FeBridge {
     }
 
     fn restore_own_state(&mut self, state: &StructureState) -> Result<(), StructureError> {
-        self.core.restore_own_state(state);
-        Ok(())
+        self.core.restore_own_state(state)
     }
 
     /// Full-order single-step bridges, for wheel forces alone, from the solved columns of their

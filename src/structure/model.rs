@@ -38,20 +38,7 @@ impl StructureState {
     /// `wind_spans` wind values, `dofs` entries in each of `u`, `v`, `a`, and a running maximum
     /// deck acceleration exactly when `tracks_max_az`; every value must be finite.
     pub fn check(&self, wheelsets: usize, wind_spans: usize, dofs: usize, tracks_max_az: bool) -> Result<(), StructureError> {
-        let lengths = [
-            ("loads", wheelsets, self.loads.len()),
-            ("wind", wind_spans, self.wind.len()),
-            ("wind_end", wind_spans, self.wind_end.len()),
-            ("u", dofs, self.u.len()),
-            ("v", dofs, self.v.len()),
-            ("a", dofs, self.a.len()),
-            ("max_deck_az", usize::from(tracks_max_az), usize::from(self.max_deck_az.is_some())),
-        ];
-        for (field, expected, got) in lengths {
-            if expected != got {
-                return Err(StructureError::StateLength { field, expected, got });
-            }
-        }
+        self.check_shape(wheelsets, wind_spans, dofs, tracks_max_az)?;
         // Scan first; name the offending entry only when there is one (a restore checks every state).
         let bad = |x: &f64| !x.is_finite();
         let scalars = [("time", self.time), ("ground.ay", self.ground.ay), ("ground.az", self.ground.az)];
@@ -79,6 +66,25 @@ impl StructureState {
             Some(m) if bad(&m) => Err(StructureError::NonFiniteState { entry: "max_deck_az".into(), value: m }),
             _ => Ok(()),
         }
+    }
+
+    /// The lengths of [`StructureState::check`] alone: what a restore of a model's own state needs.
+    pub fn check_shape(&self, wheelsets: usize, wind_spans: usize, dofs: usize, tracks_max_az: bool) -> Result<(), StructureError> {
+        let lengths = [
+            ("loads", wheelsets, self.loads.len()),
+            ("wind", wind_spans, self.wind.len()),
+            ("wind_end", wind_spans, self.wind_end.len()),
+            ("u", dofs, self.u.len()),
+            ("v", dofs, self.v.len()),
+            ("a", dofs, self.a.len()),
+            ("max_deck_az", usize::from(tracks_max_az), usize::from(self.max_deck_az.is_some())),
+        ];
+        for (field, expected, got) in lengths {
+            if expected != got {
+                return Err(StructureError::StateLength { field, expected, got });
+            }
+        }
+        Ok(())
     }
 
     /// The state as one self-describing list of numbers (four counts, then the values), for the unit's

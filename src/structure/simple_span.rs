@@ -448,8 +448,7 @@ impl StructuralModel for SimpleSpanBridge {
     }
 
     fn restore_own_state(&mut self, state: &StructureState) -> Result<(), StructureError> {
-        self.core.restore_own_state(state);
-        Ok(())
+        self.core.restore_own_state(state)
     }
 }
 

@@ -269,13 +269,20 @@ impl SteppingCore {
     /// Back to a saved state, after checking its every length and value.
     pub(crate) fn restore_state(&mut self, s: &StructureState) -> Result<(), StructureError> {
         s.check(self.n_wheelsets, self.wind.len(), self.u.len(), self.max_deck_az.is_some())?;
-        self.restore_own_state(s);
+        self.copy_state(s);
         Ok(())
     }
 
-    /// See [`super::StructuralModel::restore_own_state`]: a state this core saved (its shapes are
-    /// this core's; a state of another shape is a caller's bug, and the copy panics on it).
-    pub(crate) fn restore_own_state(&mut self, s: &StructureState) {
+    /// See [`super::StructuralModel::restore_own_state`]: a state this core saved, its lengths
+    /// checked (a constant cost), its values not.
+    pub(crate) fn restore_own_state(&mut self, s: &StructureState) -> Result<(), StructureError> {
+        s.check_shape(self.n_wheelsets, self.wind.len(), self.u.len(), self.max_deck_az.is_some())?;
+        self.copy_state(s);
+        Ok(())
+    }
+
+    /// Copy a state of this core's shape in.
+    fn copy_state(&mut self, s: &StructureState) {
         self.time = s.time;
         self.ground = s.ground;
         self.loads.copy_from_slice(&s.loads);

@@ -11,8 +11,8 @@
 
 use super::prng::SplitMix64;
 use super::psd::GermanPsd;
-use std::f64::consts::PI;
 use rustfft::num_complex::Complex64;
+use std::f64::consts::PI;
 use std::path::{Path, PathBuf};
 
 /// An irregularity file could not be read, or the settings are invalid.
@@ -179,7 +179,7 @@ impl Irregularity {
         let mut z = vec![Complex64::new(0.0, 0.0); n];
         let mut scratch = vec![Complex64::new(0.0, 0.0); fft.get_inplace_scratch_len()];
         for pair in [0, 2] {
-            z.iter_mut().for_each(|x| *x = Complex64::new(0.0, 0.0));
+            z.fill(Complex64::new(0.0, 0.0));
             for (i, (&(ar, ai), &(br, bi))) in spectra[pair].iter().zip(&spectra[pair + 1]).enumerate() {
                 let m = m0 + i;
                 // H_c + i·H_d at m and at n − m
